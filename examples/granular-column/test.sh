@@ -32,7 +32,7 @@ if not np.all(np.diff(c["ediss"]) >= 0):
 if not c["ediss"][-1] > 0.5 * released:
     failed.append("less than half of the released energy was dissipated: the column did not collapse")
 # The pair style books dissipation with the trapezoidal work of velocity Verlet; at ~70
-# steps per contact the balance holds to ~1e-5 of the dissipated work (README).
+# steps per contact the balance holds to ~2e-5 of the dissipated work (README).
 if not drift < 1e-4 * c["ediss"][-1]:
     failed.append("energy balance violated")
 for f in failed:

@@ -117,8 +117,6 @@ PairDEMFEMGranular::PairDEMFEMGranular(LAMMPS *lmp) : Pair(lmp)
   use_history = 0;
   size_history = 0;
   ioff_t = ioff_r = ioff_tw = ioff_b = ioff_d = -1;
-  dr_d = dtw_d = -1;
-  nd_d = 0;
   beyond_contact = 0;
   nondefault_history_transfer = 0;
   legacy_history = 0;
@@ -266,7 +264,7 @@ void PairDEMFEMGranular::eval(int eflag)
   double diss_sum = 0.0, nbonds = 0.0, nbroken = 0.0;
   const int upd = (update->setupflag) ? 0 : 1;
   const double dtl = dt;
-  const int ioffd = ioff_d, drd = dr_d, dtwd = dtw_d;
+  const int ioffd = ioff_d;
 
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
@@ -291,8 +289,6 @@ void PairDEMFEMGranular::eval(int eflag)
       c.maxgap = maxgap;
       c.track = DISS;
       c.ioff_d = ioffd;
-      c.dr = drd;
-      c.dtw = dtwd;
 
       const double delx = xtmp - x[j][0];
       const double dely = ytmp - x[j][1];
@@ -505,7 +501,6 @@ void PairDEMFEMGranular::do_bonding()
           c.maxgap = 0.0;
           c.track = 0;
           c.ioff_d = -1;
-          c.dr = c.dtw = -1;
           demfem_contact_eval(&p, &c, hc, ioff_t, ioff_r, ioff_tw, ioff_b, p.normal, p.damping,
                               p.tangential, p.rolling, p.twisting);
           const double w = (weight_index >= 0)
@@ -880,31 +875,26 @@ void PairDEMFEMGranular::init_style()
   if (twist_h) { ioff_tw = k; k += 1; }
   if (bond_enabled) { ioff_b = k; k += 2; }
   // previous-step forces and spring energy for the exact dissipated-work bookkeeping
-  ioff_d = dr_d = dtw_d = -1;
+  ioff_d = -1;
   if (k > 0 && dissipation_flag && !gran_legacy) {
-    int nd = 5;
-    for (int i = 1; i <= n; i++)
-      for (int j = i; j <= n; j++) {
-        if (P(i, j).rolling != DEMFEM_ROLLING_NONE) dr_d = 5;
-        if (P(i, j).twisting != DEMFEM_TWISTING_NONE) dtw_d = 1;
-      }
-    if (dr_d >= 0) nd += 3;
-    if (dtw_d >= 0) dtw_d = nd++;
     ioff_d = k;
-    nd_d = nd;
-    k += nd;
+    k += DEMFEM_CONTACT_NDISS;
   }
   size_history = k;
   use_history = (size_history > 0);
   for (int m = 0; m < size_history; m++)
     hsign[m] = demfem_contact_history_sign(m, ioff_t, legacy_history);
   if (ioff_b >= 0) hsign[ioff_b] = hsign[ioff_b + 1] = 1.0;
-  if (ioff_d >= 0) {
-    for (int m = 0; m < nd_d; m++) hsign[ioff_d + m] = 1.0;
-    hsign[ioff_d] = hsign[ioff_d + 1] = hsign[ioff_d + 2] = -1.0;    // force on i
-  }
+  if (ioff_d >= 0)
+    for (int m = 0; m < DEMFEM_CONTACT_NDISS; m++)
+      hsign[ioff_d + m] = demfem_contact_diss_history_sign(m);
   nondefault_history_transfer = use_history ? 1 : 0;
-  beyond_contact = bond_enabled ? 1 : 0;
+  // fix neigh/history keeps the history of a listed pair across a neighbor-list rebuild only
+  // if the pair touches at the rebuild or the pair style extends beyond contact.  Bonds act
+  // beyond contact, and the dissipated-work tally needs the history of a contact that opened
+  // at the rebuild step, to book its last half-step of work and its released spring energy
+  // (without it, every contact that opens at a rebuild loses that work).
+  beyond_contact = (bond_enabled || (use_history && dissipation_flag)) ? 1 : 0;
 
   if (bond_enabled) {
     if (bond_tol < 0.0) error->all(FLERR, "Pair demfem/granular: bond/tol must be >= 0");
@@ -1237,7 +1227,6 @@ double PairDEMFEMGranular::single(int i, int j, int itype, int jtype, double rsq
   c.maxgap = bond_maxgap;
   c.track = 0;
   c.ioff_d = -1;
-  c.dr = c.dtw = -1;
   const demfem_contact_params *p = &P(itype, jtype);
   c.del[0] = delx;
   c.del[1] = dely;

@@ -29,7 +29,6 @@ static demfem_contact make(double r, double radi, double radj, double meff, doub
   c.update = 1;
   c.track = 1;
   c.ioff_d = -1;
-  c.dr = c.dtw = -1;
   return c;
 }
 
@@ -261,7 +260,7 @@ static void bond_rigid(double gap, const double *w, const double *V, double *max
                                  DEMFEM_TANGENTIAL_LINEAR_HISTORY);
   const double radi = 0.3, radj = 0.5, dt = 1e-3, x0[3] = {0.1, -0.2, 0.3};
   const double xi0[3] = {0.4, 0.2, -0.1};
-  double dir[3] = {0.6, -0.48, 0.64}, xj0[3], h[20] = {0};
+  double dir[3] = {0.6, -0.48, 0.64}, xj0[3], h[11 + DEMFEM_CONTACT_NDISS] = {0};
   double wmag = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]), axis[3];
   int k, step;
   p.bond = 1;
@@ -317,8 +316,6 @@ static void bond_rigid(double gap, const double *w, const double *V, double *max
     c.update = step > 0; /* step 0: the setup evaluation */
     c.track = 1;
     c.ioff_d = 11;
-    c.dr = 5;
-    c.dtw = 8;
     demfem_contact_eval(&p, &c, h, 0, 3, 6, 9, p.normal, p.damping, p.tangential, p.rolling,
                         p.twisting);
     CHECK(c.broke == 0);
@@ -420,7 +417,8 @@ static void collide(double e, int exact, double *e_out, double *tc_out, double *
   demfem_contact_params p = base(DEMFEM_NORMAL_HOOKE, DEMFEM_DAMPING_COEFF_RESTITUTION,
                                  DEMFEM_TANGENTIAL_LINEAR_HISTORY);
   const double m = 1.0, meff = 0.5, kn = 1e4, dt = 2e-6;
-  double x1 = 1.01, x2 = 0.0, v1 = -1.0, v2 = 1.0, f = 0.0, h[18] = {0}, diss = 0.0;
+  double x1 = 1.01, x2 = 0.0, v1 = -1.0, v2 = 1.0, f = 0.0, h[9 + DEMFEM_CONTACT_NDISS] = {0};
+  double diss = 0.0;
   double e0 = 0.5 * m * (v1 * v1 + v2 * v2), t_in = -1, t_out = -1, worst = 0.0;
   int step, touching_prev = 0;
   p.kn = kn;
@@ -440,8 +438,6 @@ static void collide(double e, int exact, double *e_out, double *tc_out, double *
       c.dt = dt;
       c.first = !touching_prev;
       c.ioff_d = exact ? 9 : -1;
-      c.dr = 5;
-      c.dtw = 8;
       eval(&p, &c, h);
       f = c.f[0];
       epot = c.energy;
@@ -452,8 +448,6 @@ static void collide(double e, int exact, double *e_out, double *tc_out, double *
       c = make(r, 0.5, 0.5, meff, v1 - v2, 0.0);
       c.dt = dt;
       c.ioff_d = exact ? 9 : -1;
-      c.dr = 5;
-      c.dtw = 8;
       if (exact) diss += demfem_contact_open(&c, h);
       else diss += demfem_contact_release(&p, &c, h, 0, 3, 6) + demfem_contact_open_damping(&p, &c);
       memset(h, 0, sizeof(h));
@@ -492,6 +486,98 @@ static void test_collision(void)
   }
 }
 
+/* Two spheres (m = 1, R = 0.5) held in contact by a central spring K (r - L) while they orbit
+ * and spin, so that the normal turns at every step: Hertz, Mindlin with Coulomb slip, rolling
+ * and twisting with dashpots and slip, integrated with velocity Verlet (translation and
+ * rotation) through demfem_contact_eval with the exact bookkeeping.  Returns the largest
+ * |E(t) - E(0)| / E(0) of E = kinetic + central spring + contact springs + dissipated, and
+ * the dissipated fraction at the end in *dfrac.  What remains is velocity Verlet's own O(dt^2)
+ * error in the normal and central springs, whose energies are not booked by work. */
+static double orbit_balance(double dt, double *dfrac)
+{
+  demfem_contact_params p = base(DEMFEM_NORMAL_HERTZ, DEMFEM_DAMPING_VISCOELASTIC,
+                                 DEMFEM_TANGENTIAL_MINDLIN);
+  const double m = 1.0, R = 0.5, I = 0.4 * m * R * R, K = 2e4, L = 0.973, tend = 2.0;
+  double x[2][3] = {{0.49, 0.0, 0.0}, {-0.49, 0.0, 0.0}}, v[2][3] = {{0.0, 0.5, 0.1}, {0.0, -0.5, -0.1}};
+  double w[2][3] = {{1.5, -5.0, 10.0}, {-5.0, 2.5, 1.0}}, F[2][3], T[2][3];
+  double h[7 + DEMFEM_CONTACT_NDISS] = {0}, diss = 0.0, e0 = 0.0, worst = 0.0, epot = 0.0;
+  const int nstep = (int) (tend / dt + 0.5);
+  int step, a, k;
+  p.kn = 1e5;
+  p.damp_n = 400.0;
+  p.kt = 8e4;
+  p.damp_t = 0.5;
+  p.mu_t = 0.3;
+  p.rolling = DEMFEM_ROLLING_SDS;
+  p.kr = 2e3;
+  p.damp_r = 50.0;
+  p.mu_r = 0.1;
+  p.twisting = DEMFEM_TWISTING_MARSHALL;
+  for (step = 0; step <= nstep; step++) {
+    demfem_contact c;
+    double d[3], r, fc, ekin = 0.0;
+    if (step > 0)
+      for (a = 0; a < 2; a++)
+        for (k = 0; k < 3; k++) {
+          v[a][k] += 0.5 * dt * F[a][k] / m;
+          w[a][k] += 0.5 * dt * T[a][k] / I;
+          x[a][k] += dt * v[a][k];
+        }
+    for (k = 0; k < 3; k++) d[k] = x[0][k] - x[1][k];
+    r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    CHECK(r < 2.0 * R); /* stays in contact */
+    memset(&c, 0, sizeof(c));
+    for (k = 0; k < 3; k++) {
+      c.n[k] = d[k] / r;
+      c.del[k] = d[k];
+      c.vr[k] = v[0][k] - v[1][k];
+    }
+    c.r = r;
+    c.radi = c.radj = R;
+    c.meff = 0.5 * m;
+    c.wi = w[0];
+    c.wj = w[1];
+    c.dt = dt;
+    c.update = step > 0; /* step 0: the setup evaluation */
+    c.track = 1;
+    c.ioff_d = 7;
+    demfem_contact_eval(&p, &c, h, 0, 3, 6, -1, p.normal, p.damping, p.tangential, p.rolling,
+                        p.twisting);
+    diss += c.dissipated;
+    fc = -K * (r - L);
+    for (k = 0; k < 3; k++) {
+      F[0][k] = c.f[k] + fc * c.n[k];
+      F[1][k] = -F[0][k];
+      T[0][k] = -c.dist_i * c.tor[k] + c.ttw[k] + c.troll[k];
+      T[1][k] = -c.dist_j * c.tor[k] - c.ttw[k] - c.troll[k];
+    }
+    epot = c.energy + 0.5 * K * (r - L) * (r - L);
+    if (step > 0)
+      for (a = 0; a < 2; a++)
+        for (k = 0; k < 3; k++) {
+          v[a][k] += 0.5 * dt * F[a][k] / m;
+          w[a][k] += 0.5 * dt * T[a][k] / I;
+        }
+    for (a = 0; a < 2; a++)
+      for (k = 0; k < 3; k++) ekin += 0.5 * m * v[a][k] * v[a][k] + 0.5 * I * w[a][k] * w[a][k];
+    if (step == 0) e0 = ekin + epot;
+    else if (fabs(ekin + epot + diss - e0) > worst) worst = fabs(ekin + epot + diss - e0);
+  }
+  *dfrac = diss / e0;
+  return worst / e0;
+}
+
+static void test_orbit_balance(void)
+{
+  double d1, d2, e1 = orbit_balance(1e-4, &d1), e2 = orbit_balance(5e-5, &d2);
+  printf("orbit balance: error %.3e (dt) %.3e (dt/2), ratio %.2f, dissipated %.3f of E0\n", e1,
+         e2, e1 / e2, d1);
+  CHECK(d1 > 0.1);             /* the dashpots and slips take a real share of the energy */
+  CHECK(fabs(d1 - d2) < 1e-2); /* the same motion at both steps */
+  CHECK(e1 < 1e-5);
+  CHECK(e1 / e2 > 3.5); /* second order: nothing left that is first order in dt */
+}
+
 int main(void)
 {
   test_normal();
@@ -501,5 +587,6 @@ int main(void)
   test_bond_arms();
   test_bond_objective();
   test_collision();
+  test_orbit_balance();
   return demfem_test_summary("test_contact");
 }

@@ -27,6 +27,8 @@ demfem/granular); dissipated work is c_pg[1] of compute pair demfem/granular.
    conserves T + U + D to O(dt^2) if D is the work actually done by the dissipative
    forces, e.g. tallied one step late as F(n) . (v(n-1/2) + v(n+1/2))/2 dt, which is
    exactly the kinetic-energy change F(n) causes; (ω dt)^2 ~ 1e-4 here.
+   A third variant is a dilute granular gas with a strong rolling dashpot and a
+   neighbor-list rebuild at every step, so that many contacts open at a rebuild.
 4. Two-sphere impacts (demfem/granular only), 2000 steps per contact: restitution damping
    head-on; oblique with tangential damping and mu = 0.3; oblique with tangential damping
    and mu = 0 (the Coulomb cap removes the whole tangential force, damping included, so
@@ -52,7 +54,7 @@ RHO1 = 1.0 / (4.0 / 3.0 * math.pi * 0.125)   # mass 1 for radius 0.5
 
 
 def energy_script(style, coeff, nsteps, tstep, style_args="", dump_every=0, thermo=100,
-                  demfem=True):
+                  demfem=True, neigh="delay 0 every 1 check yes"):
     s = """units lj
 atom_style sphere
 atom_modify map array
@@ -64,12 +66,12 @@ read_data data.pack
 pair_style {style} {args}
 pair_coeff * * {coeff}
 neighbor 0.3 bin
-neigh_modify delay 0 every 1 check yes
+neigh_modify {neigh}
 timestep {dt}
 fix 1 all nve/sphere
 compute kt all ke
 compute kr all erotate/sphere
-""".format(style=style, args=style_args, coeff=coeff, dt=tstep)
+""".format(style=style, args=style_args, coeff=coeff, dt=tstep, neigh=neigh)
     if demfem:
         s += "compute pg all pair {style}\n".format(style=style)
         s += "thermo_style custom step c_kt c_kr pe c_pg[1] c_pg[2] c_pg[3]\n"
@@ -200,10 +202,11 @@ class EnergyCases:
         self.assertLess(abs(th["c_pg[1]"][-1]), 1e-8 * etot[0])
 
     # ------------------------------------------------------------------------------
-    def dissipative(self, coeff, nsteps=5000, tstep=2.0e-4, tag="", style_args=""):
-        data = dt.packing_data(n=(6, 6, 6), vmax=0.5, wmax=1.0, seed=3)
+    def dissipative(self, coeff, nsteps=5000, tstep=2.0e-4, tag="", style_args="",
+                    neigh="delay 0 every 1 check yes", packing=None):
+        data = dt.packing_data(**(packing or dict(n=(6, 6, 6), vmax=0.5, wmax=1.0, seed=3)))
         r = dt.run_lammps(energy_script(self.style, coeff, nsteps, tstep,
-                                        style_args=style_args, thermo=50),
+                                        style_args=style_args, thermo=50, neigh=neigh),
                           files={"data.pack": data})
         th = r.thermo[-1]
         kin = th["c_kt"] + th["c_kr"]
@@ -227,6 +230,20 @@ class EnergyCases:
         self.dissipative("hertz/material 1.0e4 300.0 0.3 tangential linear_history 2000.0 1.0 "
                          "0.3 rolling sds 500.0 2.0 0.1 twisting sds 100.0 1.0 0.05 "
                          "damping viscoelastic", tag="linear_history")
+
+    def test_dissipative_packing_rebuild_every_step(self):
+        # A neighbor-list rebuild at every step, with a strong rolling dashpot: fix
+        # neigh/history drops the history of a pair that does not touch at the rebuild
+        # unless the pair style extends beyond contact, and a contact that opened at that
+        # step then lost its last half-step of work and its spring energy from the tally
+        # (before the fix, in this granular gas: T + U + D off by 0.33 of E0).
+        self.need_demfem()
+        self.dissipative("hertz/material 1.0e4 300.0 0.3 tangential linear_history 2000.0 1.0 "
+                         "0.3 rolling sds 500.0 20.0 0.1 twisting marshall "
+                         "damping viscoelastic", tag="rebuild every step",
+                         neigh="delay 0 every 1 check no",
+                         packing=dict(n=(6, 6, 6), rmin=0.45, rmax=0.52, vmax=2.0, wmax=4.0,
+                                      seed=3))
 
 
 class ImpactBalance:

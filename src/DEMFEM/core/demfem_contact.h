@@ -27,8 +27,9 @@
  *   hist[ioff_tw]        twisting spring angle theta [rad]              (symmetric in i<->j)
  *   hist[ioff_b + 0]     bond state: 0 never bonded, 1 bonded, -1 bond broken   (symmetric)
  *   hist[ioff_b + 1]     bond reference overlap delta_0 [L] (overlap at bonding) (symmetric)
- *   hist[c->ioff_d + ...]  previous-step forces and spring energy for the dissipated work
- *                        (see demfem_contact.ioff_d; entries 0..2 antisymmetric, rest symmetric)
+ *   hist[c->ioff_d + 0..9] previous-step forces, torques and spring energy for the dissipated
+ *                        work (see demfem_contact.ioff_d; entries 0..2 and 6..8 antisymmetric,
+ *                        3..5 and 9 symmetric; DEMFEM_CONTACT_NDISS entries)
  *   An offset < 0 means "not stored".  When the caller swaps i and j (e.g. after a neighbor
  *   list rebuild) it must negate the antisymmetric entries and keep the symmetric ones; see
  *   demfem_contact_history_sign().
@@ -110,11 +111,10 @@ typedef struct demfem_contact {
   double maxgap;       /* a bond breaks when the gap r - R_i - R_j exceeds this (<= 0: never) */
   int track;           /* 1: compute c->dissipated (when update); 0: skip that bookkeeping   */
   int ioff_d;          /* offset of the dissipation-bookkeeping history entries, or -1:
-                        * [0..2] applied tangential force on i, [3] normal damping force,
-                        * [4] energy of the tangential+rolling+twisting springs,
-                        * [dr..dr+2] rolling force, [dtw] twisting torque, all of the
-                        * previous step (5, 6, 8 or 9 entries) */
-  int dr, dtw;         /* positions of the rolling/twisting entries in that block, or -1   */
+                        * of the previous step, [0..2] force on i without the elastic normal
+                        * force [F], [3..5] T_i + T_j and [6..8] T_i - T_j, the torques on i
+                        * and j [F L], [9] energy of the tangential+rolling+twisting springs
+                        * [E] (DEMFEM_CONTACT_NDISS entries) */
   /* output */
   double fn;           /* total normal force (positive: repulsive)                 [F]   */
   double fs[3];        /* tangential force on i                                    [F]   */
@@ -140,6 +140,7 @@ typedef struct demfem_contact {
 #endif
 
 #define DEMFEM_CONTACT_EPSILON 1e-10
+#define DEMFEM_CONTACT_NDISS 10 /* size of the dissipation-bookkeeping history block */
 #define DEMFEM_CONTACT_PI 3.14159265358979323846
 
 static inline double demfem_contact_sq(double x) { return x * x; }
@@ -176,6 +177,13 @@ static inline double demfem_contact_history_sign(int k, int ioff_t, int legacy_s
 {
   if (ioff_t >= 0 && k >= ioff_t && k < ioff_t + 3) return -1.0;
   return legacy_sign ? -1.0 : 1.0;
+}
+
+/* The same for entry k (0 <= k < DEMFEM_CONTACT_NDISS) of the dissipation-bookkeeping block:
+ * the force on i and T_i - T_j change sign with i<->j, T_i + T_j and the energy do not. */
+static inline double demfem_contact_diss_history_sign(int k)
+{
+  return (k < 3 || (k >= 6 && k < 9)) ? -1.0 : 1.0;
 }
 
 /* Dissipation of a history spring over one step, by the trapezoidal rule that velocity Verlet
@@ -303,10 +311,8 @@ DEMFEM_CONTACT_NOINLINE int demfem_contact_bond(const demfem_contact_params *p, 
       if (ioff_r >= 0)
         for (k = 0; k < 3; k++) hr[k] = 0.0;
       if (ioff_tw >= 0) hist[ioff_tw] = 0.0;
-      if (c->ioff_d >= 0) {
-        const int nd = 5 + (c->dr >= 0 ? 3 : 0) + (c->dtw >= 0 ? 1 : 0);
-        for (k = 0; k < nd; k++) hist[c->ioff_d + k] = 0.0;
-      }
+      if (c->ioff_d >= 0)
+        for (k = 0; k < DEMFEM_CONTACT_NDISS; k++) hist[c->ioff_d + k] = 0.0;
       c->broke = 1;
     }
     c->energy = 0.0;
@@ -390,7 +396,7 @@ DEMFEM_CONTACT_INLINE void demfem_contact_eval_mode(const demfem_contact_params 
    * cap may act again on a copy of the history when the velocities have changed since the
    * force computation, which must not change the reported energy. */
   double h2stored = 0.0;
-  double diss_break = 0.0, e_normal = 0.0, vrl_s[3] = {0.0, 0.0, 0.0}, magtwist_s = 0.0;
+  double diss_break = 0.0, e_normal = 0.0;
 
   c->broke = 0;
   c->dissipated = 0.0;
@@ -558,9 +564,6 @@ DEMFEM_CONTACT_INLINE void demfem_contact_eval_mode(const demfem_contact_params 
     vrl[0] = vrl1;
     vrl[1] = vrl2;
     vrl[2] = vrl3;
-    vrl_s[0] = vrl1;
-    vrl_s[1] = vrl2;
-    vrl_s[2] = vrl3;
     if (c->update) {
       double rolldotn = h[0] * n[0] + h[1] * n[1] + h[2] * n[2];
       if (fabs(rolldotn) * k_roll > DEMFEM_CONTACT_EPSILON * Frcrit) {
@@ -614,7 +617,6 @@ DEMFEM_CONTACT_INLINE void demfem_contact_eval_mode(const demfem_contact_params 
   if (twisting != DEMFEM_TWISTING_NONE) {
     double magtwist = relrot[0] * n[0] + relrot[1] * n[1] + relrot[2] * n[2];
     double k_twist, damp_twist, mu_twist, signtwist, Mtcrit, th, thold = hist[ioff_tw];
-    magtwist_s = magtwist;
     if (twisting == DEMFEM_TWISTING_MARSHALL) {
       k_twist = 0.5 * k_tangential * a * a;
       damp_twist = 0.5 * damp_tangential * a * a;
@@ -664,43 +666,49 @@ DEMFEM_CONTACT_INLINE void demfem_contact_eval_mode(const demfem_contact_params 
 
   /* Exact bookkeeping (when the caller keeps the previous step's forces in the history):
    * velocity Verlet changes the kinetic energy by the trapezoidal work 1/2 (F(n) + F(n+1)) .
-   * v(n+1/2) dt of each force; the dissipated work of this step is minus that work for the
-   * normal dashpot and for the whole tangential, rolling and twisting forces (at the real
-   * lever arms), minus the change of the energy stored in their springs. */
+   * v(n+1/2) dt of each force and torque; the dissipated work of this step is minus that work
+   * for the normal dashpot and for the whole tangential, rolling and twisting forces, minus
+   * the change of the energy stored in their springs.  The step-n forces are kept as the
+   * force on i and the sum and difference of the torques on i and j, so that their work is
+   * evaluated with the velocities of this call and no geometry (normal, lever arms) of step
+   * n: a rolling or twisting torque recomputed from its force with the new normal would do a
+   * work that differs by O(|dn|) per step (a first-order error in the balance). */
   if (c->track && exact) {
     /* (also at setup, without booking: the setup force is the one the first half kick of
      * the run applies) */
     double *hd = hist + c->ioff_d;
-    const double fd = Fntot - Fne, msum_t = magtortwist;
+    const double fd = Fntot - Fne;
     const double e_spr = energy - e_normal;
-    double a0, a1, a2, va[3], w;
-    a0 = c->dist_i * wi[0] + c->dist_j * wj[0];
-    a1 = c->dist_i * wi[1] + c->dist_j * wj[1];
-    a2 = c->dist_i * wi[2] + c->dist_j * wj[2];
-    /* full relative velocity of the contact points: the tangential force can have a normal
-     * component (the history is not always projected, see demfem_contact_rotate) */
-    va[0] = c->vr[0] + (n[1] * a2 - n[2] * a1);
-    va[1] = c->vr[1] + (n[2] * a0 - n[0] * a2);
-    va[2] = c->vr[2] + (n[0] * a1 - n[1] * a0);
-    w = (hd[3] + fd) * vnnr;
-    w += (hd[0] + fs1) * va[0] + (hd[1] + fs2) * va[1] + (hd[2] + fs3) * va[2];
+    const double dsum = c->dist_i + c->dist_j, ddif = c->dist_i - c->dist_j;
+    double fnew[3], tsum[3], tdif[3], w = 0.0;
+    int k;
+    fnew[0] = fd * n[0] + fs1;
+    fnew[1] = fd * n[1] + fs2;
+    fnew[2] = fd * n[2] + fs3;
+    /* n x fs: the tangential force's torques are -dist_i (n x fs) on i, -dist_j (n x fs) on j */
+    tsum[0] = n[1] * fs3 - n[2] * fs2;
+    tsum[1] = n[2] * fs1 - n[0] * fs3;
+    tsum[2] = n[0] * fs2 - n[1] * fs1;
+    for (k = 0; k < 3; k++) {
+      tdif[k] = -ddif * tsum[k];
+      tsum[k] *= -dsum;
+    }
+    if (twisting != DEMFEM_TWISTING_NONE)
+      for (k = 0; k < 3; k++) tdif[k] += 2.0 * magtortwist * n[k];
     if (rolling != DEMFEM_ROLLING_NONE) {
-      double *hr = hd + c->dr;
-      w += (hr[0] + fr1) * vrl_s[0] + (hr[1] + fr2) * vrl_s[1] + (hr[2] + fr3) * vrl_s[2];
-      hr[0] = fr1;
-      hr[1] = fr2;
-      hr[2] = fr3;
+      tdif[0] += 2.0 * Reff * (n[1] * fr3 - n[2] * fr2);
+      tdif[1] += 2.0 * Reff * (n[2] * fr1 - n[0] * fr3);
+      tdif[2] += 2.0 * Reff * (n[0] * fr2 - n[1] * fr1);
     }
-    if (twisting != DEMFEM_TWISTING_NONE) {
-      w += (hd[c->dtw] + msum_t) * magtwist_s;
-      hd[c->dtw] = msum_t;
+    for (k = 0; k < 3; k++) {
+      w += (hd[k] + fnew[k]) * c->vr[k] +
+          0.5 * ((hd[3 + k] + tsum[k]) * (wi[k] + wj[k]) + (hd[6 + k] + tdif[k]) * (wi[k] - wj[k]));
+      hd[k] = fnew[k];
+      hd[3 + k] = tsum[k];
+      hd[6 + k] = tdif[k];
     }
-    if (c->update) diss = diss_break - 0.5 * w * dt - (e_spr - hd[4]);
-    hd[0] = fs1;
-    hd[1] = fs2;
-    hd[2] = fs3;
-    hd[3] = fd;
-    hd[4] = e_spr;
+    if (c->update) diss = diss_break - 0.5 * w * dt - (e_spr - hd[9]);
+    hd[9] = e_spr;
   }
 
   c->fn = Fntot;
@@ -798,30 +806,12 @@ static inline double demfem_contact_open_damping(const demfem_contact_params *p,
  * half step, and the spring energy is lost.  c holds n, vr, wi, wj, radi, radj, r, dt. */
 static inline double demfem_contact_open(const demfem_contact *c, const double *hist)
 {
-  const double *n = c->n, *wi = c->wi, *wj = c->wj, *hd = hist + c->ioff_d;
-  const double delta = c->radi + c->radj - c->r;
-  const double di = c->radi - 0.5 * delta, dj = c->radj - 0.5 * delta;
-  const double Reff = c->radi * c->radj / (c->radi + c->radj);
-  double vnnr = c->vr[0] * n[0] + c->vr[1] * n[1] + c->vr[2] * n[2], vt[3], a[3], va[3];
-  double relrot[3], vrl[3], magtwist, w;
+  const double *wi = c->wi, *wj = c->wj, *hd = hist + c->ioff_d;
+  double w = 0.0;
   int k;
-  for (k = 0; k < 3; k++) {
-    vt[k] = c->vr[k] - n[k] * vnnr;
-    a[k] = di * wi[k] + dj * wj[k];
-    relrot[k] = wi[k] - wj[k];
-  }
-  va[0] = c->vr[0] + (n[1] * a[2] - n[2] * a[1]);
-  va[1] = c->vr[1] + (n[2] * a[0] - n[0] * a[2]);
-  va[2] = c->vr[2] + (n[0] * a[1] - n[1] * a[0]);
-  (void) vt;
-  vrl[0] = Reff * (relrot[1] * n[2] - relrot[2] * n[1]);
-  vrl[1] = Reff * (relrot[2] * n[0] - relrot[0] * n[2]);
-  vrl[2] = Reff * (relrot[0] * n[1] - relrot[1] * n[0]);
-  magtwist = relrot[0] * n[0] + relrot[1] * n[1] + relrot[2] * n[2];
-  w = hd[3] * vnnr + hd[0] * va[0] + hd[1] * va[1] + hd[2] * va[2];
-  if (c->dr >= 0) w += hd[c->dr] * vrl[0] + hd[c->dr + 1] * vrl[1] + hd[c->dr + 2] * vrl[2];
-  if (c->dtw >= 0) w += hd[c->dtw] * magtwist;
-  return hd[4] - 0.5 * w * c->dt;
+  for (k = 0; k < 3; k++)
+    w += hd[k] * c->vr[k] + 0.5 * (hd[3 + k] * (wi[k] + wj[k]) + hd[6 + k] * (wi[k] - wj[k]));
+  return hd[9] - 0.5 * w * c->dt;
 }
 
 /* Energy stored in a bond (hist[ioff_b] == 1) at overlap delta. */
