@@ -19,6 +19,7 @@
 #include "error.h"
 #include "force.h"
 #include "group.h"
+#include "input.h"
 #include "memory.h"
 #include "modify.h"
 #include "pair.h"
@@ -27,6 +28,7 @@
 #include "tokenizer.h"
 #include "update.h"
 #include "utils.h"
+#include "variable.h"
 
 #include "pair_demfem_granular.h"
 
@@ -39,9 +41,11 @@
 #include "demfem_weighted_fe.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <set>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -66,6 +70,42 @@ const char *role_name(int r)
 constexpr int NVEC = 13;
 constexpr int NARRCOL = 22;
 constexpr int RESTART_MAGIC = 0x0DE3FE30;
+
+// wprofile of "weight v_name" (the libdemfem profiles are 0, 1, 2)
+constexpr int WEIGHT_VARIABLE = 16;
+
+/* weight v_name needs the formula of an atom-style variable, to evaluate it at points that are
+   not atoms (nodes, quadrature points).  Variable has no public accessor for it:
+   Variable::retrieve() returns nullptr for atom-style variables, in LAMMPS 29Sep2021 and in
+   current LAMMPS alike, and only the friend class Info reads it (to print it).  The formula
+   (data[ivar][0]) and the style are private members, char ***data and int *style, with the
+   same names and types from 2021 to 2025; they are read through pointers to members formed in
+   an explicit template instantiation, where access checking does not apply (C++11
+   [temp.explicit] p12).  Well defined C++; should LAMMPS rename or retype them, this fails to
+   compile instead of misbehaving.  No LAMMPS_VERSION_NUMBER guard is needed: the public calls
+   used (find, set, internal_set, compute_equal, internalstyle, equalstyle) are the same in
+   both versions. */
+template <typename Tag, typename Tag::type M> struct PrivateMember {
+  friend typename Tag::type member_ptr(Tag) { return M; }
+};
+struct VariableData {
+  typedef char ***Variable::*type;
+  friend type member_ptr(VariableData);
+};
+struct VariableStyle {
+  typedef int *Variable::*type;
+  friend type member_ptr(VariableStyle);
+};
+template struct PrivateMember<VariableData, &Variable::data>;
+template struct PrivateMember<VariableStyle, &Variable::style>;
+
+// what a weight formula may use besides x, y, z, numbers, operators and v_name of equal-style
+// variables: the pure math functions of LAMMPS formulas (not random, normal or the
+// time-dependent ramp, stagger, logfreq*, stride*, vdisplace, swiggle, cwiggle) and constants
+const std::set<std::string> WEIGHT_FUNCTIONS = {"sqrt", "exp",   "ln",   "log",   "abs",
+                                                "sin",  "cos",   "tan",  "asin",  "acos",
+                                                "atan", "atan2", "ceil", "floor", "round"};
+const std::set<std::string> WEIGHT_CONSTANTS = {"PI", "yes", "no", "on", "off", "true", "false"};
 }    // namespace
 
 /* ---------------------------------------------------------------------- */
@@ -86,6 +126,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) :
   mass_option = DEMFEM_MASS_CONSISTENT;
   quad_order = 2;
   wprofile = -1;
+  for (int &k : wvar_index) k = -1;
   wdir[0] = 1.0, wdir[1] = wdir[2] = 0.0;
   ws0 = 0.0, ws1 = 1.0;
   nfit = nghost = nprescribed = nfree = 0;
@@ -115,8 +156,16 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) :
       particles_id = arg[iarg + 1];
       iarg += 2;
     } else if (strcmp(arg[iarg], "weight") == 0) {
+      if (iarg + 2 <= narg && strncmp(arg[iarg + 1], "v_", 2) == 0) {
+        // weight v_name: resolved when the roles are set (setup_weight_variable)
+        wprofile = WEIGHT_VARIABLE;
+        wvar_name = arg[iarg + 1] + 2;
+        if (wvar_name.empty()) error->all(FLERR, "Fix demfem: weight v_ needs a variable name");
+        iarg += 2;
+        continue;
+      }
       if (iarg + 7 > narg)
-        error->all(FLERR, "Fix demfem: weight needs step|linear|cubic dx dy dz s0 s1");
+        error->all(FLERR, "Fix demfem: weight needs step|linear|cubic dx dy dz s0 s1, or v_name");
       if (strcmp(arg[iarg + 1], "step") == 0)
         wprofile = DEMFEM_WEIGHT_STEP;
       else if (strcmp(arg[iarg + 1], "linear") == 0)
@@ -124,7 +173,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) :
       else if (strcmp(arg[iarg + 1], "cubic") == 0)
         wprofile = DEMFEM_WEIGHT_CUBIC;
       else
-        error->all(FLERR, "Fix demfem: unknown weight profile {} (step, linear or cubic)",
+        error->all(FLERR, "Fix demfem: unknown weight profile {} (step, linear, cubic or v_name)",
                    arg[iarg + 1]);
       for (int d = 0; d < 3; d++) wdir[d] = utils::numeric(FLERR, arg[iarg + 2 + d], false, lmp);
       ws0 = utils::numeric(FLERR, arg[iarg + 5], false, lmp);
@@ -288,6 +337,13 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) :
 
 FixDEMFEM::~FixDEMFEM()
 {
+  // the variables of weight v_name (variables outlive fixes: clear keeps them)
+  for (const std::string &name : wvar_ids) {
+    if (name.empty() || input->variable->find(name.c_str()) < 0) continue;
+    std::string n = name, del = "delete";
+    char *args[2] = {&n[0], &del[0]};
+    input->variable->set(2, args);
+  }
   atom->delete_callback(id, Atom::GROW);
   atom->delete_callback(id, Atom::RESTART);
   memory->destroy(pa);
@@ -450,8 +506,131 @@ void FixDEMFEM::read_material_file(const std::string &file)
 double FixDEMFEM::weight_at(const double *X) const
 {
   double w;
+  if (wprofile == WEIGHT_VARIABLE) {
+    Variable *var = input->variable;
+    for (int d = 0; d < 3; d++) var->internal_set(wvar_index[d], X[d]);
+    return var->compute_equal(wvar_index[3]);
+  }
   demfem_weight_at((demfem_weight_profile) wprofile, dim, X, wdir, ws0, ws1, &w, nullptr, nullptr);
   return w;
+}
+
+/* ----------------------------------------------------------------------
+   weight v_name: check that the atom-style variable is a function of x, y, z
+   only and create the variables that evaluate it at any reference point X:
+   internal-style demfem_ID_x, _y, _z and the equal-style demfem_ID_w, the
+   formula with the whole identifiers x, y, z replaced by v_demfem_ID_x ...
+   Why not the atom-style variable itself: Variable::compute_atom() evaluates
+   only at the atoms' current positions, and the weight is needed at the nodes
+   and quadrature points too, where contacts and elements must see the same
+   partition.  Evaluating one equal-style copy at every point (particles
+   included) gives that: the same formula through the same evaluator, and the
+   reference positions X instead of the current x.  The nodes are evaluated
+   first, on every rank, so a malformed formula stops all ranks alike; the
+   value-dependent errors of Variable::evaluate() (sqrt or log of a negative
+   number, division by 0) are error->one, so one met only at a particle on one
+   rank aborts and does not hang.
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::setup_weight_variable()
+{
+  Variable *var = input->variable;
+  const int ivar = var->find(wvar_name.c_str());
+  if (ivar < 0) error->all(FLERR, "Fix demfem: weight variable {} does not exist", wvar_name);
+  if ((var->*member_ptr(VariableStyle()))[ivar] != Variable::ATOM)
+    error->all(FLERR, "Fix demfem: weight variable {} is not an atom-style variable (variable {} "
+               "atom \"formula of x, y, z\")", wvar_name, wvar_name);
+  const char *formula = (var->*member_ptr(VariableData()))[ivar][0];
+  wvar_formula = formula ? formula : "";
+
+  for (int d = 0; d < 3; d++) wvar_ids[d] = fmt::format("demfem_{}_{}", id, "xyz"[d]);
+  wvar_ids[3] = fmt::format("demfem_{}_w", id);
+
+  // rewrite, token by token as Variable::evaluate() reads them
+  const std::string &f = wvar_formula;
+  auto is = [&](size_t j, int (*cls)(int)) { return j < f.size() && cls((unsigned char) f[j]); };
+  auto reject = [&](const std::string &what) {
+    error->all(FLERR, "Fix demfem: weight variable {} must be a function of the reference "
+               "coordinates x, y, z only, but its formula \"{}\" uses {} (allowed: x, y, z, "
+               "numbers, operators, parentheses, the functions sqrt exp ln log abs sin cos tan "
+               "asin acos atan atan2 ceil floor round, PI, and v_name of equal-style variables)",
+               wvar_name, f, what);
+  };
+  std::string out;
+  size_t i = 0;
+  while (i < f.size()) {
+    const char c = f[i];
+    if (is(i, isdigit) || c == '.') {    // a number, with an exponent
+      size_t j = i;
+      while (is(j, isdigit) || (j < f.size() && f[j] == '.')) j++;
+      if (j < f.size() && (f[j] == 'e' || f[j] == 'E')) {
+        j++;
+        if (j < f.size() && (f[j] == '+' || f[j] == '-')) j++;
+        while (is(j, isdigit)) j++;
+      }
+      out += f.substr(i, j - i);
+      i = j;
+    } else if (is(i, isalpha) || c == '_') {    // a word
+      size_t j = i;
+      while (is(j, isalnum) || (j < f.size() && f[j] == '_')) j++;
+      const std::string word = f.substr(i, j - i);
+      size_t k = j;
+      while (is(k, isspace)) k++;
+      const char next = (k < f.size()) ? f[k] : '\0';
+      if (next == '[') reject(fmt::format("'{}[' (an indexed value)", word));
+      if (word == "x" || word == "y" || word == "z") {
+        out += "v_" + wvar_ids[word[0] - 'x'];
+      } else if (next == '(' && WEIGHT_FUNCTIONS.count(word)) {
+        out += word;
+      } else if (next != '(' && WEIGHT_CONSTANTS.count(word)) {
+        out += word;
+      } else if (word.compare(0, 2, "v_") == 0 && next != '(') {
+        const int jvar = var->find(word.c_str() + 2);
+        if (jvar < 0) reject(fmt::format("{}, which does not exist", word));
+        const int js = (var->*member_ptr(VariableStyle()))[jvar];
+        if (js == Variable::ATOM || js == Variable::ATOMFILE || js == Variable::VECTOR)
+          reject(fmt::format("{}, a per-atom or vector-style variable", word));
+        out += word;
+      } else if (next == '(')
+        reject(fmt::format("the function {}()", word));
+      else
+        reject(fmt::format("'{}'", word));
+      i = j;
+    } else if (c == '[')
+      reject("'[' (an indexed value)");
+    else {
+      out += c;
+      i++;
+    }
+  }
+
+  // internal-style variables are created once (redefining one is not needed)
+  for (int d = 0; d < 3; d++) {
+    if (var->find(wvar_ids[d].c_str()) >= 0) continue;
+    std::string n = wvar_ids[d], s = "internal", v = "0.0";
+    char *args[3] = {&n[0], &s[0], &v[0]};
+    var->set(3, args);
+  }
+  std::string n = wvar_ids[3], s = "equal";
+  char *args[3] = {&n[0], &s[0], &out[0]};
+  var->set(3, args);
+  for (int k = 0; k < 4; k++) wvar_index[k] = var->find(wvar_ids[k].c_str());
+  for (int d = 0; d < 3; d++)
+    if (wvar_index[d] < 0 || !var->internalstyle(wvar_index[d]))
+      error->all(FLERR, "Fix demfem: variable {} exists and is not internal-style", wvar_ids[d]);
+  if (wvar_index[3] < 0 || !var->equalstyle(wvar_index[3]))
+    error->all(FLERR, "Fix demfem: variable {} exists and is not equal-style", wvar_ids[3]);
+  if (comm->me == 0)
+    utils::logmesg(lmp, "Fix demfem {}: weight = atom-style variable {}, w(X) = {}, evaluated at "
+                   "reference positions as variable {} equal \"{}\"\n", id, wvar_name,
+                   wvar_formula, wvar_ids[3], out);
+}
+
+// w outside [0, 1] (only weight v_name can give one)
+void FixDEMFEM::weight_range_error(double w, const double *X, const std::string &where)
+{
+  error->all(FLERR, "Fix demfem: weight variable {} is {} at {}, reference point ({}, {}, {}); "
+             "a weight must lie in [0, 1]", wvar_name, w, where, X[0], X[1], X[2]);
 }
 
 // -1: no such region; else 0/1 = X outside/inside (X may be null: existence check)
@@ -550,13 +729,23 @@ void FixDEMFEM::build()
   const demfem_elem_type type = demfem_mesh_elem_type(mesh);
   const double *Y = demfem_mesh_coords(mesh);
   const int32_t *conn = demfem_mesh_connectivity(mesh);
+  if (wprofile == WEIGHT_VARIABLE) setup_weight_variable();
+
+  // weights at the nodes (replicated, so an error is raised on all ranks alike)
+  node_w.assign(nn, 0.0);
+  for (int a = 0; a < nn; a++) {
+    double Ya[3] = {Y[a * dim], Y[a * dim + 1], dim == 3 ? Y[a * dim + 2] : 0.0};
+    node_w[a] = weight_at(Ya);
+    if (!(node_w[a] >= 0.0 && node_w[a] <= 1.0))
+      weight_range_error(node_w[a], Ya, fmt::format("mesh node {}", a));
+  }
 
   // nodes: prescribed = outside the overlap and in the particle domain
   nprescribed = 0;
   for (int a = 0; a < nn; a++) {
     double Ya[3] = {Y[a * dim], Y[a * dim + 1], dim == 3 ? Y[a * dim + 2] : 0.0};
     int inO = region_match(overlap_id, Ya);
-    int inP = particles_id.empty() ? (weight_at(Ya) > 0.0) : region_match(particles_id, Ya);
+    int inP = particles_id.empty() ? (node_w[a] > 0.0) : region_match(particles_id, Ya);
     node_role[a] = (!inO && inP) ? DEMFEM_NODE_PRESCRIBED : DEMFEM_NODE_FREE;
     if (node_role[a] == DEMFEM_NODE_PRESCRIBED) nprescribed++;
   }
@@ -564,7 +753,8 @@ void FixDEMFEM::build()
   // particles: ghost = in overlap and inside the mesh; fit = free in an element with a prescribed node
   int counts[4] = {0, 0, 0, 0};    // in O, ghost, fit, free
   int nmassless = 0;
-  tagint first_massless = MAXTAGINT;
+  tagint first_massless = MAXTAGINT, first_bad = MAXTAGINT;
+  double bad[4] = {0.0, 0.0, 0.0, 0.0};    // w, X of the first (smallest ID) out-of-range one
   for (int i = 0; i < nlocal; i++) {
     pa[i][PA_ROLE] = ROLE_NONE;
     pa[i][PA_SLOT] = -1;
@@ -572,6 +762,11 @@ void FixDEMFEM::build()
     if (!(mask[i] & groupbit)) continue;
     const double *X = &pa[i][PA_X];
     pa[i][PA_WEIGHT] = weight_at(X);
+    if (!(pa[i][PA_WEIGHT] >= 0.0 && pa[i][PA_WEIGHT] <= 1.0) && atom->tag[i] < first_bad) {
+      first_bad = atom->tag[i];
+      bad[0] = pa[i][PA_WEIGHT];
+      for (int d = 0; d < 3; d++) bad[1 + d] = X[d];
+    }
     int inO = region_match(overlap_id, X);
     int32_t e;
     double xi[3];
@@ -592,6 +787,15 @@ void FixDEMFEM::build()
       nmassless++;
       if (atom->tag[i] < first_massless) first_massless = atom->tag[i];
     }
+  }
+  tagint first_bad_all;
+  MPI_Allreduce(&first_bad, &first_bad_all, 1, MPI_LMP_TAGINT, MPI_MIN, world);
+  if (first_bad_all != MAXTAGINT) {
+    double bad_all[4];
+    if (first_bad != first_bad_all)
+      for (double &b : bad) b = 0.0;
+    MPI_Allreduce(bad, bad_all, 4, MPI_DOUBLE, MPI_SUM, world);
+    weight_range_error(bad_all[0], bad_all + 1, fmt::format("particle atom ID {}", first_bad_all));
   }
   int all[4];
   MPI_Allreduce(counts, all, 4, MPI_INT, MPI_SUM, world);
@@ -690,7 +894,10 @@ void FixDEMFEM::build()
   std::vector<double> c((size_t) ne * nq);
   for (size_t k = 0; k < c.size(); k++) {
     double Xq[3] = {xq[k * dim], xq[k * dim + 1], dim == 3 ? xq[k * dim + 2] : 0.0};
-    c[k] = 1.0 - weight_at(Xq);
+    const double w = weight_at(Xq);
+    if (!(w >= 0.0 && w <= 1.0))
+      weight_range_error(w, Xq, fmt::format("quadrature point {} of element {}", k % nq, k / nq));
+    c[k] = 1.0 - w;
   }
   if (demfem_wfe_set_weights(wfe, c.data(), &err)) lib_error(1, "weights", err.message);
   demfem_wfe_lumped_mass(wfe, Mw.data());
@@ -749,11 +956,10 @@ void FixDEMFEM::build()
     for (int a = 0; a < nn; a++) {
       bool loaded = false;
       for (int d = 0; d < ndof; d++) loaded |= (F1[(size_t) a * ndof + d] != 0.0);
-      double Ya[3] = {Y[a * dim], Y[a * dim + 1], dim == 3 ? Y[a * dim + 2] : 0.0};
-      if (loaded && weight_at(Ya) > 0.0)
+      if (loaded && node_w[a] > 0.0)
         error->all(FLERR, "Fix demfem: {} on face set {}: node {} has particle weight {} > 0; "
                    "loads must act where the continuum owns the energy (w = 0)",
-                   l.kind ? "couple" : "traction", l.set, a, weight_at(Ya));
+                   l.kind ? "couple" : "traction", l.set, a, node_w[a]);
       for (int d = 0; d < ndof; d++) Fext[(size_t) a * ndof + d] += F1[(size_t) a * ndof + d];
     }
   }
@@ -1356,8 +1562,7 @@ void FixDEMFEM::write_mesh(bigint step)
   if (star != std::string::npos) file.replace(star, 1, std::to_string(step));
   const int nrot = ndof - dim;
   std::vector<double> disp((size_t) nn * 3, 0.0), vel((size_t) nn * 3, 0.0),
-      frc((size_t) nn * 3, 0.0), rot((size_t) nn * nrot), role(nn), cw(nn);
-  const double *Y = demfem_mesh_coords(mesh);
+      frc((size_t) nn * 3, 0.0), rot((size_t) nn * nrot), role(nn), cw(node_w);
   for (int a = 0; a < nn; a++) {
     const size_t o = (size_t) a * ndof;
     for (int d = 0; d < dim; d++) {
@@ -1367,8 +1572,7 @@ void FixDEMFEM::write_mesh(bigint step)
     }
     for (int d = 0; d < nrot; d++) rot[(size_t) a * nrot + d] = U[o + dim + d];
     role[a] = compute_array(a, 18);
-    double Ya[3] = {Y[a * dim], Y[a * dim + 1], dim == 3 ? Y[a * dim + 2] : 0.0};
-    cw[a] = 1.0 - weight_at(Ya);
+    cw[a] = 1.0 - cw[a];    // continuum share 1 - w
   }
   demfem_vtu_field pf[6] = {{"displacement", 3, disp.data()}, {"rotation", nrot, rot.data()},
                             {"velocity", 3, vel.data()},     {"force", 3, frc.data()},

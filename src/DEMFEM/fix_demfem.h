@@ -88,8 +88,15 @@ class FixDEMFEM : public Fix {
 
   // regions and weight profile
   std::string overlap_id, particles_id;
-  int wprofile;
+  int wprofile;    // DEMFEM_WEIGHT_STEP/LINEAR/CUBIC, or WEIGHT_VARIABLE (fix_demfem.cpp)
   double wdir[3], ws0, ws1;
+  // weight v_name: the atom-style variable, its formula, and the variables the fix creates to
+  // evaluate it at any reference point: internal-style X, Y, Z and an equal-style copy of the
+  // formula with x, y, z replaced by them (setup_weight_variable)
+  std::string wvar_name, wvar_formula;
+  std::string wvar_ids[4];
+  int wvar_index[4];
+  std::vector<double> node_w;    // w at the nodes' reference positions (set by build)
 
   // nodal state [nn][ndof]
   std::vector<double> U, V, A, Fint, Fext, Fnode, Fx, Mw;
@@ -143,6 +150,8 @@ class FixDEMFEM : public Fix {
   void parse_material(int &, int, char **);
   void read_material_file(const std::string &);
   double weight_at(const double *) const;
+  void setup_weight_variable();
+  void weight_range_error(double, const double *, const std::string &);
   int region_match(const std::string &, const double *) const;
   void build();
   void set_pair_weights();
