@@ -117,6 +117,7 @@ PairDEMFEMGranular::PairDEMFEMGranular(LAMMPS *lmp) : Pair(lmp)
   use_history = 0;
   size_history = 0;
   ioff_t = ioff_r = ioff_tw = ioff_b = ioff_d = -1;
+  diss_rt = 0;
   beyond_contact = 0;
   nondefault_history_transfer = 0;
   legacy_history = 0;
@@ -264,7 +265,7 @@ void PairDEMFEMGranular::eval(int eflag)
   double diss_sum = 0.0, nbonds = 0.0, nbroken = 0.0;
   const int upd = (update->setupflag) ? 0 : 1;
   const double dtl = dt;
-  const int ioffd = ioff_d;
+  const int ioffd = ioff_d, dissrt = diss_rt;
 
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
@@ -289,6 +290,7 @@ void PairDEMFEMGranular::eval(int eflag)
       c.maxgap = maxgap;
       c.track = DISS;
       c.ioff_d = ioffd;
+      c.diss_rt = dissrt;
 
       const double delx = xtmp - x[j][0];
       const double dely = ytmp - x[j][1];
@@ -867,6 +869,8 @@ void PairDEMFEMGranular::init_style()
       if (p.twisting != DEMFEM_TWISTING_NONE) twist_h = 1;
       if (p.bond) bond_enabled = 1;
     }
+  // the dissipation block keeps a rolling + twisting torque if some pair law has one
+  diss_rt = (roll_h || twist_h) ? 1 : 0;
   if (bond_enabled) tang_h = roll_h = twist_h = 1;
   int k = 0;
   ioff_t = ioff_r = ioff_tw = ioff_b = -1;
@@ -878,7 +882,7 @@ void PairDEMFEMGranular::init_style()
   ioff_d = -1;
   if (k > 0 && dissipation_flag && !gran_legacy) {
     ioff_d = k;
-    k += DEMFEM_CONTACT_NDISS;
+    k += diss_rt ? DEMFEM_CONTACT_NDISS : DEMFEM_CONTACT_NDISS_NORT;
   }
   size_history = k;
   use_history = (size_history > 0);
@@ -886,8 +890,8 @@ void PairDEMFEMGranular::init_style()
     hsign[m] = demfem_contact_history_sign(m, ioff_t, legacy_history);
   if (ioff_b >= 0) hsign[ioff_b] = hsign[ioff_b + 1] = 1.0;
   if (ioff_d >= 0)
-    for (int m = 0; m < DEMFEM_CONTACT_NDISS; m++)
-      hsign[ioff_d + m] = demfem_contact_diss_history_sign(m);
+    for (int m = ioff_d; m < size_history; m++)
+      hsign[m] = demfem_contact_diss_history_sign(m - ioff_d);
   nondefault_history_transfer = use_history ? 1 : 0;
   // fix neigh/history keeps the history of a listed pair across a neighbor-list rebuild only
   // if the pair touches at the rebuild or the pair style extends beyond contact.  Bonds act

@@ -52,6 +52,7 @@ class PairDEMFEMGranular : public Pair {
   int freeze_group_bit;
   int use_history, size_history;
   int ioff_t, ioff_r, ioff_tw, ioff_b, ioff_d;    // history offsets, -1 if absent
+  int diss_rt;    // 1: the ioff_d block holds a rolling + twisting torque (demfem_contact.h)
   double hsign[32];                       // sign of each history entry under i<->j
   int legacy_history;                     // 1: negate rolling/twisting history on swap
   int gran_legacy;                        // 1: gran/hooke|hertz/history arithmetic

@@ -29,6 +29,7 @@ static demfem_contact make(double r, double radi, double radj, double meff, doub
   c.update = 1;
   c.track = 1;
   c.ioff_d = -1;
+  c.diss_rt = 0;
   return c;
 }
 
@@ -316,6 +317,7 @@ static void bond_rigid(double gap, const double *w, const double *V, double *max
     c.update = step > 0; /* step 0: the setup evaluation */
     c.track = 1;
     c.ioff_d = 11;
+    c.diss_rt = 1;
     demfem_contact_eval(&p, &c, h, 0, 3, 6, 9, p.normal, p.damping, p.tangential, p.rolling,
                         p.twisting);
     CHECK(c.broke == 0);
@@ -541,6 +543,7 @@ static double orbit_balance(double dt, double *dfrac)
     c.update = step > 0; /* step 0: the setup evaluation */
     c.track = 1;
     c.ioff_d = 7;
+    c.diss_rt = 1;
     demfem_contact_eval(&p, &c, h, 0, 3, 6, -1, p.normal, p.damping, p.tangential, p.rolling,
                         p.twisting);
     diss += c.dissipated;

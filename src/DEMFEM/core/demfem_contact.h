@@ -27,9 +27,9 @@
  *   hist[ioff_tw]        twisting spring angle theta [rad]              (symmetric in i<->j)
  *   hist[ioff_b + 0]     bond state: 0 never bonded, 1 bonded, -1 bond broken   (symmetric)
  *   hist[ioff_b + 1]     bond reference overlap delta_0 [L] (overlap at bonding) (symmetric)
- *   hist[c->ioff_d + 0..9] previous-step forces, torques and spring energy for the dissipated
- *                        work (see demfem_contact.ioff_d; entries 0..2 and 6..8 antisymmetric,
- *                        3..5 and 9 symmetric; DEMFEM_CONTACT_NDISS entries)
+ *   hist[c->ioff_d + ...] previous-step forces, torques, overlap and spring energy for the
+ *                        dissipated work (see demfem_contact.ioff_d and
+ *                        demfem_contact_diss_history_sign())
  *   An offset < 0 means "not stored".  When the caller swaps i and j (e.g. after a neighbor
  *   list rebuild) it must negate the antisymmetric entries and keep the symmetric ones; see
  *   demfem_contact_history_sign().
@@ -110,11 +110,14 @@ typedef struct demfem_contact {
   int first;           /* 1 if the spheres did not touch at the previous step (new contact)  */
   double maxgap;       /* a bond breaks when the gap r - R_i - R_j exceeds this (<= 0: never) */
   int track;           /* 1: compute c->dissipated (when update); 0: skip that bookkeeping   */
-  int ioff_d;          /* offset of the dissipation-bookkeeping history entries, or -1:
-                        * of the previous step, [0..2] force on i without the elastic normal
-                        * force [F], [3..5] T_i + T_j and [6..8] T_i - T_j, the torques on i
-                        * and j [F L], [9] energy of the tangential+rolling+twisting springs
-                        * [E] (DEMFEM_CONTACT_NDISS entries) */
+  int ioff_d;          /* offset of the dissipation-bookkeeping history entries, or -1; all
+                        * of the previous step: [0..2] force on i without the elastic normal
+                        * force [F], [3..5] n x F_t [F], [6] overlap delta [L], [7] energy of
+                        * the tangential+rolling+twisting springs [E], and if diss_rt
+                        * [8..10] rolling + twisting torque on i [F L] */
+  int diss_rt;         /* 1 if that block has the entries 8..10 (some type pair has rolling or
+                        * twisting resistance): DEMFEM_CONTACT_NDISS entries, else
+                        * DEMFEM_CONTACT_NDISS_NORT */
   /* output */
   double fn;           /* total normal force (positive: repulsive)                 [F]   */
   double fs[3];        /* tangential force on i                                    [F]   */
@@ -140,7 +143,10 @@ typedef struct demfem_contact {
 #endif
 
 #define DEMFEM_CONTACT_EPSILON 1e-10
-#define DEMFEM_CONTACT_NDISS 10 /* size of the dissipation-bookkeeping history block */
+/* sizes of the dissipation-bookkeeping history block, with and without the rolling and
+ * twisting torque (demfem_contact.diss_rt) */
+#define DEMFEM_CONTACT_NDISS 11
+#define DEMFEM_CONTACT_NDISS_NORT 8
 #define DEMFEM_CONTACT_PI 3.14159265358979323846
 
 static inline double demfem_contact_sq(double x) { return x * x; }
@@ -180,10 +186,11 @@ static inline double demfem_contact_history_sign(int k, int ioff_t, int legacy_s
 }
 
 /* The same for entry k (0 <= k < DEMFEM_CONTACT_NDISS) of the dissipation-bookkeeping block:
- * the force on i and T_i - T_j change sign with i<->j, T_i + T_j and the energy do not. */
+ * the force and the rolling + twisting torque on i change sign with i<->j; n x F_t, the
+ * overlap and the energy do not. */
 static inline double demfem_contact_diss_history_sign(int k)
 {
-  return (k < 3 || (k >= 6 && k < 9)) ? -1.0 : 1.0;
+  return (k < 3 || k >= 8) ? -1.0 : 1.0;
 }
 
 /* Dissipation of a history spring over one step, by the trapezoidal rule that velocity Verlet
@@ -312,7 +319,8 @@ DEMFEM_CONTACT_NOINLINE int demfem_contact_bond(const demfem_contact_params *p, 
         for (k = 0; k < 3; k++) hr[k] = 0.0;
       if (ioff_tw >= 0) hist[ioff_tw] = 0.0;
       if (c->ioff_d >= 0)
-        for (k = 0; k < DEMFEM_CONTACT_NDISS; k++) hist[c->ioff_d + k] = 0.0;
+        for (k = 0; k < (c->diss_rt ? DEMFEM_CONTACT_NDISS : DEMFEM_CONTACT_NDISS_NORT); k++)
+          hist[c->ioff_d + k] = 0.0;
       c->broke = 1;
     }
     c->energy = 0.0;
@@ -673,44 +681,6 @@ DEMFEM_CONTACT_INLINE void demfem_contact_eval_mode(const demfem_contact_params 
    * evaluated with the velocities of this call and no geometry (normal, lever arms) of step
    * n: a rolling or twisting torque recomputed from its force with the new normal would do a
    * work that differs by O(|dn|) per step (a first-order error in the balance). */
-  if (c->track && exact) {
-    /* (also at setup, without booking: the setup force is the one the first half kick of
-     * the run applies) */
-    double *hd = hist + c->ioff_d;
-    const double fd = Fntot - Fne;
-    const double e_spr = energy - e_normal;
-    const double dsum = c->dist_i + c->dist_j, ddif = c->dist_i - c->dist_j;
-    double fnew[3], tsum[3], tdif[3], w = 0.0;
-    int k;
-    fnew[0] = fd * n[0] + fs1;
-    fnew[1] = fd * n[1] + fs2;
-    fnew[2] = fd * n[2] + fs3;
-    /* n x fs: the tangential force's torques are -dist_i (n x fs) on i, -dist_j (n x fs) on j */
-    tsum[0] = n[1] * fs3 - n[2] * fs2;
-    tsum[1] = n[2] * fs1 - n[0] * fs3;
-    tsum[2] = n[0] * fs2 - n[1] * fs1;
-    for (k = 0; k < 3; k++) {
-      tdif[k] = -ddif * tsum[k];
-      tsum[k] *= -dsum;
-    }
-    if (twisting != DEMFEM_TWISTING_NONE)
-      for (k = 0; k < 3; k++) tdif[k] += 2.0 * magtortwist * n[k];
-    if (rolling != DEMFEM_ROLLING_NONE) {
-      tdif[0] += 2.0 * Reff * (n[1] * fr3 - n[2] * fr2);
-      tdif[1] += 2.0 * Reff * (n[2] * fr1 - n[0] * fr3);
-      tdif[2] += 2.0 * Reff * (n[0] * fr2 - n[1] * fr1);
-    }
-    for (k = 0; k < 3; k++) {
-      w += (hd[k] + fnew[k]) * c->vr[k] +
-          0.5 * ((hd[3 + k] + tsum[k]) * (wi[k] + wj[k]) + (hd[6 + k] + tdif[k]) * (wi[k] - wj[k]));
-      hd[k] = fnew[k];
-      hd[3 + k] = tsum[k];
-      hd[6 + k] = tdif[k];
-    }
-    if (c->update) diss = diss_break - 0.5 * w * dt - (e_spr - hd[9]);
-    hd[9] = e_spr;
-  }
-
   c->fn = Fntot;
   c->fs[0] = fs1;
   c->fs[1] = fs2;
@@ -727,6 +697,38 @@ DEMFEM_CONTACT_INLINE void demfem_contact_eval_mode(const demfem_contact_params 
   c->troll[0] = Reff * (n[1] * fr3 - n[2] * fr2);
   c->troll[1] = Reff * (n[2] * fr1 - n[0] * fr3);
   c->troll[2] = Reff * (n[0] * fr2 - n[1] * fr1);
+  if (c->track && exact) {
+    /* (also at setup, without booking: the setup force is the one the first half kick of
+     * the run applies).  Written after the outputs and read back from them, which keeps
+     * fewer values live through the contact law.  The tangential force's torques are
+     * -d_i (n x F_t) on i and -d_j (n x F_t) on j with d = R - delta/2, whose work is
+     * -(n x F_t) . (R_i w_i + R_j w_j - delta/2 (w_i + w_j)). */
+    double *hd = hist + c->ioff_d;
+    const double fd = Fntot - Fne;
+    const double e_spr = energy - e_normal;
+    const double ho = 0.5 * hd[6], hn = 0.5 * delta;
+    double f[3], w = 0.0;
+    int k;
+    for (k = 0; k < 3; k++) {
+      const double b = radi * wi[k] + radj * wj[k], ws = wi[k] + wj[k];
+      f[k] = fd * n[k] + c->fs[k];
+      w += (hd[k] + f[k]) * c->vr[k] - hd[3 + k] * (b - ho * ws) - c->tor[k] * (b - hn * ws);
+    }
+    if (rolling != DEMFEM_ROLLING_NONE || twisting != DEMFEM_TWISTING_NONE) {
+      for (k = 0; k < 3; k++) {
+        const double t = c->ttw[k] + c->troll[k];
+        w += (hd[8 + k] + t) * (wi[k] - wj[k]);
+        hd[8 + k] = t;
+      }
+    }
+    if (c->update) diss = diss_break - 0.5 * w * dt - (e_spr - hd[7]);
+    for (k = 0; k < 3; k++) {
+      hd[k] = f[k];
+      hd[3 + k] = c->tor[k];
+    }
+    hd[6] = delta;
+    hd[7] = e_spr;
+  }
   c->energy = energy;
   c->dissipated = diss;
 }
@@ -810,8 +812,11 @@ static inline double demfem_contact_open(const demfem_contact *c, const double *
   double w = 0.0;
   int k;
   for (k = 0; k < 3; k++)
-    w += hd[k] * c->vr[k] + 0.5 * (hd[3 + k] * (wi[k] + wj[k]) + hd[6 + k] * (wi[k] - wj[k]));
-  return hd[9] - 0.5 * w * c->dt;
+    w += hd[k] * c->vr[k] -
+        hd[3 + k] * (c->radi * wi[k] + c->radj * wj[k] - 0.5 * hd[6] * (wi[k] + wj[k]));
+  if (c->diss_rt)
+    for (k = 0; k < 3; k++) w += hd[8 + k] * (wi[k] - wj[k]);
+  return hd[7] - 0.5 * w * c->dt;
 }
 
 /* Energy stored in a bond (hist[ioff_b] == 1) at overlap delta. */
