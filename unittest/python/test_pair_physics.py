@@ -44,6 +44,13 @@ Cases and their oracles
    mu_r F_n, so the resisting torque is M_r = R_eff mu_r m g.  Rolling without slip
    (m a = F_t, I alpha = -R F_t - M_r, a = R alpha) gives a constant deceleration
    a = M_r / (m R + I / R) = (5/7) mu_r g R_eff / R, for v and for omega R.
+4. The same on a plane of spheres: the ball rolls along a square lattice of frozen spheres
+   of radius r_s (r_s = R, and r_s = R/5) with spacing R/25, overlapping so that the plane
+   is smooth on the scale of the rolling (the ball's height varies by ~1e-4 R over the
+   lattice).  Each contact in the Coulomb limit resists with R_eff mu_r F_n,
+   R_eff = R r_s / (R + r_s), and the normal forces sum to m g (their tilt is below
+   2e-2 rad), so a = (5/7) mu_r g R_eff / R.  A control run with mu_r = 0 measures what the
+   lattice's bumps alone do to the ball (normal springs undamped: they take no energy).
 """
 
 import math
@@ -417,6 +424,77 @@ class PhysicsCases:
         # spring (amplitude ~ a / w_t), it does not drift
         self.assertLess(slip, 2e-2 * v0)
         self.assertLess(abs(np.mean(th["v_vx1"][sel] - R * th["v_wy1"][sel])), 1e-3 * v0)
+
+    def run_plane(self, rs, mur, tend):
+        kn, g, v0, tstep = 1.0e5, 1.0, 0.3, 2.0e-4
+        coeff = ("hooke {kn} 0.0 tangential linear_history {kt} 0.0 0.5 "
+                 "rolling sds {kr} 0.0 {mur} damping viscoelastic").format(
+                     kn=kn, kt=2.0 / 7.0 * kn, kr=kn, mur=mur)
+        nsteps = int(tend / tstep)
+        r = dt.run_lammps(plane_input(self.style, coeff, rs, 0.04 * R, 150, 10, v0, tstep,
+                                      nsteps, g))
+        th = r.thermo[-1]
+        t = th["Time"]
+        sel = (t > 0.2) & (t < 0.95 * tend)
+        av, _ = dt.linfit(t[sel], th["v_vx1"][sel])
+        aw, _ = dt.linfit(t[sel], R * th["v_wy1"][sel])
+        slip = np.max(np.abs(th["v_vx1"][sel] - R * th["v_wy1"][sel]))
+        zrange = np.max(th["v_z1"]) - np.min(th["v_z1"])
+        return -av, -aw, slip, zrange, v0
+
+    def test_rolling_sds_plane_of_spheres(self):
+        g, mur = 1.0, 0.2
+        for rs in (R, 0.2 * R):
+            reff = R * rs / (R + rs)
+            a_pred = mur * g * reff / (R + INERTIA / (M * R))
+            tend = min(0.85 * 0.3 / a_pred, 3.2)    # before it stops; v0 = 0.3
+            av, aw, slip, zr, v0 = self.run_plane(rs, mur, tend)
+            a0 = self.run_plane(rs, 0.0, tend)[0]
+            report(self.tag("rolling sds, plane of spheres r_s = %g R" % (rs / R)),
+                   decel_v=av, decel_wR=aw, decel_analytic=a_pred, err_v=av / a_pred - 1,
+                   err_w=aw / a_pred - 1, decel_mur0=a0, max_slip=slip, z_range=zr)
+            self.assertLess(abs(av / a_pred - 1.0), 0.01)
+            self.assertLess(abs(aw / a_pred - 1.0), 0.01)
+            # it rolls (the contact point only oscillates as contacts hand over)
+            self.assertLess(slip, 3e-2 * v0)
+            # the lattice's bumps alone do not slow the ball
+            self.assertLess(abs(a0), 0.01 * a_pred)
+
+
+def plane_input(style, coeff, rs, spacing, nx, ny, v0, tstep, nsteps, g):
+    """Ball (radius R, mass 1, type 1) rolling along +x over a square lattice of frozen spheres
+    of radius rs (type 2; the lattice rows at y = +-spacing/2, ... so the ball runs between two
+    rows), resting at the height where it touches its nearest lattice spheres."""
+    sub = [((i + 0.5) * spacing - 2.0 * R, (j - 0.5 * (ny - 1)) * spacing)
+           for i in range(nx) for j in range(ny)]
+    d2 = min(x * x + y * y for x, y in sub)
+    z1 = math.sqrt((R + rs) ** 2 - d2) - M * g / 1.0e5
+    s = base(style, "{xlo} {xhi} {ylo} {yhi} -1 2".format(
+        xlo=-3.0 * R, xhi=nx * spacing, ylo=-0.5 * ny * spacing - 1.0,
+        yhi=0.5 * ny * spacing + 1.0))
+    s += "create_atoms 1 single 0 0 {z1}\n".format(z1=z1)
+    s += "".join("create_atoms 2 single {x} {y} 0\n".format(x=x, y=y) for x, y in sub)
+    s += """set atom 1 diameter {d} density {rho}
+set type 2 diameter {ds} density 1.0
+set atom 1 vx {v0} omega 0 {w0} 0
+group ball id 1
+{pair}pair_coeff * * {coeff}
+neighbor 0.05 bin
+neigh_modify delay 0 every 1 check yes exclude type 2 2 one 5000
+timestep {dt}
+fix 1 ball nve/sphere
+fix 2 ball addforce 0 0 {f}
+variable vx1 equal vx[1]
+variable z1 equal z[1]
+compute om all property/atom omegay
+variable wy1 equal c_om[1]
+thermo_style custom step time v_vx1 v_wy1 v_z1
+thermo_modify format float %.17g norm no
+thermo 50
+run {n}
+""".format(d=2 * R, rho=RHO, ds=2 * rs, v0=v0, w0=v0 / R, pair=dt.pair_header(style),
+           coeff=coeff, dt=tstep, f=-g * M, n=nsteps)
+    return s
 
 
 def make_classes(styles):
