@@ -445,6 +445,25 @@ void PairDEMFEMGranular::eval(int eflag)
 }
 
 /* ----------------------------------------------------------------------
+   before each run (after every fix's init, so after fix demfem has set the
+   weights): a weight vector that is zero on every atom scales every contact
+   away, which is almost certainly a missing setting, not an intent
+------------------------------------------------------------------------- */
+
+void PairDEMFEMGranular::setup()
+{
+  if (weight_index < 0) return;
+  const double *w = atom->dvector[weight_index];
+  double wmax = 0.0, wmax_all = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) wmax = std::max(wmax, std::fabs(w[i]));
+  MPI_Allreduce(&wmax, &wmax_all, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (wmax_all == 0.0 && atom->natoms > 0 && comm->me == 0)
+    error->warning(FLERR, "Pair demfem/granular: weight d_{} is zero on every atom, so every "
+                   "contact force is zero; set it (fix demfem does) or drop the weight keyword",
+                   weight_name);
+}
+
+/* ----------------------------------------------------------------------
    bond all pairs with p->bond and gap r - (R_i+R_j) <= bond_tol
 ------------------------------------------------------------------------- */
 

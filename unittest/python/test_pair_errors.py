@@ -174,6 +174,31 @@ pair_coeff 2 2 %s
         finally:
             lmp.close()
 
+    def test_weight_all_zero_warning(self):
+        """a weight vector that nobody set (zero everywhere): a WARNING, and the run goes on;
+        none once a weight is set."""
+        for wval, expect in (None, True), ("1.0", False):
+            with tempfile.TemporaryDirectory() as d:
+                log = os.path.join(d, "log.lammps")
+                lmp = new_lammps(log)
+                try:
+                    setup(lmp)
+                    lmp.command("fix wprop all property/atom d_wdem ghost yes")
+                    if wval:
+                        lmp.command("set group all d_wdem %s" % wval)
+                    lmp.command("pair_style %s weight wdem" % STYLE)
+                    lmp.command("pair_coeff * * %s" % GOOD)
+                    lmp.command("run 0")
+                finally:
+                    lmp.close()
+                with open(log) as fh:
+                    text = fh.read()
+                msg = "WARNING: Pair demfem/granular: weight d_wdem is zero on every atom"
+                if expect:
+                    self.assertIn(msg, text)
+                else:
+                    self.assertNotIn(msg, text)
+
     def test_bond_tolerance_warning(self):
         """bond/tol that bonds nothing: a WARNING, and the run goes on."""
         with tempfile.TemporaryDirectory() as d:
