@@ -21,7 +21,9 @@
 #include "group.h"
 #include "input.h"
 #include "memory.h"
+#include "min.h"
 #include "modify.h"
+#include "neighbor.h"
 #include "pair.h"
 #include "region.h"
 #include "text_file_reader.h"
@@ -362,6 +364,9 @@ int FixDEMFEM::setmask()
   mask |= INITIAL_INTEGRATE;
   mask |= POST_FORCE;
   mask |= FINAL_INTEGRATE;
+  mask |= MIN_PRE_FORCE;
+  mask |= MIN_POST_FORCE;
+  mask |= MIN_ENERGY;
   if (dump_every) mask |= END_OF_STEP;
   return mask;
 }
@@ -652,8 +657,6 @@ int FixDEMFEM::region_match(const std::string &rid, const double *X) const
 
 void FixDEMFEM::init()
 {
-  if (update->whichflag == 2)
-    error->all(FLERR, "Fix demfem does not support minimize yet; relax with 'damp a' instead");
   if (utils::strmatch(update->integrate_style, "^respa"))
     error->all(FLERR, "Fix demfem does not support run_style respa");
 
@@ -683,7 +686,7 @@ void FixDEMFEM::init()
     if (demfem_fe_critical_dt(fe, DEMFEM_DT_POWER, &dt_crit, &err))
       lib_error(1, "critical time step", err.message);
   }
-  if (update->dt > dt_crit)
+  if (update->whichflag != 2 && update->dt > dt_crit)
     error->all(FLERR, "Fix demfem: timestep {} exceeds the critical time step {:.6g} of the FE "
                "mesh (central differences, lumped mass); reduce the timestep or coarsen the mesh",
                update->dt, dt_crit);
@@ -693,6 +696,7 @@ void FixDEMFEM::init()
   apply_bc_values();
   refit_positions();
   refit_velocities();
+  if (update->whichflag == 2) init_minimize();
 }
 
 /* ----------------------------------------------------------------------
@@ -1243,16 +1247,17 @@ void FixDEMFEM::compute_node_force()
 }
 
 /* ----------------------------------------------------------------------
-   accelerations: r = B^T f_y, M_eff a = r; written into f and torque of the
-   free particles as m a and I alpha, so that both Verlet halves use f/m
+   generalized forces r = B^T f_y (eqs. 58-65): the contact forces and torques
+   of the fit and ghost particles (gathered into slots) and the FE nodal forces
+   pulled back to the fit particles (fit_fx) and the free nodes (Fx); the
+   per-atom generalized force PA_GF (fit: B^T f_y, other free: the weighted
+   contact force and torque, ghosts: 0).  Used by post_force and min_post_force.
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::post_force(int /*vflag*/)
+void FixDEMFEM::pull_back()
 {
   double **f = atom->f;
   double **torque = atom->torque;
-  double *rmass = atom->rmass;
-  double *radius = atom->radius;
   const int nlocal = atom->nlocal;
   const size_t nF = (size_t) nfit * ndof, nG = (size_t) nghost * ndof;
 
@@ -1278,9 +1283,6 @@ void FixDEMFEM::post_force(int /*vflag*/)
   if (demfem_coupling_pullback(cpl, fit_f.data(), ghost_f.data(), Fnode.data(), fit_fx.data(),
                                Fx.data(), &err))
     lib_error(1, "pull-back", err.message);
-  if (demfem_coupling_mass_solve(cpl, fit_fx.data(), Fx.data(), fit_a.data(), A.data(), &err))
-    lib_error(1, "effective mass solve", err.message);
-  apply_held_constraints();
 
   for (int i = 0; i < nlocal; i++) {
     int r = (int) pa[i][PA_ROLE];
@@ -1296,6 +1298,30 @@ void FixDEMFEM::post_force(int /*vflag*/)
     } else if (r == ROLE_FREE) {
       for (int d = 0; d < 3; d++) gf[d] = f[i][d], gf[3 + d] = torque[i][d];
     }
+  }
+}
+
+/* ----------------------------------------------------------------------
+   accelerations: r = B^T f_y, M_eff a = r; written into f and torque of the
+   free particles as m a and I alpha, so that both Verlet halves use f/m
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::post_force(int /*vflag*/)
+{
+  double **f = atom->f;
+  double **torque = atom->torque;
+  double *rmass = atom->rmass;
+  double *radius = atom->radius;
+  const int nlocal = atom->nlocal;
+
+  pull_back();
+  demfem_error err;
+  if (demfem_coupling_mass_solve(cpl, fit_fx.data(), Fx.data(), fit_a.data(), A.data(), &err))
+    lib_error(1, "effective mass solve", err.message);
+  apply_held_constraints();
+
+  for (int i = 0; i < nlocal; i++) {
+    int r = (int) pa[i][PA_ROLE];
     if (r == ROLE_GHOST) {
       for (int d = 0; d < 3; d++) f[i][d] = torque[i][d] = 0.0;
     } else if (r == ROLE_FIT) {
@@ -1313,6 +1339,149 @@ void FixDEMFEM::post_force(int /*vflag*/)
         for (int d = 0; d < 3; d++) f[i][d] /= w, torque[i][d] /= w;
     }
   }
+}
+
+/* ----------------------------------------------------------------------
+   minimize (FORMULATION 8).  The minimized function is Pi = thermo pe =
+   sum_c w_c U_c (pair style) + int (1-w) W dV - F_ext.D (this fix, through
+   fix_modify energy yes) over the generalized coordinates x = (Q, D): the
+   positions of the free particles (LAMMPS's own minimizer DOFs, atom->x) and
+   the free nodal DOFs without a bc (extra global DOFs, replicated on every
+   rank like the mesh).  Slaved DOFs are functions of x as in the dynamics,
+   y = B x: before each force evaluation (min_pre_force) the prescribed nodes
+   are refitted and the ghost positions set, and the ghosts' halo copies
+   re-communicated (the minimizer moved the atoms and communicated before any
+   fix hook runs); after it (min_post_force) the forces are pulled back,
+   -dPi/dx = B^T f_y: fit particles get their generalized force, free
+   particles keep the weighted contact force (not divided by w as in the
+   dynamics), ghosts get 0 so that the line search does not move them, and
+   the free nodes' generalized forces go into fextra (min_energy).
+   Particle rotations are not minimizer DOFs (LAMMPS minimizes positions).
+------------------------------------------------------------------------- */
+
+namespace {
+// Min::dmax (protected), the largest distance any DOF moves in one line-search step
+struct MinAccess : public Min {
+  static double Min::*dmax_ptr() { return &MinAccess::dmax; }
+};
+}    // namespace
+
+void FixDEMFEM::init_minimize()
+{
+  const char *mstyle = update->minimize_style;
+  if (!utils::strmatch(mstyle, "^cg") && !utils::strmatch(mstyle, "^sd"))
+    error->all(FLERR, "Fix demfem: min_style {} is not supported; use min_style cg or sd (the "
+               "free FE nodal DOFs are extra global minimizer DOFs, which LAMMPS's damped-"
+               "dynamics styles fire and quickmin and the hftn style do not take)", mstyle);
+  if (!thermo_energy)
+    error->all(FLERR, "Fix demfem: minimize needs 'fix_modify {} energy yes': the minimized "
+               "energy is thermo pe, which must include the fix's weighted FE strain energy "
+               "and load potential", id);
+
+  // velocities are not minimizer variables and minimize leaves them as they are: a moving
+  // particle would feed the pair style's damping and incremental (history) springs
+  double vmax = 0.0, vall;
+  double **v = atom->v;
+  double **omega = atom->omega;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if ((int) pa[i][PA_ROLE] == ROLE_NONE) continue;
+    for (int d = 0; d < 3; d++) vmax = std::max({vmax, std::fabs(v[i][d]), std::fabs(omega[i][d])});
+  }
+  MPI_Allreduce(&vmax, &vall, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (vall > 0.0 && comm->me == 0)
+    error->warning(FLERR, "Fix demfem: particles of group {} move (largest |v| or |omega| {}): "
+                   "minimize does not change velocities, and the pair style's damping and "
+                   "incremental springs would see them; set them to zero (velocity {} set 0 0 "
+                   "0, and for omega 'set group {} omega 0 0 0')", group->names[igroup], vall,
+                   group->names[igroup], group->names[igroup]);
+
+  // a line-search trial step moves every DOF by up to dmax; two bonded neighbours moving
+  // apart open the bond by up to 2 dmax, and pair demfem/granular breaks a bond whose gap
+  // exceeds half the skin, for good (history), so the minimizer would then relax another,
+  // partly broken, packing
+  const double dmax = update->minimize->*MinAccess::dmax_ptr();
+  if (dmax > 0.25 * neighbor->skin && comm->me == 0)
+    error->warning(FLERR, "Fix demfem: min_modify dmax {} exceeds a quarter of the neighbor "
+                   "skin {}: a line-search trial step can open a bond of pair demfem/granular "
+                   "beyond half the skin and break it; use e.g. min_modify dmax {:.3g}", dmax,
+                   neighbor->skin, 0.1 * neighbor->skin);
+
+  min_dofs.clear();
+  for (size_t k = 0; k < U.size(); k++)
+    if (node_role[k / ndof] != DEMFEM_NODE_PRESCRIBED && bc_type[k] == 0)
+      min_dofs.push_back((int) k);
+  min_U0.assign(min_dofs.size(), 0.0);
+  if (comm->me == 0)
+    utils::logmesg(lmp, "Fix demfem {}: minimize over the free particle positions and {} free "
+                   "nodal DOFs (extra global DOFs; particle rotations are not minimized)\n", id,
+                   min_dofs.size());
+}
+
+int FixDEMFEM::min_dof()
+{
+  return (int) min_dofs.size();
+}
+
+// Min::setup calls the min_pre_force fixes' setup_pre_force (only in minimize)
+void FixDEMFEM::setup_pre_force(int vflag)
+{
+  if (update->whichflag == 2) min_pre_force(vflag);
+}
+
+void FixDEMFEM::min_setup(int vflag)
+{
+  min_post_force(vflag);
+}
+
+void FixDEMFEM::min_pre_force(int /*vflag*/)
+{
+  refit_positions();
+  comm->forward_comm();
+}
+
+void FixDEMFEM::min_post_force(int /*vflag*/)
+{
+  double **f = atom->f;
+  double **torque = atom->torque;
+  const int nlocal = atom->nlocal;
+
+  pull_back();
+  for (int i = 0; i < nlocal; i++) {
+    int r = (int) pa[i][PA_ROLE];
+    if (r == ROLE_GHOST) {
+      for (int d = 0; d < 3; d++) f[i][d] = torque[i][d] = 0.0;
+    } else if (r == ROLE_FIT) {
+      const double *gf = &pa[i][PA_GF];
+      for (int d = 0; d < 3; d++) f[i][d] = gf[d], torque[i][d] = gf[3 + d];
+    }
+  }
+}
+
+// the energy is in thermo pe already (fix_modify energy yes, checked in init): return 0
+double FixDEMFEM::min_energy(double *fextra)
+{
+  for (size_t k = 0; k < min_dofs.size(); k++) fextra[k] = Fx[min_dofs[k]];
+  return 0.0;
+}
+
+void FixDEMFEM::min_store()
+{
+  for (size_t k = 0; k < min_dofs.size(); k++) min_U0[k] = U[min_dofs[k]];
+}
+
+void FixDEMFEM::min_step(double alpha, double *hextra)
+{
+  for (size_t k = 0; k < min_dofs.size(); k++) U[min_dofs[k]] = min_U0[k] + alpha * hextra[k];
+}
+
+// the same limit as for the atoms, dmax (min_modify dmax), on every nodal DOF (a
+// microrotation in radians)
+double FixDEMFEM::max_alpha(double *hextra)
+{
+  double hmax = 0.0;
+  for (size_t k = 0; k < min_dofs.size(); k++) hmax = std::max(hmax, std::fabs(hextra[k]));
+  const double dmax = update->minimize->*MinAccess::dmax_ptr();
+  return hmax > 0.0 ? dmax / hmax : 1.0e20;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -1467,6 +1636,30 @@ double FixDEMFEM::compute_array(int a, int c)
 
 int FixDEMFEM::modify_param(int narg, char **arg)
 {
+  if (strcmp(arg[0], "node") == 0) {
+    // fix_modify ID node a comp value: one nodal DOF of a free node (a from 0, mesh order;
+    // comp ux uy [uz] phiz (2d) or phix phiy phiz (3d)), then refit
+    if (narg < 4) error->all(FLERR, "fix_modify {} node needs a node index, a component and a value", id);
+    if (!built) error->all(FLERR, "fix_modify {} node: use it after a run (e.g. run 0)", id);
+    const int a = utils::inumeric(FLERR, arg[1], false, lmp);
+    if (a < 0 || a >= nn)
+      error->all(FLERR, "fix_modify {} node: node {} is not in 0 .. {} (mesh order)", id, a, nn - 1);
+    static const char *names2[3] = {"ux", "uy", "phiz"};
+    static const char *names3[6] = {"ux", "uy", "uz", "phix", "phiy", "phiz"};
+    int c = -1;
+    for (int k = 0; k < ndof; k++)
+      if (strcmp(arg[2], dim == 2 ? names2[k] : names3[k]) == 0) c = k;
+    if (c < 0)
+      error->all(FLERR, "fix_modify {} node: unknown component {} ({})", id, arg[2],
+                 dim == 2 ? "ux, uy or phiz" : "ux, uy, uz, phix, phiy or phiz");
+    if (node_role[a] == DEMFEM_NODE_PRESCRIBED)
+      error->all(FLERR, "fix_modify {} node: node {} is prescribed by the particle fit", id, a);
+    if (bc_type[(size_t) a * ndof + c])
+      error->all(FLERR, "fix_modify {} node: {} of node {} is held by a bc", id, arg[2], a);
+    U[(size_t) a * ndof + c] = utils::numeric(FLERR, arg[3], false, lmp);
+    refit_positions();
+    return 4;
+  }
   const int vel = (strcmp(arg[0], "vaffine") == 0);
   if (strcmp(arg[0], "affine") != 0 && !vel) return 0;
   const int nrot = ndof - dim;

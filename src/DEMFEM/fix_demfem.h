@@ -43,6 +43,17 @@ class FixDEMFEM : public Fix {
   void end_of_step() override;
   void reset_dt() override;
 
+  // minimize (FORMULATION 8): the free FE nodal DOFs are extra global minimizer DOFs
+  void setup_pre_force(int) override;
+  void min_setup(int) override;
+  void min_pre_force(int) override;
+  void min_post_force(int) override;
+  double min_energy(double *) override;
+  void min_store() override;
+  void min_step(double, double *) override;
+  double max_alpha(double *) override;
+  int min_dof() override;
+
   double compute_scalar() override;
   double compute_vector(int) override;
   double compute_array(int, int) override;
@@ -131,6 +142,12 @@ class FixDEMFEM : public Fix {
   std::vector<double> commbuf;
   double resid[6];
 
+  // minimize: node DOF index (node * ndof + component) of each extra global DOF (free
+  // nodes, no bc), their values at the start of the line search, the step limit dmax
+  std::vector<int> min_dofs;
+  std::vector<double> min_U0;
+  void init_minimize();
+
   // per-atom state
   double **pa;
 
@@ -159,6 +176,7 @@ class FixDEMFEM : public Fix {
   void refit_velocities();
   void apply_bc_values();
   void compute_node_force();
+  void pull_back();
   void check_integrators();
   double particle_ke();
   double fe_ke() const;
