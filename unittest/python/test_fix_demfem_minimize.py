@@ -32,8 +32,10 @@ Checks (numbers printed):
     offset and the linear blend's ghost forces (examples/coupled-benchmark), reported.
  3. the generalized forces are minus the gradient of the minimized energy: central finite
     differences of thermo pe (minimize 0 0 0 0 as the evaluator) for a fit particle, a free
-    particle and a free node (ux, uy, phiz) in the blend, in a deformed, non-equilibrium state.
- 4. 1 and 2 MPI ranks give the same minimum.
+    particle and a free node (ux, uy, phiz) in the blend, in a deformed, non-equilibrium state;
+    the same in 3d (bonded simple-cubic block, H8 mesh, traction; all six nodal DOFs).
+ 4. 1 and 2 MPI ranks give the same minimum; so does a load 1200 times larger (strain 9e-3),
+    under which the minimizer reneighbors, against damped dynamics too.
  5. errors: minimize without fix_modify energy yes, min_style fire / quickmin / hftn;
     fix_modify node on a prescribed node or with an unknown component; the warning for a
     min_modify dmax above a quarter of the skin (a trial step could break bonds).
@@ -122,8 +124,8 @@ run          0
 """
 
 
-def script(energy="fix_modify cpl energy yes", thermo=1):
-    return (INPUT.format(kbn=KBN, lam=LAM, mu=MU, kappa=KAPPA, beta=BETA, rho=RHO, tx=TX,
+def script(energy="fix_modify cpl energy yes", thermo=1, tx=TX):
+    return (INPUT.format(kbn=KBN, lam=LAM, mu=MU, kappa=KAPPA, beta=BETA, rho=RHO, tx=tx,
                          energy=energy)
             + TAIL.format(thermo=thermo))
 
@@ -153,8 +155,8 @@ def rel_l2(a, b):
 class Case:
     """One run: final particle and nodal displacements, thermo of the relaxation."""
 
-    def __init__(self, mode, case="band", nprocs=1, thermo=1):
-        self.r = dt.run_lammps(script(thermo=thermo), nprocs=nprocs,
+    def __init__(self, mode, case="band", nprocs=1, thermo=1, tx=TX):
+        self.r = dt.run_lammps(script(thermo=thermo, tx=tx), nprocs=nprocs,
                                args=("-var", "mode", mode, "-var", "case", case))
         fr = self.r.dump("atoms.txt")
         a = fr[max(fr)]
@@ -168,6 +170,7 @@ class Case:
         log = self.r.log
         self.stats = minimizer_stats(log) if mode == "min" else None
         self.energy = float(self.r.thermo[-1]["PotEng"][-1])
+        self.nbuilds = int(re.findall(r"Neighbor list builds = (\d+)", log)[0])
 
 
 def shared_displacements(c):
@@ -234,6 +237,33 @@ class Minimize(unittest.TestCase):
         self.assertEqual(rises, 0)
         self.assertLess(abs(e[-1] - self.mn.energy), 1e-3 * abs(self.mn.energy))
 
+    def test_large_load_reneighbor(self):
+        # t = 1200: the far end moves 0.45 and the particles up to 0.28, more than half the
+        # skin, so the minimizer reneighbors (atoms may change rank); strain 9e-3, in the
+        # geometrically nonlinear range of the bonds (the same model in both relaxations)
+        mn = Case("min", tx=1200.0)
+        m2 = Case("min", tx=1200.0, nprocs=2) if dt.mpirun_cmd() else None
+        dy = Case("dyn", tx=1200.0, thermo=1000)
+        d = dt.rel_diff(shared_displacements(mn), shared_displacements(dy))
+        de = abs(mn.energy - dy.energy) / abs(dy.energy)
+        umax = float(np.max(np.abs(mn.atoms["c_dsp[1]"])))
+        print("\n  t = 1200: %d iterations, force norm %.2e -> %.2e, %d neighbor list builds, "
+              "largest particle displacement %.3f; minimize vs damped: displacements %.2e (max), "
+              "energy %.2e" % (mn.stats[2], mn.stats[0], mn.stats[1], mn.nbuilds, umax, d, de),
+              end="")
+        self.assertEqual(mn.stats[3], "force tolerance")
+        self.assertGreaterEqual(mn.nbuilds, 1)
+        self.assertEqual(int(mn.thermo["c_pg[3]"][-1]), 0)
+        self.assertLess(d, 1e-9)
+        self.assertLess(de, 1e-12)
+        if m2 is not None:
+            d2 = dt.rel_diff(shared_displacements(m2), shared_displacements(mn))
+            print("; 2 ranks vs 1: %d iterations, displacements %.2e, energy %.2e"
+                  % (m2.stats[2], d2, abs(m2.energy - mn.energy) / abs(mn.energy)), end="")
+            self.assertGreaterEqual(m2.nbuilds, 1)
+            self.assertLess(d2, 1e-9)
+        print()
+
     def test_band_vs_analytic(self):
         a = self.mn.atoms
         X = a["x"] - a["c_dsp[1]"]
@@ -293,25 +323,51 @@ def lammps_instance(workdir):
     return lmp
 
 
+# 3d: a bonded simple-cubic block (normal-only bonds) in an H8 mesh, all six nodal DOFs
+INPUT_3D = """
+units        lj
+atom_style   sphere
+atom_modify  map array
+boundary     f f f
+comm_modify  vel yes
+lattice      sc 1.0 origin 0 0 0
+region       box block -1 12 -1 5 -1 5 units box
+create_box   1 box
+region       parts block -0.1 7.9 -0.1 3.9 -0.1 3.9 units box
+create_atoms 1 region parts
+set          group all diameter 1.0
+set          group all density 1.0
+fix          wprop all property/atom d_wdem ghost yes
+pair_style   demfem/granular bond/tol 1e-6 weight wdem
+pair_coeff   * * hooke 1000.0 0.0 tangential linear_history 1000.0 0.0 0.0 bond 1000.0 0.0 0.0 0.0 0.0
+region       overlap block 5.75 8.25 INF INF INF INF units box
+fix          cpl all demfem mesh box H8 4 2 2 2.0 10.0 -0.5 3.5 -0.5 3.5 &
+             material lambda 300.0 mu 250.0 kappa 100.0 alpha 10.0 beta 40.0 gamma 20.0 rho 1.0 j 0.1 &
+             overlap overlap weight linear 1 0 0 5.75 8.25 traction xhi 2.0 1.0 0.5
+fix_modify   cpl energy yes
+thermo_style custom step pe
+thermo_modify format float %.17g norm no
+"""
+
+
 @unittest.skipIf(lammps is None, "lammps Python module not found")
 @unittest.skipIf(dt.skip_reason("demfem/granular") is not None,
                  str(dt.skip_reason("demfem/granular")))
 class Gradient(unittest.TestCase):
     """-dPi/dx by central differences of the minimized energy vs the generalized forces."""
 
-    def test_finite_differences(self):
+    def fd_check(self, head, affine, comps, blend, nn):
         d = tempfile.mkdtemp(prefix="demfem_minfd_")
         lmp = lammps_instance(d)
+        dim = 3 if len(comps) == 6 else 2
         try:
-            head = INPUT.format(kbn=KBN, lam=LAM, mu=MU, kappa=KAPPA, beta=BETA, rho=RHO,
-                                tx=TX, energy="fix_modify cpl energy yes")
             lmp.commands_string(head.replace("&\n", " "))
             # a deformed, non-equilibrium state: affine field with a microrotation that is not
             # the macro-rotation, plus a random perturbation of the particles (after the bonds
             # formed at the first run)
-            lmp.commands_string("run 0\n"
-                                "fix_modify cpl affine 1e-3 2e-4 -3e-4 -5e-4 0 0 1e-3\n"
-                                "displace_atoms all random 0.002 0.002 0 4711 units box\n")
+            lmp.commands_string("run 0\nfix_modify cpl affine %s\n"
+                                "displace_atoms all random 0.002 0.002 %s 4711 units box\n"
+                                % (affine, "0.002" if dim == 3 else "0"))
 
             def energy():
                 lmp.command("minimize 0 0 0 0")
@@ -325,46 +381,58 @@ class Gradient(unittest.TestCase):
             worst = 0.0
             h = 1e-6
             for want, name in ((1, "fit"), (0, "free")):
-                idx = [i for i in range(len(tag)) if role[i] == want and x[i, 0] > 3.0]
+                idx = [i for i in range(len(tag)) if role[i] == want and x[i, 0] > 1.0]
                 i = idx[len(idx) // 2]
                 t = int(tag[i])
-                for k in (0, 1):
+                for k in range(dim):
                     x0 = float(x[i, k])
                     e = []
-                    for s in (1.0, -1.0):
-                        lmp.command("set atom %d %s %.17g" % (t, "xy"[k], x0 + s * h))
+                    for sg in (1.0, -1.0):
+                        lmp.command("set atom %d %s %.17g" % (t, "xyz"[k], x0 + sg * h))
                         e.append(energy())
-                    lmp.command("set atom %d %s %.17g" % (t, "xy"[k], x0))
+                    lmp.command("set atom %d %s %.17g" % (t, "xyz"[k], x0))
                     fd = -(e[0] - e[1]) / (2.0 * h)
                     rel = abs(fd - f[i, k]) / abs(f[i, k])
                     worst = max(worst, rel)
-                    print("\n  %s particle %d %s: generalized force %.10e, -dPi/dx %.10e, rel %.1e"
-                          % (name, t, "xy"[k], f[i, k], fd, rel), end="")
+                    print("\n  %dd %s particle %d %s: generalized force %.10e, -dPi/dx %.10e, "
+                          "rel %.1e" % (dim, name, t, "xyz"[k], f[i, k], fd, rel), end="")
             energy()
-
-            def col(c):
-                return np.array([lmp.extract_fix("cpl", LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, a, c)
-                                 for a in range(NN)])
-
-            Y, ux, uy, phi = col(0), col(3), col(4), col(8)
-            Fx, Fy, Mz, nrole = col(15), col(16), col(21), col(18)
-            a = [j for j in range(NN) if nrole[j] == 0 and 22.0 < Y[j] < 28.0][1]
-            for comp, val, F in (("ux", ux[a], Fx[a]), ("uy", uy[a], Fy[a]),
-                                 ("phiz", phi[a], Mz[a])):
+            nodes = [[lmp.extract_fix("cpl", LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, a, c)
+                      for c in range(22)] for a in range(nn)]
+            nodes = np.array(nodes)
+            # columns: value (u: 3 + k, phi: 6 + k), generalized force (15 + k, moment 19 + k)
+            ucol = {"ux": 3, "uy": 4, "uz": 5, "phix": 6, "phiy": 7, "phiz": 8}
+            fcol = {"ux": 15, "uy": 16, "uz": 17, "phix": 19, "phiy": 20, "phiz": 21}
+            # the free node in the blend whose smallest generalized force component is largest
+            cand = [j for j in range(len(nodes)) if nodes[j, 18] == 0 and blend(nodes[j, 0])]
+            a = max(cand, key=lambda j: min(abs(nodes[j, fcol[c]]) for c in comps))
+            for comp in comps:
+                val, F = nodes[a, ucol[comp]], nodes[a, fcol[comp]]
                 e = []
-                for s in (1.0, -1.0):
-                    lmp.command("fix_modify cpl node %d %s %.17g" % (a, comp, val + s * h))
+                for sg in (1.0, -1.0):
+                    lmp.command("fix_modify cpl node %d %s %.17g" % (a, comp, val + sg * h))
                     e.append(energy())
                 lmp.command("fix_modify cpl node %d %s %.17g" % (a, comp, val))
                 fd = -(e[0] - e[1]) / (2.0 * h)
                 rel = abs(fd - F) / abs(F)
                 worst = max(worst, rel)
-                print("\n  free node %d (X = %.2f) %s: generalized force %.10e, -dPi/dD %.10e, "
-                      "rel %.1e" % (a, Y[a], comp, F, fd, rel), end="")
+                print("\n  %dd free node %d (X = %.2f) %s: generalized force %.10e, -dPi/dD "
+                      "%.10e, rel %.1e" % (dim, a, nodes[a, 0], comp, F, fd, rel), end="")
             print("\n  worst relative difference %.1e" % worst)
             self.assertLess(worst, 1e-6)
         finally:
             lmp.close()
+
+    def test_finite_differences(self):
+        head = INPUT.format(kbn=KBN, lam=LAM, mu=MU, kappa=KAPPA, beta=BETA, rho=RHO, tx=TX,
+                            energy="fix_modify cpl energy yes")
+        self.fd_check(head, "1e-3 2e-4 -3e-4 -5e-4 0 0 1e-3", ("ux", "uy", "phiz"),
+                      lambda X: 22.0 < X < 28.0, NN)
+
+    def test_finite_differences_3d(self):
+        self.fd_check(INPUT_3D, "1e-3 2e-4 -1e-4 -3e-4 -5e-4 2e-4 1e-4 3e-4 4e-4 0 0 0 "
+                      "1e-3 -2e-3 5e-4", ("ux", "uy", "uz", "phix", "phiy", "phiz"),
+                      lambda X: 5.9 < X < 8.1, 45)
 
 
 @unittest.skipIf(lammps is None, "lammps Python module not found")
