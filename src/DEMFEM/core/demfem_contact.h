@@ -209,8 +209,12 @@ DEMFEM_CONTACT_INLINE double demfem_contact_spring_diss(double k, const double *
   return 0.5 * k * (w * dt - e);
 }
 
-/* Project a history vector into the tangent plane, keeping its magnitude (Luding 2008). */
-static inline void demfem_contact_rotate(double *h, const double *n, double kfac, double crit)
+/* Project a history vector into the tangent plane, keeping its magnitude (Luding 2008), when
+ * its normal component matters, |h . n| kfac > epsilon crit (the test and the arithmetic of
+ * pair granular, so that both stay bitwise equal).  Used for the tangential and rolling
+ * springs and the bonds (kfac = 1, crit = 0: always). */
+DEMFEM_CONTACT_INLINE void demfem_contact_rotate(double *h, const double *n, double kfac,
+                                                 double crit)
 {
   double hn = h[0] * n[0] + h[1] * n[1] + h[2] * n[2];
   if (fabs(hn) * kfac > DEMFEM_CONTACT_EPSILON * crit) {
@@ -490,20 +494,7 @@ DEMFEM_CONTACT_INLINE void demfem_contact_eval_mode(const demfem_contact_params 
     hold[2] = h[2];
     if (tangential == DEMFEM_TANGENTIAL_MINDLIN) k_tangential *= a;
     if (c->update) {
-      double rsht = h[0] * n[0] + h[1] * n[1] + h[2] * n[2];
-      if (fabs(rsht) * k_tangential > DEMFEM_CONTACT_EPSILON * Fscrit) {
-        double shrmag = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
-        double prjmag, scalefac;
-        h[0] -= rsht * n[0];
-        h[1] -= rsht * n[1];
-        h[2] -= rsht * n[2];
-        prjmag = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
-        if (prjmag > 0) scalefac = shrmag / prjmag;
-        else scalefac = 0;
-        h[0] *= scalefac;
-        h[1] *= scalefac;
-        h[2] *= scalefac;
-      }
+      demfem_contact_rotate(h, n, k_tangential, Fscrit);
       h[0] += vtr[0] * dt;
       h[1] += vtr[1] * dt;
       h[2] += vtr[2] * dt;
@@ -573,20 +564,7 @@ DEMFEM_CONTACT_INLINE void demfem_contact_eval_mode(const demfem_contact_params 
     vrl[1] = vrl2;
     vrl[2] = vrl3;
     if (c->update) {
-      double rolldotn = h[0] * n[0] + h[1] * n[1] + h[2] * n[2];
-      if (fabs(rolldotn) * k_roll > DEMFEM_CONTACT_EPSILON * Frcrit) {
-        double rollmag = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
-        double prjmag, scalefac;
-        h[0] -= rolldotn * n[0];
-        h[1] -= rolldotn * n[1];
-        h[2] -= rolldotn * n[2];
-        prjmag = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
-        if (prjmag > 0) scalefac = rollmag / prjmag;
-        else scalefac = 0;
-        h[0] *= scalefac;
-        h[1] *= scalefac;
-        h[2] *= scalefac;
-      }
+      demfem_contact_rotate(h, n, k_roll, Frcrit);
       h[0] += vrl1 * dt;
       h[1] += vrl2 * dt;
       h[2] += vrl3 * dt;
