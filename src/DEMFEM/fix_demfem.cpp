@@ -1385,15 +1385,19 @@ void FixDEMFEM::init_minimize()
   double **omega = atom->omega;
   for (int i = 0; i < atom->nlocal; i++) {
     if ((int) pa[i][PA_ROLE] == ROLE_NONE) continue;
-    for (int d = 0; d < 3; d++) vmax = std::max({vmax, std::fabs(v[i][d]), std::fabs(omega[i][d])});
+    for (int d = 0; d < 3; d++)
+      vmax = std::max({vmax, std::fabs(v[i][d]), std::fabs(omega[i][d])});
   }
   MPI_Allreduce(&vmax, &vall, 1, MPI_DOUBLE, MPI_MAX, world);
-  if (vall > 0.0 && comm->me == 0)
+  if (vall > 0.0 && comm->me == 0) {
+    std::string zeros;
+    for (int k = 0; k < dim * dim + dim; k++) zeros += " 0";
     error->warning(FLERR, "Fix demfem: particles of group {} move (largest |v| or |omega| {}): "
                    "minimize does not change velocities, and the pair style's damping and "
-                   "incremental springs would see them; set them to zero (velocity {} set 0 0 "
-                   "0, and for omega 'set group {} omega 0 0 0')", group->names[igroup], vall,
-                   group->names[igroup], group->names[igroup]);
+                   "incremental springs would see them; zero the particle and nodal velocities "
+                   "first with 'fix_modify {} vaffine{}'", group->names[igroup], vall, id,
+                   zeros);
+  }
 
   // a line-search trial step moves every DOF by up to dmax; two bonded neighbours moving
   // apart open the bond by up to 2 dmax, and pair demfem/granular breaks a bond whose gap

@@ -495,6 +495,19 @@ class Errors(unittest.TestCase):
         self.assertTrue(warn, self.warnings)
         print("\n  -> %s" % warn[0][:200], end="")
 
+    def test_moving_particles_warning(self):
+        # after dynamics the particles move: a warning naming fix_modify vaffine, which then
+        # zeroes particle and nodal velocities together (no warning)
+        msg, errors = self.run_error(extra="run 50\nminimize 0.0 1e-6 0 0")
+        self.assertIsNone(msg, msg)
+        warn = [l for l in self.warnings if "particles of group all move" in l]
+        self.assertTrue(warn and "fix_modify cpl vaffine 0 0 0 0 0 0" in warn[0], self.warnings)
+        print("\n  -> %s" % warn[0][:220], end="")
+        msg, errors = self.run_error(extra="run 50\nfix_modify cpl vaffine 0 0 0 0 0 0\n"
+                                     "minimize 0.0 1e-6 0 0")
+        self.assertIsNone(msg, msg)
+        self.assertFalse([l for l in self.warnings if "move" in l], self.warnings)
+
     def test_node_prescribed(self):
         # node 0 (X = 12.25) lies under the free particles: prescribed by the fit
         self.expect([r"fix_modify cpl node: node 0 is prescribed by the particle fit"],
