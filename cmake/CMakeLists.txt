@@ -116,8 +116,10 @@ if(LAMMPS_SOURCE_DIR)
   set_target_properties(demfemplugin PROPERTIES PREFIX "" SUFFIX ".so"
                         CXX_STANDARD ${DEMFEM_PLUGIN_CXX_STANDARD} CXX_STANDARD_REQUIRED ON)
   target_include_directories(demfemplugin PRIVATE ${DEMFEM_ROOT}/src/DEMFEM ${LAMMPS_SOURCE_DIR})
+  demfem_lammps_features(${LAMMPS_SOURCE_DIR} DEMFEM_LAMMPS_FEATURES)
   target_compile_definitions(demfemplugin PRIVATE LAMMPS_${LMP_LAMMPS_SIZES}
-                             LAMMPS_VERSION_NUMBER=${DEMFEM_LAMMPS_VERSION_NUMBER})
+                             LAMMPS_VERSION_NUMBER=${DEMFEM_LAMMPS_VERSION_NUMBER}
+                             ${DEMFEM_LAMMPS_FEATURES})
   if(LMP_LAMMPS_EXCEPTIONS)
     target_compile_definitions(demfemplugin PRIVATE LAMMPS_EXCEPTIONS)
   endif()

@@ -13,4 +13,6 @@ target_include_directories(lammps PRIVATE ${DEMFEM_SRC_DIR}/core ${CHOLMOD_INCLU
 target_link_libraries(lammps PRIVATE ${CHOLMOD_LIBRARY} ${FFTW3_LIBRARY})
 
 demfem_lammps_version_number(${LAMMPS_SOURCE_DIR}/version.h DEMFEM_LAMMPS_VERSION_NUMBER)
-target_compile_definitions(lammps PRIVATE LAMMPS_VERSION_NUMBER=${DEMFEM_LAMMPS_VERSION_NUMBER})
+demfem_lammps_features(${LAMMPS_SOURCE_DIR} DEMFEM_LAMMPS_FEATURES)
+target_compile_definitions(lammps PRIVATE LAMMPS_VERSION_NUMBER=${DEMFEM_LAMMPS_VERSION_NUMBER}
+                           ${DEMFEM_LAMMPS_FEATURES})

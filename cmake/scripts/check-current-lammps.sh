@@ -25,7 +25,7 @@
 #   -h            this help
 #
 # It compiles every src/DEMFEM/*.cpp and src/DEMFEM/plugin/demfemplugin.cpp with
-#   mpicxx -std=STD -fsyntax-only -DLAMMPS_SMALLBIG -DLAMMPS_VERSION_NUMBER=N
+#   mpicxx -std=STD -fsyntax-only -DLAMMPS_SMALLBIG -DLAMMPS_VERSION_NUMBER=N [-DDEMFEM_HAVE_...]
 #          -I LAMMPS_SRC_DIR -I LAMMPS_SRC_DIR/GRANULAR -I src/DEMFEM -I src/DEMFEM/core
 #          -I /usr/include/suitesparse
 # plus the plugin's style list, generated here from the PairStyle()/FixStyle()/ComputeStyle()
@@ -124,15 +124,25 @@ mkdir -p "$logdir"
 sources=("$root"/src/DEMFEM/*.cpp "$root/src/DEMFEM/plugin/demfemplugin.cpp")
 fail=0
 
+# the API feature tests of demfem_lammps_features() in cmake/DEMFEMCommon.cmake
+features() {    # incdir
+  if grep -q 'get_region_by_id(' "$1/domain.h" 2> /dev/null; then echo -DDEMFEM_HAVE_GET_REGION_BY_ID; fi
+  if grep -q 'add_request(' "$1/neighbor.h" 2> /dev/null; then echo -DDEMFEM_HAVE_NEIGHBOR_ADD_REQUEST; fi
+}
+
 check() {    # label std vnum incdir extra-includes...
   local label=$1 cstd=$2 num=$3 inc=$4
   shift 4
-  echo "== $label: -std=$cstd -DLAMMPS_VERSION_NUMBER=$num -I $inc"
+  local feat
+  feat=$(features "$inc" | tr '\n' ' ')
+  feat=${feat% }
+  echo "== $label: -std=$cstd -DLAMMPS_VERSION_NUMBER=$num ${feat:+$feat }-I $inc"
   for src in "${sources[@]}"; do
     [ -f "$src" ] || continue
     local rel=${src#"$root"/}
     local log="$logdir/$label.$(basename "$src" .cpp).log"
-    if mpicxx -std="$cstd" -fsyntax-only -Wall -DLAMMPS_SMALLBIG -DLAMMPS_VERSION_NUMBER="$num" \
+    # shellcheck disable=SC2086  # $feat: zero or more words
+    if mpicxx -std="$cstd" -fsyntax-only -Wall -DLAMMPS_SMALLBIG -DLAMMPS_VERSION_NUMBER="$num" $feat \
         -I"$inc" -I"$inc/GRANULAR" "$@" -I"$gen" -I"$root/src/DEMFEM" -I"$root/src/DEMFEM/core" \
         -I/usr/include/suitesparse "$src" > "$log" 2>&1; then
       local nw

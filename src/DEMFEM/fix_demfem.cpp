@@ -641,7 +641,9 @@ void FixDEMFEM::weight_range_error(double w, const double *X, const std::string 
 // -1: no such region; else 0/1 = X outside/inside (X may be null: existence check)
 int FixDEMFEM::region_match(const std::string &rid, const double *X) const
 {
-#if LAMMPS_VERSION_NUMBER >= 20220602
+  // the region lookup API changed in 2022 (lammps/lammps PR #3219); which one this LAMMPS
+  // has is read from its domain.h at configure time (cmake/DEMFEMCommon.cmake)
+#ifdef DEMFEM_HAVE_GET_REGION_BY_ID
   Region *r = domain->get_region_by_id(rid);
   if (!r) return -1;
 #else

@@ -29,10 +29,6 @@
 #include <cmath>
 #include <cstring>
 
-#ifndef LAMMPS_VERSION_NUMBER
-#define LAMMPS_VERSION_NUMBER 20210929
-#endif
-
 using namespace LAMMPS_NS;
 
 #define DEMFEM_HIST_ID "NEIGH_HISTORY_DEMFEM_GRANULAR"
@@ -941,7 +937,9 @@ void PairDEMFEMGranular::init_style()
                      "tangential mindlin' (no rolling, twisting or bonds) for every type pair");
       }
 
-#if LAMMPS_VERSION_NUMBER >= 20220324
+  // the neighbor request API changed in 2022; which one this LAMMPS has is read from its
+  // neighbor.h at configure time (cmake/DEMFEMCommon.cmake)
+#ifdef DEMFEM_HAVE_NEIGHBOR_ADD_REQUEST
   if (use_history)
     neighbor->add_request(this, NeighConst::REQ_SIZE | NeighConst::REQ_HISTORY);
   else
