@@ -17,7 +17,7 @@ LAM, MU, KAPPA = MUC, 0.95 * MUC, 0.1 * MUC
 TX = 1.0
 EPS = TX / (LAM + 2.0 * MU + KAPPA)
 CHECKS = {"min vs damp, particles": 1e-6, "min vs damp, nodes": 1e-6,
-          "interior strain vs analytic": 5e-3, "continuum vs analytic after offset": 1e-3,
+          "interior strain vs analytic": 5e-4, "continuum vs analytic after offset": 1e-5,
           "final force norm": 1e-8}
 
 
