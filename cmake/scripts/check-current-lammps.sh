@@ -128,6 +128,9 @@ fail=0
 features() {    # incdir
   if grep -q 'get_region_by_id(' "$1/domain.h" 2> /dev/null; then echo -DDEMFEM_HAVE_GET_REGION_BY_ID; fi
   if grep -q 'add_request(' "$1/neighbor.h" 2> /dev/null; then echo -DDEMFEM_HAVE_NEIGHBOR_ADD_REQUEST; fi
+  if grep -qF 'transfer_history(double *, double *, int, int)' "$1/pair.h" 2> /dev/null; then
+    echo -DDEMFEM_HAVE_TRANSFER_HISTORY_IJ
+  fi
 }
 
 check() {    # label std vnum incdir extra-includes...

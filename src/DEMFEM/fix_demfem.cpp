@@ -59,15 +59,6 @@ struct PairWeightAccess : public PairDEMFEMGranular {
   static std::string PairDEMFEMGranular::*name_ptr() { return &PairWeightAccess::weight_name; }
 };
 
-const char *role_name(int r)
-{
-  switch (r) {
-    case FixDEMFEM::ROLE_FREE: return "free";
-    case FixDEMFEM::ROLE_FIT: return "fit";
-    case FixDEMFEM::ROLE_GHOST: return "ghost";
-  }
-  return "none";
-}
 
 constexpr int NVEC = 13;
 constexpr int NARRCOL = 22;
@@ -217,7 +208,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) :
       if (iarg + 3 > narg) error->all(FLERR, "Fix demfem: bc needs a target and disp|vel|rot");
       BC b;
       b.target = arg[iarg + 1];
-      int nv;
+      int nv = 0;
       if (strcmp(arg[iarg + 2], "disp") == 0) {
         b.kind = 0;
         nv = dim;
@@ -400,7 +391,7 @@ void FixDEMFEM::parse_mesh(int &iarg, int narg, char **arg)
   }
   if (strcmp(arg[iarg + 1], "box") != 0)
     error->all(FLERR, "Fix demfem: mesh must be box or gmsh, not {}", arg[iarg + 1]);
-  demfem_elem_type type;
+  demfem_elem_type type = DEMFEM_Q4;    // (error->all does not return)
   const char *t = arg[iarg + 2];
   if (strcmp(t, "T3") == 0)
     type = DEMFEM_T3;

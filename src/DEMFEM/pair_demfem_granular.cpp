@@ -1295,14 +1295,14 @@ void *PairDEMFEMGranular::extract(const char *str, int &dim)
 
 /* ---------------------------------------------------------------------- */
 
+// the history of pair (i,j) seen from j: antisymmetric entries change sign
+#ifdef DEMFEM_HAVE_TRANSFER_HISTORY_IJ
+void PairDEMFEMGranular::transfer_history(double *source, double *target, int, int)
+#else
 void PairDEMFEMGranular::transfer_history(double *source, double *target)
+#endif
 {
   for (int k = 0; k < size_history; k++) target[k] = hsign[k] * source[k];
-}
-
-void PairDEMFEMGranular::transfer_history(double *source, double *target, int, int)
-{
-  transfer_history(source, target);
 }
 
 /* ---------------------------------------------------------------------- */

@@ -44,9 +44,13 @@ class PairDEMFEMGranular : public Pair {
   double atom2cut(int) override;
   double radii2cut(double, double) override;
   void *extract(const char *, int &) override;
-  // the signature of Pair::transfer_history changed in 2023; provide both
-  virtual void transfer_history(double *, double *);
-  virtual void transfer_history(double *, double *, int, int);
+  // the signature of Pair::transfer_history changed in 2023 (a feature test on pair.h,
+  // cmake/DEMFEMCommon.cmake, says which one this LAMMPS has)
+#ifdef DEMFEM_HAVE_TRANSFER_HISTORY_IJ
+  void transfer_history(double *, double *, int, int) override;
+#else
+  void transfer_history(double *, double *) override;
+#endif
 
  protected:
   double dt;
