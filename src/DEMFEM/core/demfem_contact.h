@@ -232,6 +232,28 @@ DEMFEM_CONTACT_INLINE void demfem_contact_rotate(double *h, const double *n, dou
   }
 }
 
+/* Coulomb limit of a history spring with a dashpot, F = -k h - eta v (tangential or rolling):
+ * if |F| > Fcrit, scale F to Fcrit and set h so that -k h - eta v is that force (the return
+ * mapping of pair granular, with its arithmetic); *h2 = |h|^2 is updated with h. */
+DEMFEM_CONTACT_INLINE void demfem_contact_coulomb(double *h, double *h2, double *f1, double *f2,
+                                                  double *f3, double k, double eta,
+                                                  const double *v, double Fcrit)
+{
+  const double f = sqrt(*f1 * *f1 + *f2 * *f2 + *f3 * *f3);
+  if (f > Fcrit) {
+    if (sqrt(*h2) != 0.0) {
+      h[0] = -1.0 / k * (Fcrit * *f1 / f + eta * v[0]);
+      h[1] = -1.0 / k * (Fcrit * *f2 / f + eta * v[1]);
+      h[2] = -1.0 / k * (Fcrit * *f3 / f + eta * v[2]);
+      *f1 *= Fcrit / f;
+      *f2 *= Fcrit / f;
+      *f3 *= Fcrit / f;
+    } else
+      *f1 = *f2 = *f3 = 0.0;
+    *h2 = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
+  }
+}
+
 /* Bonded contact: normal, tangential, rolling and twisting springs that carry tension.
  * Called by demfem_contact_eval when hist[ioff_b] == 1.  Breakage (force or moment above its
  * limit) turns the bond into state -1, clears the spring histories and releases the stored
@@ -505,20 +527,7 @@ DEMFEM_CONTACT_INLINE void demfem_contact_eval_mode(const demfem_contact_params 
     h2 = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
     h2stored = h2; /* the stored state (what single() reports, see below) */
 
-    fs = sqrt(fs1 * fs1 + fs2 * fs2 + fs3 * fs3);
-    if (fs > Fscrit) {
-      double shrmag = sqrt(h2);
-      if (shrmag != 0.0) {
-        h[0] = -1.0 / k_tangential * (Fscrit * fs1 / fs + damp_tangential * vtr[0]);
-        h[1] = -1.0 / k_tangential * (Fscrit * fs2 / fs + damp_tangential * vtr[1]);
-        h[2] = -1.0 / k_tangential * (Fscrit * fs3 / fs + damp_tangential * vtr[2]);
-        fs1 *= Fscrit / fs;
-        fs2 *= Fscrit / fs;
-        fs3 *= Fscrit / fs;
-      } else
-        fs1 = fs2 = fs3 = 0.0;
-      h2 = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
-    }
+    demfem_contact_coulomb(h, &h2, &fs1, &fs2, &fs3, k_tangential, damp_tangential, vtr, Fscrit);
     {
       double eafter = 0.5 * k_tangential * (c->update ? h2 : h2stored);
       energy += eafter;
@@ -555,7 +564,7 @@ DEMFEM_CONTACT_INLINE void demfem_contact_eval_mode(const demfem_contact_params 
     double vrl1 = Reff * (relrot[1] * n[2] - relrot[2] * n[1]);
     double vrl2 = Reff * (relrot[2] * n[0] - relrot[0] * n[2]);
     double vrl3 = Reff * (relrot[0] * n[1] - relrot[1] * n[0]);
-    double k_roll = p->kr, damp_roll = p->damp_r, Frcrit = p->mu_r * Fncrit, fr, h2;
+    double k_roll = p->kr, damp_roll = p->damp_r, Frcrit = p->mu_r * Fncrit, h2;
     double hold[3], vrl[3];
     hold[0] = h[0];
     hold[1] = h[1];
@@ -574,20 +583,7 @@ DEMFEM_CONTACT_INLINE void demfem_contact_eval_mode(const demfem_contact_params 
     fr3 = -k_roll * h[2] - damp_roll * vrl3;
     h2 = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
     h2stored = h2;
-    fr = sqrt(fr1 * fr1 + fr2 * fr2 + fr3 * fr3);
-    if (fr > Frcrit) {
-      double rollmag = sqrt(h2);
-      if (rollmag != 0.0) {
-        h[0] = -1.0 / k_roll * (Frcrit * fr1 / fr + damp_roll * vrl1);
-        h[1] = -1.0 / k_roll * (Frcrit * fr2 / fr + damp_roll * vrl2);
-        h[2] = -1.0 / k_roll * (Frcrit * fr3 / fr + damp_roll * vrl3);
-        fr1 *= Frcrit / fr;
-        fr2 *= Frcrit / fr;
-        fr3 *= Frcrit / fr;
-      } else
-        fr1 = fr2 = fr3 = 0.0;
-      h2 = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
-    }
+    demfem_contact_coulomb(h, &h2, &fr1, &fr2, &fr3, k_roll, damp_roll, vrl, Frcrit);
     {
       double eafter = 0.5 * k_roll * (c->update ? h2 : h2stored);
       energy += eafter;
