@@ -549,6 +549,20 @@ static demfem_code solve_failed(const demfem_coupling *c, demfem_error *err)
   return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "coupling: CHOLMOD solve failed (status %d)", c->cm.status);
 }
 
+/* r = Q_i - sum over the free nodes J of N_J(X_i) D_J: fit particle i's misfit before the
+ * prescribed nodes' part (row i of C), all nd components */
+static void fit_misfit_free_nodes(const demfem_coupling *c, int32_t i, const double *fit_q,
+                                  const double *node_u, double *r)
+{
+  const int nd = c->ndof;
+  const double *q = fit_q + (size_t)i * nd;
+  for (int k = 0; k < nd; ++k) r[k] = q[k];
+  for (int32_t e = c->C.ptr[i]; e < c->C.ptr[i + 1]; ++e) {
+    const double *u = node_u + (size_t)c->fnode[c->C.col[e]] * nd, v = c->C.val[e];
+    for (int k = 0; k < nd; ++k) r[k] -= v * u[k];
+  }
+}
+
 demfem_code demfem_coupling_fit(demfem_coupling *c, const double *fit_q, double *node_u,
                                 double *residual_max, demfem_error *err)
 {
@@ -561,12 +575,7 @@ demfem_code demfem_coupling_fit(demfem_coupling *c, const double *fit_q, double 
     /* rhs = N_QD^^T (Q - N_QD D), all components, column-major [nd][np] */
     memset(rhs, 0, sizeof(double) * (size_t)np * (size_t)nd);
     for (int32_t i = 0; i < c->n_fit; ++i) {
-      const double *q = fit_q + (size_t)i * nd;
-      for (int k = 0; k < nd; ++k) r[k] = q[k];
-      for (int32_t e = c->C.ptr[i]; e < c->C.ptr[i + 1]; ++e) {
-        const double *u = node_u + (size_t)c->fnode[c->C.col[e]] * nd, v = c->C.val[e];
-        for (int k = 0; k < nd; ++k) r[k] -= v * u[k];
-      }
+      fit_misfit_free_nodes(c, i, fit_q, node_u, r);
       for (int32_t e = c->A.ptr[i]; e < c->A.ptr[i + 1]; ++e) {
         double *out = rhs + c->A.col[e], v = c->A.val[e];
         for (int k = 0; k < nd; ++k) out[(size_t)k * np] += v * r[k];
@@ -579,12 +588,7 @@ demfem_code demfem_coupling_fit(demfem_coupling *c, const double *fit_q, double 
   if (residual_max) {
     for (int k = 0; k < nd; ++k) residual_max[k] = 0.0;
     for (int32_t i = 0; i < c->n_fit; ++i) {
-      const double *q = fit_q + (size_t)i * nd;
-      for (int k = 0; k < nd; ++k) r[k] = q[k];
-      for (int32_t e = c->C.ptr[i]; e < c->C.ptr[i + 1]; ++e) {
-        const double *u = node_u + (size_t)c->fnode[c->C.col[e]] * nd, v = c->C.val[e];
-        for (int k = 0; k < nd; ++k) r[k] -= v * u[k];
-      }
+      fit_misfit_free_nodes(c, i, fit_q, node_u, r);
       for (int32_t e = c->A.ptr[i]; e < c->A.ptr[i + 1]; ++e) {
         const double *u = node_u + (size_t)c->pnode[c->A.col[e]] * nd, v = c->A.val[e];
         for (int k = 0; k < nd; ++k) r[k] -= v * u[k];
