@@ -27,6 +27,21 @@ static void clamp(demfem_fe *fe)
   for (int c = 0; c < demfem_fe_ndof_per_node(fe); ++c) demfem_fe_fix_set(fe, "xlo", c, 0.0, NULL);
 }
 
+/* smooth initial displacement, rotation and velocity, clamped at x = 0 (nd DOFs per node) */
+static void initial_state(demfem_dyn *dyn, const double *x, int32_t nn, int dim, int nd)
+{
+  double *u = demfem_dyn_u(dyn), *v = demfem_dyn_v(dyn);
+  for (int32_t i = 0; i < nn; ++i) {
+    const double *xi = x + i * dim;
+    double s = xi[0] / 3.0;
+    u[i * nd + 1] = 0.01 * s * s;
+    u[i * nd] = 0.004 * s * xi[1];
+    u[i * nd + nd - 1] = 0.003 * s;
+    v[i * nd + 1] = 0.002 * sin(3 * s);
+    if (dim == 3) u[i * nd + 2] = 0.005 * s * s * xi[1];
+  }
+}
+
 static void energy_conservation(demfem_elem_type t)
 {
   demfem_error err;
@@ -42,17 +57,7 @@ static void energy_conservation(demfem_elem_type t)
   double dt = 0.25 * dtc;
   demfem_dyn *dyn = NULL;
   CHECK(demfem_dyn_create(fe, dt, 0.0, &dyn, &err) == DEMFEM_OK);
-  double *u = demfem_dyn_u(dyn), *v = demfem_dyn_v(dyn);
-  /* smooth initial displacement, rotation and velocity, clamped at x = 0 */
-  for (int32_t i = 0; i < nn; ++i) {
-    const double *xi = x + i * dim;
-    double s = xi[0] / 3.0;
-    u[i * nd + 1] = 0.01 * s * s;
-    u[i * nd] = 0.004 * s * xi[1];
-    u[i * nd + nd - 1] = 0.003 * s;
-    v[i * nd + 1] = 0.002 * sin(3 * s);
-    if (dim == 3) u[i * nd + 2] = 0.005 * s * s * xi[1];
-  }
+  initial_state(dyn, x, nn, dim, nd);
   demfem_dyn_init(dyn, &err);
   int nsteps = t == DEMFEM_H8 ? 4000 : 8000;
   double T, W, E0, Emin = INFINITY, Emax = -INFINITY;
@@ -85,16 +90,7 @@ static void energy_conservation(demfem_elem_type t)
   /* halving dt: fluctuation falls ~4x (second order), still no drift */
   demfem_dyn_destroy(dyn);
   CHECK(demfem_dyn_create(fe, 0.5 * dt, 0.0, &dyn, &err) == DEMFEM_OK);
-  u = demfem_dyn_u(dyn), v = demfem_dyn_v(dyn);
-  for (int32_t i = 0; i < nn; ++i) {
-    const double *xi = x + i * dim;
-    double s = xi[0] / 3.0;
-    u[i * nd + 1] = 0.01 * s * s;
-    u[i * nd] = 0.004 * s * xi[1];
-    u[i * nd + nd - 1] = 0.003 * s;
-    v[i * nd + 1] = 0.002 * sin(3 * s);
-    if (dim == 3) u[i * nd + 2] = 0.005 * s * s * xi[1];
-  }
+  initial_state(dyn, x, nn, dim, nd);
   demfem_dyn_init(dyn, &err);
   double Emin2 = INFINITY, Emax2 = -INFINITY;
   for (int s = 1; s <= 2 * nsteps; ++s) {
