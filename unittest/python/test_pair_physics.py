@@ -51,6 +51,9 @@ Cases and their oracles
    R_eff = R r_s / (R + r_s), and the normal forces sum to m g (their tilt is below
    2e-2 rad), so a = (5/7) mu_r g R_eff / R.  A control run with mu_r = 0 measures what the
    lattice's bumps alone do to the ball (normal springs undamped: they take no energy).
+   On a monolayer of touching spheres instead (r_s = R/5, spacing 2 r_s; plane_input with
+   spacing 0.4 R, measured once, not a test) the ball decelerates at 2.1 times that a, and at
+   0.17 a with mu_r = 0: there the substrate's geometry, not the contact law, sets the decay.
 """
 
 import math
