@@ -1,4 +1,5 @@
-"""fix demfem: 1, 2 and 4 MPI ranks, and a write_restart / read_restart split, agree with one
+"""fix demfem: 1, 2 and 4 MPI ranks, and a write_restart / read_restart split (also with the
+weight given as an atom-style variable), agree with one
 uninterrupted serial run over 1000 steps (FORMULATION.md section 10.6, issue 4 item 7).
 
 System: the bonded 2d hexagonal strip of examples/fix-demfem-basic (particles 0 <= x < 30,
@@ -89,6 +90,25 @@ def part2_script():
             + "region overlap block 18.75 30.25 INF INF INF INF units box\n" + FIX + "run 500\n")
 
 
+# the same profile as "weight linear 1 0 0 18.75 30.25", written as an atom-style variable
+# with the library's operations (test_fix_demfem_weight_variable.py: bitwise the same run)
+WVAR = ('variable     w atom "(x<=18.75) + (x>18.75)*(x<30.25)*(1-(x-18.75)/(30.25-18.75))"\n')
+FIX_V = WVAR + FIX.replace("weight linear 1 0 0 18.75 30.25", "weight v_w")
+assert FIX_V != WVAR + FIX
+
+
+def part1_variable_script():
+    return HEAD + BUILD + FIX_V + START + "run 500\nrun 0 post no\nwrite_restart split.restart\n"
+
+
+def part2_variable_script():
+    # restart files hold no variables: the weight variable is defined again, before the run
+    # that sets the roles
+    return (HEAD + "read_restart split.restart\n"
+            + "region overlap block 18.75 30.25 INF INF INF INF units box\n" + FIX_V
+            + "run 500\n")
+
+
 def read_vtu_field(path, name):
     with open(path) as fh:
         text = fh.read()
@@ -156,6 +176,15 @@ class Parallel(unittest.TestCase):
         r1 = dt.run_lammps(part1_script(), nprocs=1)
         r2 = dt.run_lammps(part2_script(), nprocs=2, workdir=r1.workdir)
         self.compare(r2, "restart split 1 -> 2 ranks")
+
+    def test_restart_split_weight_variable(self):
+        # weight v_w: written on 2 ranks, continued on 1, against the serial run with the
+        # built-in profile
+        r1 = dt.run_lammps(part1_variable_script(), nprocs=2)
+        self.assertIn("weight = atom-style variable w", r1.log)
+        r2 = dt.run_lammps(part2_variable_script(), nprocs=1, workdir=r1.workdir)
+        self.assertIn("weight = atom-style variable w", r2.log)
+        self.compare(r2, "restart split, weight v_w, 2 -> 1 ranks")
 
     def test_restart_written_in_parallel(self):
         # written on 4 ranks, continued on 2; without the "run 0 post no" above, the bonded
