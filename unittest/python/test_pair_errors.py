@@ -62,6 +62,23 @@ create_atoms 1 box
         lmp.commands_string("set group all diameter 1.02\nset group all density 1.0")
 
 
+def run_logged(commands, inspect=None):
+    """Run commands after setup() in a fresh LAMMPS that writes a log file; return the log
+    text and inspect(lmp) (None without inspect), taken before the instance is closed."""
+    with tempfile.TemporaryDirectory() as d:
+        log = os.path.join(d, "log.lammps")
+        lmp = new_lammps(log)
+        try:
+            setup(lmp)
+            for c in commands:
+                lmp.command(c)
+            value = inspect(lmp) if inspect else None
+        finally:
+            lmp.close()
+        with open(log) as fh:
+            return fh.read(), value
+
+
 class PairErrors(unittest.TestCase):
 
     def expect_error(self, commands, fragment, atom_style="sphere", comm_vel=True):
@@ -177,67 +194,34 @@ pair_coeff 2 2 %s
     def test_weight_all_zero_warning(self):
         """a weight vector that nobody set (zero everywhere): a WARNING, and the run goes on;
         none once a weight is set."""
+        msg = "WARNING: Pair demfem/granular: weight d_wdem is zero on every atom"
         for wval, expect in (None, True), ("1.0", False):
-            with tempfile.TemporaryDirectory() as d:
-                log = os.path.join(d, "log.lammps")
-                lmp = new_lammps(log)
-                try:
-                    setup(lmp)
-                    lmp.command("fix wprop all property/atom d_wdem ghost yes")
-                    if wval:
-                        lmp.command("set group all d_wdem %s" % wval)
-                    lmp.command("pair_style %s weight wdem" % STYLE)
-                    lmp.command("pair_coeff * * %s" % GOOD)
-                    lmp.command("run 0")
-                finally:
-                    lmp.close()
-                with open(log) as fh:
-                    text = fh.read()
-                msg = "WARNING: Pair demfem/granular: weight d_wdem is zero on every atom"
-                if expect:
-                    self.assertIn(msg, text)
-                else:
-                    self.assertNotIn(msg, text)
+            text, _ = run_logged(["fix wprop all property/atom d_wdem ghost yes"]
+                                 + (["set group all d_wdem %s" % wval] if wval else [])
+                                 + ["pair_style %s weight wdem" % STYLE,
+                                    "pair_coeff * * %s" % GOOD, "run 0"])
+            if expect:
+                self.assertIn(msg, text)
+            else:
+                self.assertNotIn(msg, text)
 
     def test_bond_tolerance_warning(self):
         """bond/tol that bonds nothing: a WARNING, and the run goes on."""
-        with tempfile.TemporaryDirectory() as d:
-            log = os.path.join(d, "log.lammps")
-            lmp = new_lammps(log)
-            try:
-                setup(lmp)
-                # spheres of diameter 0.5 on a lattice of spacing 1: gaps of 0.5 >> 1e-3
-                lmp.command("set group all diameter 0.5")
-                lmp.command("neighbor 0.6 bin")
-                lmp.command("pair_style %s bond/tol 1e-3" % STYLE)
-                lmp.command("pair_coeff * * %s bond 1e3 1e3 1e2 1 0" % GOOD)
-                lmp.command("run 0")
-            finally:
-                lmp.close()
-            with open(log) as fh:
-                text = fh.read()
-            self.assertIn("WARNING: Pair demfem/granular: bond tolerance 0.001 bonded no "
-                          "contacts", text)
+        # spheres of diameter 0.5 on a lattice of spacing 1: gaps of 0.5 >> 1e-3
+        text, _ = run_logged(["set group all diameter 0.5", "neighbor 0.6 bin",
+                              "pair_style %s bond/tol 1e-3" % STYLE,
+                              "pair_coeff * * %s bond 1e3 1e3 1e2 1 0" % GOOD, "run 0"])
+        self.assertIn("WARNING: Pair demfem/granular: bond tolerance 0.001 bonded no "
+                      "contacts", text)
         # and with touching spheres it bonds, without the warning
-        with tempfile.TemporaryDirectory() as d:
-            log = os.path.join(d, "log.lammps")
-            lmp = new_lammps(log)
-            try:
-                setup(lmp)
-                lmp.command("pair_style %s bond/tol 1e-3" % STYLE)
-                lmp.command("pair_coeff * * %s bond 1e3 1e3 1e2 1 0" % GOOD)
-                lmp.command("compute p all pair %s" % STYLE)
-                lmp.command("thermo_style custom step c_p[2]")
-                lmp.command("run 0")
-                nb = lmp.extract_compute("p", 0, 1)[1]
-            finally:
-                lmp.close()
-            with open(log) as fh:
-                text = fh.read()
-            self.assertNotIn("bonded no contacts", text)
-            self.assertIn("bonded 81 contacts", text)  # 3x3x3 periodic sc: 3 bonds per sphere
-            self.assertEqual(nb, 81.0)
-
+        text, nb = run_logged(["pair_style %s bond/tol 1e-3" % STYLE,
+                               "pair_coeff * * %s bond 1e3 1e3 1e2 1 0" % GOOD,
+                               "compute p all pair %s" % STYLE,
+                               "thermo_style custom step c_p[2]", "run 0"],
+                              inspect=lambda lmp: lmp.extract_compute("p", 0, 1)[1])
+        self.assertNotIn("bonded no contacts", text)
+        self.assertIn("bonded 81 contacts", text)  # 3x3x3 periodic sc: 3 bonds per sphere
+        self.assertEqual(nb, 81.0)
 
 if __name__ == "__main__":
     prog = unittest.main(exit=False, verbosity=2)
