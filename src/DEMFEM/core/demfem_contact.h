@@ -779,7 +779,10 @@ static inline double demfem_contact_open_damping(const demfem_contact_params *p,
 
 /* Dissipated work at the step a contact opens (delta <= 0, not bonded), with the exact
  * bookkeeping of demfem_contact_eval (c->ioff_d >= 0): the last step's forces act for the
- * half step, and the spring energy is lost.  c holds n, vr, wi, wj, radi, radj, r, dt. */
+ * half step, and the spring energy is lost.  c holds n, vr, wi, wj, radi, radj, r, dt.
+ * The power below is the stored-force half of w in demfem_contact_eval_mode's exact block,
+ * written twice on purpose: one inline helper for both cost 4.5 % more instructions in the
+ * pair loop (callgrind, bench/pair/profile.py), for a cold path. */
 static inline double demfem_contact_open(const demfem_contact *c, const double *hist)
 {
   const double *wi = c->wi, *wj = c->wj, *hd = hist + c->ioff_d;
