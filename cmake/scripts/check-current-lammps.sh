@@ -124,13 +124,9 @@ mkdir -p "$logdir"
 sources=("$root"/src/DEMFEM/*.cpp "$root/src/DEMFEM/plugin/demfemplugin.cpp")
 fail=0
 
-# the API feature tests of demfem_lammps_features() in cmake/DEMFEMCommon.cmake
+# the API feature tests of the builds (cmake/LAMMPSFeatures.cmake), as -D options
 features() {    # incdir
-  if grep -q 'get_region_by_id(' "$1/domain.h" 2> /dev/null; then echo -DDEMFEM_HAVE_GET_REGION_BY_ID; fi
-  if grep -q 'add_request(' "$1/neighbor.h" 2> /dev/null; then echo -DDEMFEM_HAVE_NEIGHBOR_ADD_REQUEST; fi
-  if grep -qF 'transfer_history(double *, double *, int, int)' "$1/pair.h" 2> /dev/null; then
-    echo -DDEMFEM_HAVE_TRANSFER_HISTORY_IJ
-  fi
+  cmake -D LAMMPS_HEADERS="$1" -P "$root/cmake/LAMMPSFeatures.cmake"
 }
 
 check() {    # label std vnum incdir extra-includes...

@@ -633,7 +633,7 @@ void FixDEMFEM::weight_range_error(double w, const double *X, const std::string 
 int FixDEMFEM::region_match(const std::string &rid, const double *X) const
 {
   // the region lookup API changed in 2022 (lammps/lammps PR #3219); which one this LAMMPS
-  // has is read from its domain.h at configure time (cmake/DEMFEMCommon.cmake)
+  // has is read from its domain.h at configure time (cmake/LAMMPSFeatures.cmake)
 #ifdef DEMFEM_HAVE_GET_REGION_BY_ID
   Region *r = domain->get_region_by_id(rid);
   if (!r) return -1;

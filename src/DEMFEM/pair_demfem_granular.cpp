@@ -938,7 +938,7 @@ void PairDEMFEMGranular::init_style()
       }
 
   // the neighbor request API changed in 2022; which one this LAMMPS has is read from its
-  // neighbor.h at configure time (cmake/DEMFEMCommon.cmake)
+  // neighbor.h at configure time (cmake/LAMMPSFeatures.cmake)
 #ifdef DEMFEM_HAVE_NEIGHBOR_ADD_REQUEST
   if (use_history)
     neighbor->add_request(this, NeighConst::REQ_SIZE | NeighConst::REQ_HISTORY);

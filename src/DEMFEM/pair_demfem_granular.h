@@ -45,7 +45,7 @@ class PairDEMFEMGranular : public Pair {
   double radii2cut(double, double) override;
   void *extract(const char *, int &) override;
   // the signature of Pair::transfer_history changed in 2023 (a feature test on pair.h,
-  // cmake/DEMFEMCommon.cmake, says which one this LAMMPS has)
+  // cmake/LAMMPSFeatures.cmake, says which one this LAMMPS has)
 #ifdef DEMFEM_HAVE_TRANSFER_HISTORY_IJ
   void transfer_history(double *, double *, int, int) override;
 #else

@@ -1,0 +1,32 @@
+# API features of the LAMMPS headers that the C++ styles depend on, read from the headers
+# themselves: the release that first carried an API change is not always known, so a
+# feature test is used where a version guard would be a guess.  Sets out_var to a list of
+# compile definitions.  Also runs as a script, for cmake/scripts/check-current-lammps.sh:
+#   cmake -D LAMMPS_HEADERS=<dir> -P cmake/LAMMPSFeatures.cmake   prints -D<macro> lines
+#   DEMFEM_HAVE_GET_REGION_BY_ID     Domain::get_region_by_id() (region lookup refactor, 2022)
+#   DEMFEM_HAVE_NEIGHBOR_ADD_REQUEST Neighbor::add_request() (neighbor request refactor, 2022)
+#   DEMFEM_HAVE_TRANSFER_HISTORY_IJ  Pair::transfer_history(double *, double *, int, int) (2023)
+function(demfem_lammps_features src_dir out_var)
+  set(defs "")
+  foreach(test "domain.h:get_region_by_id(:DEMFEM_HAVE_GET_REGION_BY_ID"
+               "neighbor.h:add_request(:DEMFEM_HAVE_NEIGHBOR_ADD_REQUEST"
+               "pair.h:transfer_history(double *, double *, int, int):DEMFEM_HAVE_TRANSFER_HISTORY_IJ")
+    string(REPLACE ":" ";" test "${test}")
+    list(GET test 0 header)
+    list(GET test 1 token)
+    list(GET test 2 macro)
+    file(READ ${src_dir}/${header} text)
+    string(FIND "${text}" "${token}" pos)
+    if(pos GREATER -1)
+      list(APPEND defs ${macro})
+    endif()
+  endforeach()
+  set(${out_var} ${defs} PARENT_SCOPE)
+endfunction()
+
+if(CMAKE_SCRIPT_MODE_FILE AND LAMMPS_HEADERS)
+  demfem_lammps_features(${LAMMPS_HEADERS} defs)
+  foreach(d ${defs})
+    execute_process(COMMAND ${CMAKE_COMMAND} -E echo "-D${d}")
+  endforeach()
+endif()
