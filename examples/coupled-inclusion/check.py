@@ -35,11 +35,8 @@ for line in open(log):
         cols = w
     elif cols and len(w) == len(cols) and w[0].isdigit():
         rows.append([float(v) for v in w])
-    elif line.startswith("Loop time"):
-        cols_done = cols
-th = dict(zip(cols_done, np.array(rows).T))
-natoms = 367
-ke, pe = th["KinEng"][-1], th["PotEng"][-1] * natoms    # thermo_modify norm yes (lj)
+th = dict(zip(cols, np.array(rows).T))
+ke, pe = th["KinEng"][-1], th["PotEng"][-1]    # thermo_modify norm no: extensive
 U = th["f_cpl[3]"][-1] + th["f_cpl[4]"][-1]
 
 # particles: id x y role w X Y
