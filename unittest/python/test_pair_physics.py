@@ -434,7 +434,7 @@ class PhysicsCases:
                  "rolling sds {kr} 0.0 {mur} damping viscoelastic").format(
                      kn=kn, kt=2.0 / 7.0 * kn, kr=kn, mur=mur)
         nsteps = int(tend / tstep)
-        r = dt.run_lammps(plane_input(self.style, coeff, rs, 0.04 * R, 150, 10, v0, tstep,
+        r = dt.run_lammps(plane_input(self.style, coeff, kn, rs, 0.04 * R, 150, 10, v0, tstep,
                                       nsteps, g))
         th = r.thermo[-1]
         t = th["Time"]
@@ -464,14 +464,14 @@ class PhysicsCases:
             self.assertLess(abs(a0), 0.01 * a_pred)
 
 
-def plane_input(style, coeff, rs, spacing, nx, ny, v0, tstep, nsteps, g):
-    """Ball (radius R, mass 1, type 1) rolling along +x over a square lattice of frozen spheres
-    of radius rs (type 2; the lattice rows at y = +-spacing/2, ... so the ball runs between two
+def plane_input(style, coeff, kn, rs, spacing, nx, ny, v0, tstep, nsteps, g):
+    """Ball (radius R, mass 1, type 1; hooke normal stiffness kn in coeff) rolling along +x over
+    a square lattice of frozen spheres of radius rs (type 2; the lattice rows at y = +-spacing/2, ... so the ball runs between two
     rows), resting at the height where it touches its nearest lattice spheres."""
     sub = [((i + 0.5) * spacing - 2.0 * R, (j - 0.5 * (ny - 1)) * spacing)
            for i in range(nx) for j in range(ny)]
     d2 = min(x * x + y * y for x, y in sub)
-    z1 = math.sqrt((R + rs) ** 2 - d2) - M * g / 1.0e5
+    z1 = math.sqrt((R + rs) ** 2 - d2) - M * g / kn    # at the static overlap (hooke kn)
     s = base(style, "{xlo} {xhi} {ylo} {yhi} -1 2".format(
         xlo=-3.0 * R, xhi=nx * spacing, ylo=-0.5 * ny * spacing - 1.0,
         yhi=0.5 * ny * spacing + 1.0))
