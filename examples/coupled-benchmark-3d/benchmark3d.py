@@ -16,7 +16,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 T = 1.0
-KBN, KBT = 1e5, 4e4      # the bonds of in.benchmark3d
+KBN, KBT = 1e5, 4e4      # bond stiffnesses, passed to in.benchmark3d (mat is calibrated for them)
 
 
 def lattice_strain():
@@ -29,7 +29,8 @@ def lattice_strain():
 
 def run(lmp, case, nsteps, mat):
     cmd = [lmp, "-in", os.path.join(HERE, "in.benchmark3d"), "-log", "log." + case, "-screen",
-           "none", "-var", "case", case, "-var", "nsteps", str(nsteps), "-var", "mat", mat]
+           "none", "-var", "case", case, "-var", "nsteps", str(nsteps), "-var", "mat", mat,
+           "-var", "kbn", repr(KBN), "-var", "kbt", repr(KBT)]
     if subprocess.run(cmd).returncode != 0:
         sys.stderr.write(open("log." + case).read()[-3000:])
         raise SystemExit("lmp failed for case %s" % case)
