@@ -1,0 +1,902 @@
+#!/usr/bin/python3
+"""demfem_calibrate_packing.py -- tangent micropolar constants of a prestressed, frictional,
+unbonded packing (discs in 2d, spheres in 3d) by probes of a periodic cell with LAMMPS (pair
+style demfem/granular), written as a potentials/*.demfem file and a JSON report.
+
+Conventions (doc/src/demfem_formulation.rst, section 2): eps_kl = u_l,k + e_lkm phi_m,
+kap_kl = phi_k,l, sig_kl = lam eps_mm d_kl + (mu+kappa) eps_kl + mu eps_lk,
+m_kl = alpha kap_mm d_kl + beta kap_kl + gamma kap_lk; plane strain: lam, mu, kappa, beta.
+Stresses are Cauchy stresses, tension positive (sigma = -(LAMMPS virial pressure tensor)).
+
+Probes (doc/src/demfem_calibrate_packing.rst has the derivations):
+ * strain: the periodic cell and the particles are displaced affinely by u = a H x (H an
+   upper-triangular unit gradient: a stretch or a simple shear), with velocities a H x / T for
+   n steps of T/n while every force and torque is zeroed (fix freeze) and fix deform moves the
+   box with 'remap v' (ghost images get the affine velocity, so the tangential springs of the
+   contacts through the boundary see the affine motion too); then translations and rotations
+   relax by damped dynamics.  The symmetric part of the change of the virial stress, less the
+   rotation of the prestress by the skew part of H, over +-a gives the tangent
+   C_ijkl = d sig_ij / d E_kl; its least-squares isotropic part gives lambda and
+   G = mu + kappa/2 (the classical shear modulus), with the relative residual.
+ * rotation: every particle is turned by a uniform +-a about axis e (omega = a e / T for one
+   step, forces and torques zeroed), the box is not; the translations relax with the rotations
+   held.  sum(torque) / V = -2 kappa a e.
+ * curvature: phi = a e sin(k.x), k = 2 pi m / L along a cell axis, m = 1, 2; translations
+   relax, rotations held.  T(k) = -2 sum_i tau_i.e sin(k.x_i) / (a V) = T0 + B k^2 + O(k^4)
+   with B = beta for e perpendicular to k (T0 = kappa (2 mu + kappa)/(mu + kappa)) and
+   B = alpha + beta + gamma for e along k (3d, T0 = 2 kappa).  B from the two wavelengths.
+ * rho = total mass / V, j = total moment of inertia / total mass (I = m R^2 / 2 for discs,
+   2/5 m R^2 for spheres: the integrator's).
+"""
+
+import argparse
+import ctypes
+import datetime
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from demfem_calibrate import KEYS  # noqa: E402  (the material-file keys, one format)
+
+
+class PackingError(ValueError):
+    """Bad input: a packing that cannot be read, is not in equilibrium or not at p0."""
+
+
+# --------------------------------------------------------------------------------------
+# contact law
+# --------------------------------------------------------------------------------------
+
+
+class Contact:
+    """The demfem/granular contact law of the packing: no contact damping (the probes move
+    particles with large velocities for one step, and the relaxation uses a global drag)."""
+
+    def __init__(self, normal="hooke", kn=1.0e5, kt=None, mu=0.5, tangential="linear_history",
+                 kr=0.0, mur=0.0, ktw=0.0, mutw=0.0):
+        if normal not in ("hooke", "hertz"):
+            raise PackingError("normal law must be hooke or hertz, not %r" % normal)
+        if tangential not in ("linear_history", "mindlin"):
+            raise PackingError("tangential law must be linear_history or mindlin, not %r"
+                               % tangential)
+        self.normal, self.tangential = normal, tangential
+        self.kn = float(kn)
+        self.kt = float(kt) if kt is not None else 0.8 * self.kn
+        self.mu, self.kr, self.mur = float(mu), float(kr), float(mur)
+        self.ktw, self.mutw = float(ktw), float(mutw)
+        for name in ("kn", "kt", "mu"):
+            if not getattr(self, name) > 0.0:
+                raise PackingError("contact %s must be > 0 (got %g)" % (name, getattr(self, name)))
+        for name in ("kr", "mur", "ktw", "mutw"):
+            if getattr(self, name) < 0.0:
+                raise PackingError("contact %s must be >= 0 (got %g)" % (name, getattr(self, name)))
+
+    def pair_coeff(self):
+        s = "pair_coeff * * %s %.17g 0.0 tangential %s %.17g 0.0 %.17g" % (
+            self.normal, self.kn, self.tangential, self.kt, self.mu)
+        if self.kr > 0.0:
+            s += " rolling sds %.17g 0.0 %.17g" % (self.kr, self.mur)
+        if self.ktw > 0.0:
+            s += " twisting sds %.17g 0.0 %.17g" % (self.ktw, self.mutw)
+        return s
+
+    def stiffness(self, delta, reff):
+        """Tangent normal stiffness dF/d delta at overlap delta."""
+        if self.normal == "hooke":
+            return self.kn
+        return 1.5 * self.kn * math.sqrt(max(delta, 0.0) * reff)
+
+    def describe(self):
+        return self.pair_coeff()[len("pair_coeff * * "):]
+
+
+# --------------------------------------------------------------------------------------
+# the periodic cell in LAMMPS
+# --------------------------------------------------------------------------------------
+
+
+def _lammps():
+    from lammps import lammps
+    return lammps(cmdargs=["-log", "none", "-echo", "none", "-screen", "none", "-nocite"])
+
+
+class Cell:
+    """A periodic packing in a LAMMPS instance, with the probes."""
+
+    def __init__(self, dim, contact, shape=None, units="lj", verbose=False, ftol=1.0e-7,
+                 ptol=2.0e-3, seed=1):
+        if dim not in (2, 3):
+            raise PackingError("dimension must be 2 or 3")
+        self.dim = dim
+        self.contact = contact
+        self.shape = shape or ("disc" if dim == 2 else "sphere")
+        if self.shape == "disc" and dim != 2:
+            raise PackingError("shape disc needs dimension 2")
+        self.units = units
+        self.verbose = verbose
+        self.ftol, self.ptol = float(ftol), float(ptol)
+        self.seed = int(seed)
+        self.max_relax_chunks = 200
+        self.probe_tol = 1e-3
+        self.dragged = False
+        self.tdamp_tc = 2.0
+        self.L = _lammps()
+        self.lammps_version = self.L.version()
+        self.tmp = tempfile.mkdtemp(prefix="demfem_calib_")
+        self.base = os.path.join(self.tmp, "base.restart")
+        self.nsteps = 0
+        self.log = []
+
+    def close(self):
+        if self.L is not None:
+            self.L.close()
+            self.L = None
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def say(self, msg):
+        self.log.append(msg)
+        if self.verbose:
+            sys.stderr.write(msg + "\n")
+
+    def cmd(self, *lines):
+        for c in lines:
+            self.L.command(c)
+
+    # ---- state access ------------------------------------------------------------------
+    def natoms(self):
+        return int(self.L.get_natoms())
+
+    def gather(self, name, count=3):
+        a = self.L.gather_atoms(name, 1, count)
+        return np.array(a[:], float).reshape(self.natoms(), count)
+
+    def scatter(self, name, arr):
+        arr = np.ascontiguousarray(arr, float).ravel()
+        self.L.scatter_atoms(name, 1, 3, (ctypes.c_double * len(arr))(*arr))
+
+    def box(self):
+        lo, hi, xy, yz, xz, _, _ = self.L.extract_box()
+        lo, hi = np.array(lo), np.array(hi)
+        h = np.zeros((3, 3))           # columns: the cell vectors a, b, c
+        h[:, 0] = (hi[0] - lo[0], 0.0, 0.0)
+        h[:, 1] = (xy, hi[1] - lo[1], 0.0)
+        h[:, 2] = (xz, yz, hi[2] - lo[2])
+        return lo, h
+
+    def volume(self):
+        _, h = self.box()
+        return h[0, 0] * h[1, 1] * (h[2, 2] if self.dim == 3 else 1.0)
+
+    # ---- settings that restart files do not keep ----------------------------------------
+    def _settings(self, dt):
+        c = self.contact
+        self.dt = dt
+        self.tdamp = self.tdamp_tc * dt / 0.05        # dt = 0.05 t_c
+        self.cmd("comm_modify vel yes",
+                 "neighbor %.17g bin" % (0.15 * self.dmin),
+                 "neigh_modify every 1 delay 0 check yes",
+                 c.pair_coeff(),
+                 "timestep %.17g" % dt,
+                 "compute pv all pressure NULL virial",
+                 "compute pl all pair/local force p4",
+                 "thermo_style custom step pe ke c_pv[1] c_pv[2] c_pv[3] c_pv[4] c_pv[5] c_pv[6]",
+                 "thermo_modify norm no")
+        for k in range(6):
+            self.cmd("variable pv%d equal c_pv[%d]" % (k + 1, k + 1))
+        if self.dim == 2:
+            self.cmd("fix e2d all enforce2d")
+
+    def _pair_style(self):
+        self.cmd("pair_style demfem/granular dissipation no")
+
+    def _header(self):
+        self.cmd("clear", "units %s" % self.units, "dimension %d" % self.dim,
+                 "atom_style sphere", "atom_modify map array", "newton on",
+                 "boundary p p p")
+
+    # ---- building a packing ------------------------------------------------------------
+    def build(self, n, p0, dmin=0.8, dmax=1.2, density=1.0, phi0=None, max_cycles=10):
+        """n particles, diameters uniform in [dmin, dmax], random non-overlapping positions
+        at packing fraction phi0 in a periodic square (cube), then compressed isotropically
+        (servo on the box size) to the virial pressure p0 and relaxed to equilibrium."""
+        dim = self.dim
+        if not (0 < dmin <= dmax):
+            raise PackingError("diameters: need 0 < dmin <= dmax (got %g %g)" % (dmin, dmax))
+        if not p0 > 0:
+            raise PackingError("target pressure p0 must be > 0 (got %g)" % p0)
+        if n < 4:
+            raise PackingError("need at least 4 particles (got %d)" % n)
+        rng = np.random.default_rng(self.seed)
+        d = rng.uniform(dmin, dmax, n)
+        phi0 = phi0 or (0.5 if dim == 2 else 0.3)
+        vp = (math.pi / 4.0 * d ** 2) if dim == 2 else (math.pi / 6.0 * d ** 3)
+        Lb = (vp.sum() / phi0) ** (1.0 / dim)
+        x = self._random_positions(d, Lb, rng)
+        self.dmin, self.dmean = float(d.min()), float(d.mean())
+        self.p0 = float(p0)
+        self._header()
+        zr = "-0.5 0.5" if dim == 2 else "0 %.17g" % Lb
+        self.cmd("region cell block 0 %.17g 0 %.17g %s" % (Lb, Lb, zr),
+                 "create_box 1 cell")
+        xx = np.zeros((n, 3))
+        xx[:, :dim] = x
+        self.L.create_atoms(n, list(range(1, n + 1)), [1] * n, [float(c) for c in xx.ravel()])
+        dens = "density/disc" if self.shape == "disc" else "density"
+        for i in range(n):
+            self.cmd("set atom %d diameter %.17g" % (i + 1, d[i]))
+        self.cmd("set group all %s %.17g" % (dens, density))
+        self._pair_style()
+        dt = self._dt_estimate(p0)
+        self._settings(dt)
+        self._compress(p0, max_cycles)
+        self.origin = "built: %d %s, d in [%g, %g], density %g, seed %d, phi0 %g" % (
+            n, "discs" if self.shape == "disc" else "spheres", dmin, dmax, density, self.seed,
+            phi0)
+        self._finish_base()
+
+    def _random_positions(self, d, Lb, rng):
+        """Random sequential addition without overlap (periodic), largest first."""
+        dim = self.dim
+        order = np.argsort(-d)
+        pos = np.zeros((len(d), dim))
+        placed = []
+        for i in order:
+            for _ in range(10000):
+                p = rng.uniform(0, Lb, dim)
+                if placed:
+                    q = pos[placed]
+                    dx = q - p
+                    dx -= Lb * np.round(dx / Lb)
+                    if np.any(np.einsum("ij,ij->i", dx, dx) < (0.5 * (d[placed] + d[i])) ** 2):
+                        continue
+                pos[i] = p
+                placed.append(i)
+                break
+            else:
+                raise PackingError("could not place particle %d at phi0 (lower phi0)" % i)
+        return pos
+
+    def _dt_estimate(self, p0):
+        """dt = 0.05 sqrt(m_min / k), k the contact stiffness at the mean force ~ p0 d^(dim-1)."""
+        c = self.contact
+        m = self._mass(self.dmin, 1.0)
+        if c.normal == "hooke":
+            k = c.kn
+        else:
+            f = p0 * self.dmean ** (self.dim - 1)
+            reff = 0.25 * self.dmean
+            delta = (f / (c.kn * math.sqrt(reff))) ** (2.0 / 3.0)
+            k = c.stiffness(delta, reff)
+        k = max(k, c.kt)
+        self.k_contact = k
+        return 0.05 * math.sqrt(m / k)
+
+    def _mass(self, dia, rho_p):
+        return (math.pi / 4.0 * dia ** 2 if self.shape == "disc" else math.pi / 6.0 * dia ** 3) * rho_p
+
+    def packing_fraction(self):
+        r = self.gather("radius", 1)[:, 0]
+        vp = np.pi * r ** 2 if self.dim == 2 else 4.0 / 3.0 * np.pi * r ** 3
+        return float(vp.sum() / self.volume())
+
+    def pressure(self):
+        """Virial pressure (mean of the diagonal of the LAMMPS virial tensor; dim entries)."""
+        self.cmd("run 0")
+        return sum(self.L.extract_variable("pv%d" % (k + 1)) for k in range(self.dim)) / self.dim
+
+    def stress(self):
+        """Cauchy stress (tension positive, symmetric, 3x3) at the current state (runs run 0)."""
+        self.cmd("run 0")
+        p = [self.L.extract_variable("pv%d" % (k + 1)) for k in range(6)]
+        s = -np.array([[p[0], p[3], p[4]], [p[3], p[1], p[5]], [p[4], p[5], p[2]]])
+        if self.dim == 2:
+            s[2, :] = s[:, 2] = 0.0
+        return s
+
+    def _drag(self, rotations=True):
+        """Integrate (translations, and rotations if asked) under a global drag: fix langevin at
+        T = 0, damping time tdamp (a force -m v / tdamp, and a torque on omega)."""
+        integ = "nve/sphere" + (" disc" if self.shape == "disc" else "") if rotations else "nve"
+        self.cmd("fix int all %s" % integ)
+        self._add_drag(rotations)
+
+    def _add_drag(self, rotations):
+        self.cmd("fix drag all langevin 0.0 0.0 %.17g %d%s" %
+                 (self.tdamp, 1000 + self.seed, " omega yes" if rotations else ""))
+        self.dragged, self.dragged_rot = True, rotations
+
+    def _undrag(self):
+        self.cmd("unfix int", "unfix drag")
+        self.dragged = False
+
+    def _run(self, n):
+        self.cmd("run %d" % n)
+        self.nsteps += n
+
+    def _compress(self, p0, max_cycles):
+        """Isotropic compression under a global drag (fix langevin at T = 0, damping time
+        tdamp): fix deform at the true volumetric strain rate 2e-3/t_c (t_c = sqrt(m/k)) to
+        the packing fraction 0.70 (2d) / 0.50 (3d); then cycles of (a) fix press/berendsen
+        iso p0 (damping time 20 t_c, modulus = the contact stiffness over d^(dim-2), dilate
+        all) for at least 4000 steps and until the pressure is within 1 % of p0, (b) a
+        relaxation at fixed volume to the imbalance ftol; done when the relaxed pressure is
+        within ptol of p0."""
+        dim = self.dim
+        tc = self.dt / 0.05
+        self._drag(True)
+        phi_fast = 0.70 if dim == 2 else 0.50
+        axes = " ".join("%s trate %.17g" % (ax, -2e-3 / tc / dim) for ax in "xyz"[:dim])
+        self.cmd("fix dfm all deform 1 %s remap x" % axes)
+        while self.packing_fraction() < phi_fast:
+            self._run(200)
+        self.cmd("unfix dfm")
+        self.say("compressed to phi %.5f (%d steps)" % (self.packing_fraction(), self.nsteps))
+        K = self.k_contact / self.dmean ** (dim - 2)
+        for cycle in range(max_cycles):
+            self.cmd("fix baro all press/berendsen iso %.17g %.17g %.17g modulus %.17g dilate all"
+                     % (p0, p0, 20 * tc, K))
+            for _ in range(200):
+                self._run(1000)
+                p = self.pressure()
+                if abs(p - p0) < 0.01 * p0 and self.nsteps > 4000:
+                    break
+            self.cmd("unfix baro")
+            ok = self._relax_to_equilibrium(rotations=True, max_chunks=self.max_relax_chunks)
+            p = self.pressure()
+            self.say("cycle %d: phi %.6f p %.8g relaxed %s steps %d" %
+                     (cycle, self.packing_fraction(), p, ok, self.nsteps))
+            if ok and abs(p - p0) <= self.ptol * p0:
+                break
+        else:
+            raise PackingError("no equilibrium at p0 = %g after %d compression cycles "
+                               "(last p = %g)" % (p0, max_cycles, p))
+        self._undrag()
+        self.cmd("change_box all triclinic")
+
+    # ---- equilibrium -------------------------------------------------------------------
+    def contact_forces(self):
+        """Normal and tangential force magnitudes (Fn, |Ft|) of the pairs within the cutoff
+        (compute pair/local: force = Fn, p4 = |Ft|)."""
+        from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY, LMP_SIZE_ROWS
+        self.cmd("run 0")
+        nl = self.L.extract_compute("pl", LMP_STYLE_LOCAL, LMP_SIZE_ROWS)
+        if not nl:
+            return np.zeros(0), np.zeros(0)
+        arr = self.L.extract_compute("pl", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+        a = np.array([[arr[i][0], arr[i][1]] for i in range(nl)])
+        return a[:, 0], a[:, 1]
+
+    def imbalance(self, rotations=True):
+        """Largest |F_i| and |tau_i| / R_mean (contact forces and torques only: the drag is
+        removed for the measurement) over the mean contact normal force."""
+        drag = self.dragged
+        if drag:
+            self.cmd("unfix drag")
+        self.cmd("run 0")
+        f = self.gather("f")
+        t = self.gather("torque")
+        if drag:
+            self._add_drag(self.dragged_rot)
+        fn = self._fn_mean()
+        fmax = np.max(np.linalg.norm(f, axis=1)) / fn
+        tmax = np.max(np.linalg.norm(t, axis=1)) / (fn * 0.5 * self.dmean)
+        return fmax, (tmax if rotations else 0.0)
+
+    def _fn_mean(self):
+        if not getattr(self, "fn_mean", None):
+            fn, _ = self.contact_forces()
+            self.fn_mean = float(np.mean(fn[fn > 0])) if np.any(fn > 0) else 1.0
+        return self.fn_mean
+
+    def _relax_to_equilibrium(self, rotations=True, max_chunks=60, chunk=500, tol=None):
+        """Run chunks until the imbalance (over the mean contact force) is below tol (ftol)."""
+        tol = self.ftol if tol is None else tol
+        for _ in range(max_chunks):
+            self._run(chunk)
+            fmax, tmax = self.imbalance(rotations)
+            if fmax <= tol and tmax <= tol:
+                return True
+        return False
+
+    def _finish_base(self):
+        """Record the reference quantities of the state and save it (restart file)."""
+        self.fn_mean = None
+        fn, _ = self.contact_forces()
+        touching = fn > 0
+        if not np.any(touching):
+            raise PackingError("packing %s has no contacts" % self.origin)
+        self.fn_mean = float(np.mean(fn[touching]))
+        self.ncontacts = int(np.sum(touching))
+        self.fmax0, self.tmax0 = self.imbalance(True)
+        self.sigma0 = self.stress()
+        self.p_meas = -np.trace(self.sigma0) / self.dim
+        self.mobilised0 = self.sliding_fraction()
+        self.ke0 = self.L.get_thermo("ke")
+        self.cmd("run 0 post no", "write_restart %s" % self.base)
+
+    def check_base(self, p0=None):
+        msgs = []
+        if self.fmax0 > self.ftol or self.tmax0 > self.ftol:
+            msgs.append("not in equilibrium: largest force %.3g, largest torque/(R_mean) %.3g of "
+                        "the mean contact force (tolerance %.3g)" % (self.fmax0, self.tmax0, self.ftol))
+        if p0 is not None and abs(self.p_meas - p0) > self.ptol * p0:
+            msgs.append("virial pressure %.6g is not the requested p0 = %.6g (tolerance %.3g "
+                        "relative)" % (self.p_meas, p0, self.ptol))
+        if not self.p_meas > 0:
+            msgs.append("virial pressure %.6g is not positive (not a prestressed packing)"
+                        % self.p_meas)
+        return msgs
+
+    def sliding_fraction(self):
+        """Fraction of the touching contacts whose tangential force is at the Coulomb limit
+        |Ft| = mu Fn (to 1e-9 relative)."""
+        fn, ft = self.contact_forces()
+        t = fn > 0
+        if not np.any(t):
+            return 0.0
+        return float(np.mean(ft[t] >= self.contact.mu * fn[t] * (1.0 - 1e-9)))
+
+    # ---- reading a packing -------------------------------------------------------------
+    def read(self, path, kind, density=None):
+        if not os.path.isfile(path):
+            raise PackingError("packing file %s: no such file" % path)
+        self._header()
+        try:
+            if kind == "restart":
+                self.cmd("read_restart %s" % path)
+            else:
+                self._pair_style()
+                self.cmd("read_data %s" % path)
+        except Exception as exc:  # noqa: BLE001  (LAMMPS raises a plain Exception)
+            raise PackingError("packing file %s cannot be read as a LAMMPS %s file: %s"
+                               % (path, "restart" if kind == "restart" else "data",
+                                  str(exc).strip())) from None
+        if self.natoms() < 4:
+            raise PackingError("packing file %s has %d particles" % (path, self.natoms()))
+        per = self.L.extract_global("periodicity")
+        if list(per[:self.dim]) != [1] * self.dim:
+            raise PackingError("packing file %s: the cell must be periodic in x, y%s"
+                               % (path, ", z" if self.dim == 3 else ""))
+        if self.L.extract_setting("dimension") != self.dim:
+            raise PackingError("packing file %s is %dd, the tool was asked for %dd"
+                               % (path, self.L.extract_setting("dimension"), self.dim))
+        if not self.L.extract_setting("triclinic"):
+            self.cmd("change_box all triclinic")
+        if density is not None:
+            dens = "density/disc" if self.shape == "disc" else "density"
+            self.cmd("set group all %s %.17g" % (dens, density))
+        rad = self.gather("radius", 1)[:, 0]
+        self.dmin, self.dmean = 2 * float(rad.min()), 2 * float(rad.mean())
+        self.p0 = None
+        # dt from the actual contact stiffness
+        self._settings(1.0)
+        fn, _ = self.contact_forces()
+        m = np.array(self.L.gather_atoms("rmass", 1, 1)[:], float)
+        f = np.mean(fn[fn > 0]) if np.any(fn > 0) else 1.0
+        c = self.contact
+        if c.normal == "hooke":
+            k = c.kn
+        else:
+            reff = 0.25 * self.dmean
+            delta = (f / (c.kn * math.sqrt(reff))) ** (2.0 / 3.0)
+            k = c.stiffness(delta, reff)
+        self.k_contact = max(k, c.kt)
+        self.dt = 0.05 * math.sqrt(m.min() / self.k_contact)
+        self.cmd("timestep %.17g" % self.dt)
+        self.tdamp = self.tdamp_tc * self.dt / 0.05
+        self.origin = "read from %s (%s file)" % (path, kind)
+        self._finish_base()
+
+    # ---- probes ------------------------------------------------------------------------
+    def restore(self):
+        self._header()
+        self.cmd("read_restart %s" % self.base)
+        self._settings(self.dt)
+
+    def _impose(self, vel, omega, nsub, deform=None):
+        """Move every particle with velocity vel and spin omega for nsub steps of dt with all
+        forces and torques zeroed (fix freeze); deform = fix deform arguments for the box."""
+        self.scatter("v", vel)
+        self.scatter("omega", omega)
+        self.cmd("fix int all nve/sphere%s" % (" disc" if self.shape == "disc" else ""),
+                 "fix hold all freeze")
+        if deform:
+            self.cmd("fix dfm all deform 1 %s remap v" % deform)
+        self._run(nsub)
+        self.cmd("unfix hold", "unfix int")
+        if deform:
+            self.cmd("unfix dfm")
+        z = np.zeros((self.natoms(), 3))
+        self.scatter("v", z)
+        self.scatter("omega", z)
+
+    def _relax(self, rotations, a):
+        """Relax a probe of amplitude a: to an imbalance of probe_tol k a d_mean."""
+        self._drag(rotations)
+        tol = self.probe_tol * self.k_contact * abs(a) * self.dmean / self._fn_mean()
+        ok = self._relax_to_equilibrium(rotations, max_chunks=self.max_chunks, chunk=self.chunk,
+                                        tol=max(tol, 2.0 * max(self.fmax0, self.tmax0)))
+        self._undrag()
+        if not rotations:
+            self.scatter("omega", np.zeros((self.natoms(), 3)))
+        return ok
+
+    def probe_strain(self, H, a, nsub=10):
+        """Affine displacement u = a H x (H upper triangular) of box and particles, relaxed.
+        Returns (Cauchy stress, converged, sliding fraction)."""
+        self.restore()
+        lo, h = self.box()
+        T = nsub * self.dt
+        x = self.gather("x")
+        vel = (a / T) * ((x - lo) @ H.T)
+        hn = h + a * H @ h                   # new cell vectors
+        dim = self.dim
+        parts = ["x delta 0 %.17g" % (hn[0, 0] - h[0, 0]), "y delta 0 %.17g" % (hn[1, 1] - h[1, 1]),
+                 "xy final %.17g" % hn[0, 1]]
+        if dim == 3:
+            parts += ["z delta 0 %.17g" % (hn[2, 2] - h[2, 2]), "xz final %.17g" % hn[0, 2],
+                      "yz final %.17g" % hn[1, 2]]
+        self._impose(vel, np.zeros_like(vel), nsub, " ".join(parts))
+        ok = self._relax(True, a)
+        return self.stress(), ok, self.sliding_fraction()
+
+    def probe_rotation(self, field, a):
+        """Rotation a * field (N x 3 rotation vectors) of the particles, box fixed, translations
+        relaxed with the rotations held.  Returns (torques N x 3, x, converged, sliding)."""
+        self.restore()
+        x = self.gather("x")
+        w = field(x)
+        self._impose(np.zeros_like(w), (a / self.dt) * w, 1)
+        ok = self._relax(False, a)
+        self.cmd("run 0")
+        return self.gather("torque"), x, ok, self.sliding_fraction()
+
+    # ---- mass and inertia --------------------------------------------------------------
+    def inertia(self):
+        m = np.array(self.L.gather_atoms("rmass", 1, 1)[:], float)
+        r = np.array(self.L.gather_atoms("radius", 1, 1)[:], float)
+        cI = 0.5 if self.shape == "disc" else 0.4
+        V = self.volume()
+        return m.sum() / V, float(np.sum(cI * m * r * r) / m.sum()), m, r
+
+
+# --------------------------------------------------------------------------------------
+# the calibration of one cell
+# --------------------------------------------------------------------------------------
+
+
+def unit_gradients(dim):
+    """Upper-triangular unit gradients H (u = a H x): stretches e_ii, then simple shears
+    e_ij (i < j)."""
+    out = []
+    for i in range(dim):
+        H = np.zeros((3, 3))
+        H[i, i] = 1.0
+        out.append(((i, i), H))
+    for i in range(dim):
+        for j in range(i + 1, dim):
+            H = np.zeros((3, 3))
+            H[i, j] = 1.0
+            out.append(((i, j), H))
+    return out
+
+
+def fit_isotropic_elastic(C, dim):
+    """Least-squares fit of C_ijkl (dim^4, minor symmetric) by lam d_ij d_kl +
+    G (d_ik d_jl + d_il d_jk); returns lam, G, relative Frobenius residual."""
+    I = np.eye(dim)
+    A1 = np.einsum("ij,kl->ijkl", I, I).ravel()
+    A2 = (np.einsum("ik,jl->ijkl", I, I) + np.einsum("il,jk->ijkl", I, I)).ravel()
+    A = np.array([A1, A2]).T
+    coef, *_ = np.linalg.lstsq(A, C.ravel(), rcond=None)
+    res = np.linalg.norm(A @ coef - C.ravel()) / np.linalg.norm(C.ravel())
+    return float(coef[0]), float(coef[1]), float(res)
+
+
+class Calibration:
+    """Probes of one Cell -> tangent constants and diagnostics."""
+
+    def __init__(self, cell, amp=1.0e-6, rot_amp=None, curv_amp=None, modes=(1, 2),
+                 chunk=500, max_chunks=80):
+        self.c = cell
+        self.amp = float(amp)
+        self.rot_amp = float(rot_amp) if rot_amp else self.amp
+        self.curv_amp = float(curv_amp) if curv_amp else self.amp
+        self.modes = tuple(modes)
+        cell.chunk, cell.max_chunks = chunk, max_chunks
+        self.report = {}
+
+    def strain(self):
+        c, dim, a = self.c, self.c.dim, self.amp
+        s0 = c.sigma0
+        C = np.zeros((dim, dim, dim, dim))
+        slide, conv = [], True
+        for (k, l), H in unit_gradients(dim):
+            sp, okp, fp = c.probe_strain(H, a)
+            sm, okm, fm = c.probe_strain(H, -a)
+            ds = (sp - sm) / (2 * a)
+            W = 0.5 * (H - H.T)
+            ds = ds - (W @ s0 - s0 @ W)          # the rotation of the prestress
+            ds = 0.5 * (ds + ds.T)
+            C[:, :, k, l] = C[:, :, l, k] = ds[:dim, :dim]
+            slide += [fp, fm]
+            conv = conv and okp and okm
+        lam, G, res = fit_isotropic_elastic(C, dim)
+        self.C = C
+        self.report.update(lambda_=lam, G=G, iso_residual_elastic=res,
+                           sliding_strain=max(slide), converged_strain=conv)
+        return lam, G, res
+
+    def rotation(self):
+        c, dim, a = self.c, self.c.dim, self.rot_amp
+        V = c.volume()
+        axes = [2] if dim == 2 else [0, 1, 2]
+        K = np.zeros((3, 3))
+        slide, conv = [], True
+        for ax in axes:
+            e = np.zeros(3)
+            e[ax] = 1.0
+            fld = (lambda x, e=e: np.tile(e, (len(x), 1)))
+            tp, _, okp, fp = c.probe_rotation(fld, a)
+            tm, _, okm, fm = c.probe_rotation(fld, -a)
+            K[:, ax] = (tp.sum(axis=0) - tm.sum(axis=0)) / (2 * a * V)
+            slide += [fp, fm]
+            conv = conv and okp and okm
+        Ks = K[np.ix_(axes, axes)]
+        kappa = -np.trace(Ks) / (2.0 * len(axes))
+        res = float(np.linalg.norm(Ks + 2 * kappa * np.eye(len(axes))) / np.linalg.norm(Ks))
+        self.report.update(kappa=kappa, iso_residual_kappa=res, sliding_rotation=max(slide),
+                           converged_rotation=conv)
+        return kappa
+
+    def curvature(self):
+        """T(k) for phi = a e sin(k x_d) along each cell axis d, modes m; e transverse (beta)
+        and, in 3d, longitudinal (alpha + beta + gamma)."""
+        c, dim, a = self.c, self.c.dim, self.curv_amp
+        V = c.volume()
+        lo, h = c.box()
+        T = {"transverse": {}, "longitudinal": {}}
+        slide, conv = [], True
+        for d in range(dim):
+            for m in self.modes:
+                # wave vector of the mode m along the reciprocal direction of cell vector d
+                kvec = 2 * math.pi * m * np.linalg.inv(h)[d, :]
+                pols = []
+                if dim == 2:
+                    pols.append(("transverse", np.array([0.0, 0.0, 1.0])))
+                else:
+                    khat = kvec / np.linalg.norm(kvec)
+                    e1 = np.cross(khat, np.eye(3)[(d + 1) % 3])
+                    e1 /= np.linalg.norm(e1)
+                    pols += [("transverse", e1), ("transverse", np.cross(khat, e1)),
+                             ("longitudinal", khat)]
+                for name, e in pols:
+                    def fld(x, e=e, kvec=kvec):
+                        return np.outer(np.sin((x - lo) @ kvec), e)
+                    tp, xp, okp, fp = c.probe_rotation(fld, a)
+                    tm, _, okm, fm = c.probe_rotation(fld, -a)
+                    s = np.sin((xp - lo) @ kvec)
+                    proj = ((tp - tm) @ e) @ s / (2 * a)
+                    Tk = -proj / (0.5 * V)
+                    T[name].setdefault(m, []).append((float(np.linalg.norm(kvec)), Tk))
+                    slide += [fp, fm]
+                    conv = conv and okp and okm
+        out = {}
+        for name, rows in T.items():
+            if not rows:
+                continue
+            k2 = {m: np.mean([r[0] ** 2 for r in rows[m]]) for m in rows}
+            Tm = {m: np.mean([r[1] for r in rows[m]]) for m in rows}
+            m1, m2 = self.modes[0], self.modes[-1]
+            B = (Tm[m2] - Tm[m1]) / (k2[m2] - k2[m1])
+            T0 = Tm[m1] - B * k2[m1]
+            spread = max(np.std([r[1] for r in rows[m]]) / abs(Tm[m]) for m in rows)
+            out[name] = dict(B=float(B), T0=float(T0), T={str(m): float(Tm[m]) for m in rows},
+                             k2={str(m): float(k2[m]) for m in rows},
+                             direction_spread=float(spread))
+        self.curv = out
+        self.report.update(curvature=out, sliding_curvature=max(slide), converged_curvature=conv)
+        return out
+
+    def run(self):
+        c = self.c
+        lam, G, _ = self.strain()
+        kappa = self.rotation()
+        curv = self.curvature()
+        mu = G - 0.5 * kappa
+        rho, j, _, _ = c.inertia()
+        const = {"lambda": lam, "mu": mu, "kappa": kappa, "rho": rho, "j": j}
+        if c.dim == 2:
+            const.update(alpha=0.0, beta=curv["transverse"]["B"], gamma=0.0)
+        else:
+            beta = curv["transverse"]["B"]
+            # plane rotation fields give beta and alpha + beta + gamma only; alpha + gamma is
+            # written as alpha (gamma = 0), see the doc
+            const.update(alpha=curv["longitudinal"]["B"] - beta, beta=beta, gamma=0.0)
+        self.const = const
+        r = self.report
+        r.update(constants=const, p=c.p_meas, sigma0=c.sigma0.tolist(), n=c.natoms(),
+                 volume=c.volume(), ncontacts=c.ncontacts, mobilised0=c.mobilised0,
+                 fmax0=c.fmax0, tmax0=c.tmax0, steps=c.nsteps, origin=c.origin,
+                 C=self.C.tolist(), G=G,
+                 kappa_eff_curvature_predicted=kappa * (2 * mu + kappa) / (mu + kappa))
+        return const
+
+
+# --------------------------------------------------------------------------------------
+# many packings, output
+# --------------------------------------------------------------------------------------
+
+REPORTED = ("lambda", "mu", "kappa", "alpha", "beta", "gamma", "rho", "j")
+
+
+def summarise(results):
+    """results: list of (size, seed, report) -> per size and constant: median, min, max,
+    relative spread (max - min) / |median|."""
+    out = {}
+    for size in sorted(set(r[0] for r in results)):
+        rows = [r[2] for r in results if r[0] == size]
+        s = {}
+        for k in REPORTED + ("G",):
+            v = np.array([(row["constants"][k] if k in row["constants"] else row[k]) for row in rows])
+            med = float(np.median(v))
+            s[k] = dict(median=med, min=float(v.min()), max=float(v.max()),
+                        rel_spread=float((v.max() - v.min()) / abs(med)) if med else 0.0,
+                        values=v.tolist())
+        for k in ("iso_residual_elastic", "iso_residual_kappa", "sliding_strain",
+                  "sliding_rotation", "sliding_curvature", "mobilised0", "p", "n"):
+            v = np.array([row[k] for row in rows], float)
+            s[k] = dict(median=float(np.median(v)), min=float(v.min()), max=float(v.max()))
+        out[str(size)] = s
+    return out
+
+
+def write_material(path, const, meta):
+    lines = ["# DEMFEM micropolar material (key value lines; '#' starts a comment)",
+             "# written by src/DEMFEM/tools/demfem_calibrate_packing.py on %s" %
+             datetime.datetime.utcnow().strftime("%Y-%m-%d %H:%M UTC")]
+    for m in meta:
+        lines.append("# " + m)
+    lines += ["# conventions (doc/src/demfem_formulation.rst, section 2):",
+              "#   eps_kl = u_l,k + e_lkm phi_m, kap_kl = phi_k,l,",
+              "#   sig_kl = lambda eps_mm d_kl + (mu+kappa) eps_kl + mu eps_lk,",
+              "#   m_kl = alpha kap_mm d_kl + beta kap_kl + gamma kap_lk",
+              "# tangent constants of the prestressed packing (doc/src/demfem_calibrate_packing.rst)"]
+    lines.append("units %s" % meta_units(meta))
+    for k in KEYS:
+        lines.append("%s %.10g" % (k, const[k]))
+    text = "\n".join(lines) + "\n"
+    if path:
+        with open(path, "w") as fh:
+            fh.write(text)
+    return text
+
+
+def meta_units(meta):
+    for m in meta:
+        if m.startswith("units "):
+            return m.split()[1]
+    return "lj"
+
+
+def calibrate_cell(args, size, seed):
+    contact = Contact(args.normal, args.kn, args.kt, args.mu, args.tangential, args.kr,
+                      args.mur, args.ktw, args.mutw)
+    cell = Cell(args.dim, contact, args.shape, args.units, args.verbose, args.ftol, args.ptol,
+                seed)
+    try:
+        if args.data or args.restart:
+            cell.read(args.data or args.restart, "data" if args.data else "restart",
+                      args.density_set)
+        else:
+            cell.build(size, args.p0, args.dmin, args.dmax, args.density)
+        msgs = cell.check_base(args.p0)
+        if msgs:
+            raise PackingError("packing %s: %s" % (cell.origin, "; ".join(msgs)))
+        cal = Calibration(cell, args.amp, args.rot_amp, args.curv_amp, args.modes)
+        cal.run()
+        rep = cal.report
+        rep["lammps_version"] = cell.lammps_version
+        return rep
+    finally:
+        cell.close()
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--dim", type=int, default=2, choices=(2, 3))
+    src = ap.add_mutually_exclusive_group()
+    src.add_argument("--data", default=None, help="read the packing from a LAMMPS data file")
+    src.add_argument("--restart", default=None, help="read the packing from a LAMMPS restart file")
+    ap.add_argument("--n", type=int, nargs="+", default=[400],
+                    help="particle counts of the built cells (one or more cell sizes)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1], help="packing seeds")
+    ap.add_argument("--p0", type=float, default=None, help="target (built) / expected (read) "
+                    "virial pressure")
+    ap.add_argument("--dmin", type=float, default=0.8)
+    ap.add_argument("--dmax", type=float, default=1.2)
+    ap.add_argument("--density", type=float, default=1.0, help="particle density (built cells)")
+    ap.add_argument("--density-set", type=float, default=None,
+                    help="reset the particle density of a read packing")
+    ap.add_argument("--shape", choices=("disc", "sphere"), default=None)
+    ap.add_argument("--normal", default="hooke", choices=("hooke", "hertz"))
+    ap.add_argument("--tangential", default="linear_history", choices=("linear_history", "mindlin"))
+    ap.add_argument("--kn", type=float, default=1.0e5)
+    ap.add_argument("--kt", type=float, default=None, help="default 0.8 kn")
+    ap.add_argument("--mu", type=float, default=0.5, help="Coulomb friction coefficient")
+    ap.add_argument("--kr", type=float, default=0.0, help="rolling stiffness (sds), 0 = none")
+    ap.add_argument("--mur", type=float, default=0.0, help="rolling friction coefficient")
+    ap.add_argument("--ktw", type=float, default=0.0, help="twisting stiffness (sds), 0 = none")
+    ap.add_argument("--mutw", type=float, default=0.0, help="twisting friction coefficient")
+    ap.add_argument("--amp", type=float, default=1.0e-6, help="strain probe amplitude")
+    ap.add_argument("--rot-amp", type=float, default=None, help="rotation probe amplitude")
+    ap.add_argument("--curv-amp", type=float, default=None, help="curvature probe amplitude")
+    ap.add_argument("--modes", type=int, nargs=2, default=[1, 2],
+                    help="the two mode numbers m of the curvature probes (k = 2 pi m / L)")
+    ap.add_argument("--ftol", type=float, default=1.0e-7, help="equilibrium: max force over "
+                    "the mean contact force")
+    ap.add_argument("--ptol", type=float, default=2.0e-3, help="relative pressure tolerance")
+    ap.add_argument("--units", default="lj")
+    ap.add_argument("--verbose", action="store_true")
+    ap.add_argument("--out", default=None, help="material file to write")
+    ap.add_argument("--json", default=None, help="JSON report to write")
+    args = ap.parse_args(argv)
+    if not (args.data or args.restart) and args.p0 is None:
+        ap.error("--p0 is needed to build a packing")
+    try:
+        results = []
+        sizes = [0] if (args.data or args.restart) else args.n
+        seeds = [0] if (args.data or args.restart) else args.seeds
+        for size in sizes:
+            for seed in seeds:
+                rep = calibrate_cell(args, size, seed)
+                results.append((size, seed, rep))
+                sys.stderr.write("n %d seed %d: %s\n" % (size, seed, " ".join(
+                    "%s=%.6g" % (k, rep["constants"][k]) for k in REPORTED)))
+    except PackingError as exc:
+        sys.stderr.write("demfem_calibrate_packing.py: error: %s\n" % exc)
+        return 2
+    summ = summarise(results)
+    big = summ[str(max(sizes))]
+    const = {k: big[k]["median"] for k in REPORTED}
+    meta = ["command: demfem_calibrate_packing.py " + " ".join(argv if argv is not None
+                                                              else sys.argv[1:]),
+            "LAMMPS version %s" % results[0][2]["lammps_version"],
+            "contact: %s" % Contact(args.normal, args.kn, args.kt, args.mu, args.tangential,
+                                    args.kr, args.mur, args.ktw, args.mutw).describe(),
+            "values: medians over %d packing(s) of the largest cell (n = %s)" %
+            (len(seeds), max(sizes))]
+    for size, s in summ.items():
+        meta.append("cell n = %s: virial p median %.6g" % (size, s["p"]["median"]))
+        for k in REPORTED:
+            meta.append("  %-6s median %.6g  min %.6g  max %.6g  spread %.3g" %
+                        (k, s[k]["median"], s[k]["min"], s[k]["max"], s[k]["rel_spread"]))
+        meta.append("  isotropy residual (elastic) median %.3g, (kappa) %.3g" %
+                    (s["iso_residual_elastic"]["median"], s["iso_residual_kappa"]["median"]))
+        meta.append("  contacts at the Coulomb limit: reference %.3g, after the probes: strain "
+                    "%.3g, rotation %.3g, curvature %.3g (max)" %
+                    (s["mobilised0"]["median"], s["sliding_strain"]["max"],
+                     s["sliding_rotation"]["max"], s["sliding_curvature"]["max"]))
+    if args.dim == 3:
+        meta.append("3d: plane rotation fields give beta and alpha + gamma only; alpha + gamma "
+                    "is written as alpha, gamma = 0")
+    meta.append("units %s" % args.units)
+    text = write_material(args.out, const, meta)
+    sys.stdout.write(text)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"constants": const, "summary": summ,
+                       "cells": [{"size": s, "seed": sd, "report": r} for s, sd, r in results]},
+                      fh, indent=1, default=float)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
