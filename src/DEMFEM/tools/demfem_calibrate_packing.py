@@ -126,7 +126,7 @@ class Cell:
         self.max_relax_chunks = 200
         self.probe_tol = 1e-3
         self.dragged = False
-        self.tdamp_tc = 2.0
+        self.tdamp_tc = 30.0            # drag time of the build, in t_c (protocol)
         self.L = _lammps()
         self.lammps_version = self.L.version()
         self.tmp = tempfile.mkdtemp(prefix="demfem_calib_")
@@ -186,6 +186,7 @@ class Cell:
                  "timestep %.17g" % dt,
                  "compute pv all pressure NULL virial",
                  "compute pl all pair/local force p4",
+                 "compute cn all contact/atom",
                  "thermo_style custom step pe ke c_pv[1] c_pv[2] c_pv[3] c_pv[4] c_pv[5] c_pv[6]",
                  "thermo_modify norm no")
         for k in range(6):
@@ -202,10 +203,12 @@ class Cell:
                  "boundary p p p")
 
     # ---- building a packing ------------------------------------------------------------
-    def build(self, n, p0, dmin=0.8, dmax=1.2, density=1.0, phi0=None, max_cycles=10):
+    def build(self, n, p0, dmin=0.8, dmax=1.2, density=1.0, phi0=None, max_cycles=10,
+              aspect=1.0):
         """n particles, diameters uniform in [dmin, dmax], random non-overlapping positions
-        at packing fraction phi0 in a periodic square (cube), then compressed isotropically
-        (servo on the box size) to the virial pressure p0 and relaxed to equilibrium."""
+        at packing fraction phi0 in a periodic rectangle (box) with L_x = aspect L_y
+        (= aspect L_z), then compressed isotropically to the virial pressure p0 and relaxed
+        to equilibrium (_compress)."""
         dim = self.dim
         if not (0 < dmin <= dmax):
             raise PackingError("diameters: need 0 < dmin <= dmax (got %g %g)" % (dmin, dmax))
@@ -217,13 +220,14 @@ class Cell:
         d = rng.uniform(dmin, dmax, n)
         phi0 = phi0 or (0.5 if dim == 2 else 0.3)
         vp = (math.pi / 4.0 * d ** 2) if dim == 2 else (math.pi / 6.0 * d ** 3)
-        Lb = (vp.sum() / phi0) ** (1.0 / dim)
+        Lb = (vp.sum() / phi0 / aspect) ** (1.0 / dim) * np.ones(dim)
+        Lb[0] *= aspect
         x = self._random_positions(d, Lb, rng)
         self.dmin, self.dmean = float(d.min()), float(d.mean())
         self.p0 = float(p0)
         self._header()
-        zr = "-0.5 0.5" if dim == 2 else "0 %.17g" % Lb
-        self.cmd("region cell block 0 %.17g 0 %.17g %s" % (Lb, Lb, zr),
+        zr = "-0.5 0.5" if dim == 2 else "0 %.17g" % Lb[2]
+        self.cmd("region cell block 0 %.17g 0 %.17g %s" % (Lb[0], Lb[1], zr),
                  "create_box 1 cell")
         xx = np.zeros((n, 3))
         xx[:, :dim] = x
@@ -236,9 +240,9 @@ class Cell:
         dt = self._dt_estimate(p0)
         self._settings(dt)
         self._compress(p0, max_cycles)
-        self.origin = "built: %d %s, d in [%g, %g], density %g, seed %d, phi0 %g" % (
+        self.origin = "built: %d %s, d in [%g, %g], density %g, seed %d, phi0 %g, aspect %g" % (
             n, "discs" if self.shape == "disc" else "spheres", dmin, dmax, density, self.seed,
-            phi0)
+            phi0, aspect)
         self._finish_base()
 
     def _random_positions(self, d, Lb, rng):
@@ -338,7 +342,7 @@ class Cell:
             self._run(200)
         self.cmd("unfix dfm")
         self.say("compressed to phi %.5f (%d steps)" % (self.packing_fraction(), self.nsteps))
-        K = self.k_contact / self.dmean ** (dim - 2)
+        K = 0.3 * self.k_contact / self.dmean ** (dim - 2)
         for cycle in range(max_cycles):
             self.cmd("fix baro all press/berendsen iso %.17g %.17g %.17g modulus %.17g dilate all"
                      % (p0, p0, 20 * tc, K))
@@ -374,19 +378,29 @@ class Cell:
         return a[:, 0], a[:, 1]
 
     def imbalance(self, rotations=True):
-        """Largest |F_i| and |tau_i| / R_mean (contact forces and torques only: the drag is
-        removed for the measurement) over the mean contact normal force."""
+        """Largest of |F_i|, 2 m_i |v_i| / dt (first entry) and |tau_i| / R_i,
+        2 I_i |omega_i| / (R_i dt) (second entry) over the mean contact normal force: the
+        contact forces and torques (the drag is removed for the measurement) and the momenta
+        (an underdamped mode passes through zero force at full speed; 2/dt bounds the
+        frequency of every mode that velocity Verlet integrates stably, so m v 2/dt bounds
+        the force amplitude m w^2 x of the mode)."""
         drag = self.dragged
         if drag:
             self.cmd("unfix drag")
         self.cmd("run 0")
-        f = self.gather("f")
-        t = self.gather("torque")
+        f = np.linalg.norm(self.gather("f"), axis=1)
+        t = np.linalg.norm(self.gather("torque"), axis=1)
+        v = np.linalg.norm(self.gather("v"), axis=1)
+        w = np.linalg.norm(self.gather("omega"), axis=1)
         if drag:
             self._add_drag(self.dragged_rot)
+        m = np.array(self.L.gather_atoms("rmass", 1, 1)[:], float)
+        R = np.array(self.L.gather_atoms("radius", 1, 1)[:], float)
+        cI = 0.5 if self.shape == "disc" else 0.4
+        wb = 2.0 / self.dt
         fn = self._fn_mean()
-        fmax = np.max(np.linalg.norm(f, axis=1)) / fn
-        tmax = np.max(np.linalg.norm(t, axis=1)) / (fn * 0.5 * self.dmean)
+        fmax = max(np.max(f), np.max(m * v) * wb) / fn
+        tmax = max(np.max(t / R), np.max(cI * m * R * w) * wb) / fn
         return fmax, (tmax if rotations else 0.0)
 
     def _fn_mean(self):
@@ -418,6 +432,7 @@ class Cell:
         self.sigma0 = self.stress()
         self.p_meas = -np.trace(self.sigma0) / self.dim
         self.mobilised0 = self.sliding_fraction()
+        self.rattlers = self.contact_numbers() == 0
         self.ke0 = self.L.get_thermo("ke")
         self.cmd("run 0 post no", "write_restart %s" % self.base)
 
@@ -433,6 +448,18 @@ class Cell:
             msgs.append("virial pressure %.6g is not positive (not a prestressed packing)"
                         % self.p_meas)
         return msgs
+
+    def contact_numbers(self):
+        """Touching contacts per particle (compute contact/atom), in atom-ID order."""
+        from lammps import LMP_STYLE_ATOM, LMP_TYPE_VECTOR
+        self.cmd("run 0")
+        n = self.natoms()
+        cn = self.L.extract_compute("cn", LMP_STYLE_ATOM, LMP_TYPE_VECTOR)
+        ids = self.L.extract_atom("id")
+        out = np.zeros(n)
+        for i in range(n):
+            out[ids[i] - 1] = cn[i]
+        return out
 
     def sliding_fraction(self):
         """Fraction of the touching contacts whose tangential force is at the Coulomb limit
@@ -496,9 +523,13 @@ class Cell:
 
     # ---- probes ------------------------------------------------------------------------
     def restore(self):
+        """The reference state, with the probe drag time max(30, 3 L/d_mean) t_c (the lowest
+        mode of the cell, ~ c 2 pi / L, about critically damped)."""
         self._header()
         self.cmd("read_restart %s" % self.base)
         self._settings(self.dt)
+        L = min(np.diag(self.box()[1])[:self.dim])
+        self.tdamp = max(30.0, 3.0 * L / self.dmean) * self.dt / 0.05
 
     def _impose(self, vel, omega, nsub, deform=None):
         """Move every particle with velocity vel and spin omega for nsub steps of dt with all
@@ -517,10 +548,12 @@ class Cell:
         self.scatter("v", z)
         self.scatter("omega", z)
 
-    def _relax(self, rotations, a):
-        """Relax a probe of amplitude a: to an imbalance of probe_tol k a d_mean."""
+    def _relax(self, rotations, a, force=None):
+        """Relax a probe of amplitude a: to an imbalance of probe_tol times the force scale
+        of the probe, k a d_mean (or `force`)."""
         self._drag(rotations)
-        tol = self.probe_tol * self.k_contact * abs(a) * self.dmean / self._fn_mean()
+        force = self.k_contact * abs(a) * self.dmean if force is None else force
+        tol = self.probe_tol * force / self._fn_mean()
         ok = self._relax_to_equilibrium(rotations, max_chunks=self.max_chunks, chunk=self.chunk,
                                         tol=max(tol, 2.0 * max(self.fmax0, self.tmax0)))
         self._undrag()
@@ -558,18 +591,109 @@ class Cell:
         self.cmd("run 0")
         return self.gather("torque"), x, ok, self.sliding_fraction()
 
+    def standing_wave(self, axis, pol, amp, c_guess, periods=3.0, samples=30, mode=1):
+        """Free oscillation of a standing wave u ~ amp e sin(k.x), k = 2 pi mode / L along
+        cell axis `axis`, e = unit vector pol (along k: P wave, across: S wave).  The wave is
+        loaded statically, by the body force m_i g e sin(k.x_i) with g = amp c_guess^2 k^2
+        (fix addforce, relaxed under the drag with the rotations free, so that the
+        non-affine part of the long-wave displacement is in place; rattlers, particles
+        without contacts, are not loaded: they would drift), then released (no drag, no
+        load).  Run with +g and -g: the half difference q(t) of the mass-weighted
+        projections of the displacement on e sin(k.x) removes whatever the reference state
+        does by itself (its residual creep).  Returns (k, omega, fit residual, sliding):
+        omega from the least-squares fit q(t) = A cos(w t) + B sin(w t) + C."""
+        e = np.asarray(pol, float) / np.linalg.norm(pol)
+        rec, slide = [], []
+        for sign in (1.0, -1.0):
+            self.restore()
+            lo, h = self.box()
+            x0 = self.gather("x")
+            m = np.array(self.L.gather_atoms("rmass", 1, 1)[:], float)
+            kvec = 2 * math.pi * mode * np.linalg.inv(h)[axis, :]
+            k = float(np.linalg.norm(kvec))
+            g = sign * amp * c_guess ** 2 * k ** 2
+            arg = "(%.17g*(x-%.17g)+%.17g*(y-%.17g)+%.17g*(z-%.17g))" % (
+                kvec[0], lo[0], kvec[1], lo[1], kvec[2], lo[2])
+            for c, name in zip(e, "xyz"):
+                self.cmd("variable wf%s atom mass*%.17g*sin%s" % (name, g * c, arg))
+            cn = self.contact_numbers()
+            self.cmd("variable inbb atom c_cn>0", "group backbone variable inbb")
+            self.cmd("fix load backbone addforce v_wfx v_wfy v_wfz")
+            self._relax(True, amp, force=abs(g) * float(np.mean(m)))
+            self.cmd("unfix load")
+            self.scatter("v", np.zeros_like(x0))
+            self.scatter("omega", np.zeros_like(x0))
+            self.cmd("fix int all nve/sphere%s" % (" disc" if self.shape == "disc" else ""))
+            ph = (x0 - lo) @ kvec
+            period = 2 * math.pi / (c_guess * k)
+            every = max(1, int(round(period / samples / self.dt)))
+            nsamp = int(math.ceil(periods * samples))
+            w = m * np.sin(ph) * (cn > 0)          # rattlers are not loaded and do not count
+
+            def proj():
+                du = self.gather("x") - x0
+                du -= np.round(du @ np.linalg.inv(h).T) @ h.T      # minimum image
+                return float(((du @ e) * w).sum() / (w * np.sin(ph)).sum())
+            t, q = [0.0], [proj()]
+            for i in range(nsamp):
+                self._run(every)
+                t.append((i + 1) * every * self.dt)
+                q.append(proj())
+            self.cmd("unfix int")
+            rec.append(np.array(q))
+            slide.append(self.sliding_fraction())
+        t = np.array(t)
+        q = 0.5 * (rec[0] - rec[1])
+        omega, res = fit_frequency(t, q, 2 * math.pi / period)
+        self.wave_record = (t, q, rec)
+        return k, omega, res, max(slide)
+
     # ---- mass and inertia --------------------------------------------------------------
     def inertia(self):
+        """rho (all particles), j, and rho of the particles with contacts (without rattlers)."""
         m = np.array(self.L.gather_atoms("rmass", 1, 1)[:], float)
         r = np.array(self.L.gather_atoms("radius", 1, 1)[:], float)
         cI = 0.5 if self.shape == "disc" else 0.4
         V = self.volume()
-        return m.sum() / V, float(np.sum(cI * m * r * r) / m.sum()), m, r
+        rho_bb = m[~self.rattlers].sum() / V
+        return m.sum() / V, float(np.sum(cI * m * r * r) / m.sum()), rho_bb
 
 
 # --------------------------------------------------------------------------------------
 # the calibration of one cell
 # --------------------------------------------------------------------------------------
+
+
+def fit_frequency(t, q, w0):
+    """Least-squares fit of q = exp(-g t) (A cos(w t) + B sin(w t)) + C (the wave loses
+    energy to the other modes of the packing): (w, g) on a grid around (w0, 0), then
+    alternating golden-section refinements; returns (w, relative rms residual)."""
+    def resid(w, g):
+        d = np.exp(-g * t)
+        A = np.array([d * np.cos(w * t), d * np.sin(w * t), np.ones_like(t)]).T
+        coef, *_ = np.linalg.lstsq(A, q, rcond=None)
+        return float(np.sqrt(np.mean((A @ coef - q) ** 2))), coef
+
+    def golden(f, a, b, n=50):
+        r = (math.sqrt(5) - 1) / 2
+        for _ in range(n):
+            c1, c2 = b - r * (b - a), a + r * (b - a)
+            if f(c1) < f(c2):
+                b = c2
+            else:
+                a = c1
+        return 0.5 * (a + b)
+    ws = np.linspace(0.5 * w0, 1.5 * w0, 101)
+    gs = np.linspace(0.0, 0.5 * w0, 26)
+    best = min((resid(w, g)[0], w, g) for w in ws for g in gs)
+    _, w, g = best
+    dw, dg = ws[1] - ws[0], gs[1] - gs[0]
+    for _ in range(4):
+        w = golden(lambda x: resid(x, g)[0], w - dw, w + dw)
+        g = golden(lambda x: resid(w, x)[0], max(0.0, g - dg), g + dg)
+        dw, dg = 0.3 * dw, 0.3 * dg
+    rr, coef = resid(w, g)
+    return w, rr / max(math.hypot(coef[0], coef[1]), 1e-300)
 
 
 def unit_gradients(dim):
@@ -711,7 +835,7 @@ class Calibration:
         kappa = self.rotation()
         curv = self.curvature()
         mu = G - 0.5 * kappa
-        rho, j, _, _ = c.inertia()
+        rho, j, rho_bb = c.inertia()
         const = {"lambda": lam, "mu": mu, "kappa": kappa, "rho": rho, "j": j}
         if c.dim == 2:
             const.update(alpha=0.0, beta=curv["transverse"]["B"], gamma=0.0)
@@ -725,7 +849,8 @@ class Calibration:
         r.update(constants=const, p=c.p_meas, sigma0=c.sigma0.tolist(), n=c.natoms(),
                  volume=c.volume(), ncontacts=c.ncontacts, mobilised0=c.mobilised0,
                  fmax0=c.fmax0, tmax0=c.tmax0, steps=c.nsteps, origin=c.origin,
-                 C=self.C.tolist(), G=G,
+                 C=self.C.tolist(), G=G, rho_without_rattlers=rho_bb,
+                 rattler_fraction=float(np.mean(c.rattlers)),
                  kappa_eff_curvature_predicted=kappa * (2 * mu + kappa) / (mu + kappa))
         return const
 

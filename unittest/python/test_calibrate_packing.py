@@ -1,0 +1,350 @@
+#!/usr/bin/python3
+"""Calibration from packings (issue 8, item 3): src/DEMFEM/tools/demfem_calibrate_packing.py.
+
+1. hex2d limit.  A periodic hexagonal packing of equal discs (d = 1) compressed to the spacing
+   r = d - delta0 (unbonded, Hooke or Hertz normal law, tangential linear_history, rolling sds;
+   no tangential force by symmetry, so it is in equilibrium) is read from a LAMMPS data file
+   and probed.  Closed forms, derived here by hand from the contact law of
+   doc/src/pair_demfem_granular.rst (n = (x_i - x_j)/r, t = e_z x n, force on i
+   f = F_n(delta) n - kt xi t, xi = Du.t - R_i th_i - R_j th_j (lever arms R), torque on i
+   (R_i - delta/2) kt xi - kR R_eff^2 (th_i - th_j)), linearised about the prestressed state
+   (normal force f0, tangent normal stiffness k = dF_n/d delta: kn for Hooke,
+   3/2 kn sqrt(R_eff delta0) for Hertz), with Df = -k (Du.n) n + f0 (Du.t / r) t
+   - kt xi t (the second term: the rotation of the prestressed normal):
+   * stress sigma = -(1/A) sum_c l (x) f (tension positive), A = sqrt3/2 r^2 per disc, three
+     families per disc; the prestress p0 = sqrt3 f0 / r.  An affine symmetric strain E
+     (Dl = E l, equilibrium for a Bravais lattice), with sum_b n n = 3/2 I,
+     sum_b nnnn = 3/8 (I I + 2 sym), sum_b n t t n = 3/4 E - 3/8 tr(E) I and the change of
+     volume (- tr E sigma0):
+        Dsigma = lambda_t tr(E) I + 2 G_t E,
+        lambda_t = sqrt3/4 (k - kt) + 5/4 p0,     G_t = sqrt3/4 (k + kt) - 3/4 p0;
+     for p0 -> 0 the bonded hex2d result of doc/src/demfem_calibrate.rst (lambda = mu =
+     sqrt3/4 (k - kt), mu + kappa/2 = sqrt3/4 (k + kt)).
+   * uniform rotation phi of every disc (positions fixed): xi = -2 R phi on every contact,
+     no net force, torque per disc 6 (r/2) kt (-2 R phi): sum tau / V = -2 kappa phi with
+        kappa = sqrt3 kt d / r   (= sqrt3 kt, the bonded value, for r = d).
+   * sinusoidal rotation phi = a sin(k.x): the relaxed T(k) from an independent numpy solve of
+     the same linearised lattice (below, hex_oracle_T), and the rolling part in closed form:
+     the rolling torque on disc i is -kR R_eff^2 sum_j (th_i - th_j), so
+        T_roll(k) = kR R_eff^2 sum_{6 neighbours} (1 - cos k.l) / A -> sqrt3/16 kR d^2 k^2,
+     the bonded beta of doc/src/demfem_calibrate.rst.
+   Tolerance: the probes use amplitude a = 1e-6 and +-a (the odd orders cancel), the
+   relaxation stops at 1e-3 of the probe force scale (none is needed for the strain and
+   uniform-rotation probes of a Bravais lattice; for the curvature probes, whose translations
+   relax, that is the error budget): 1e-5 relative; the prestress terms that the closed form
+   must contain are 1e-3 to 3e-2 of the values (checked to be resolved).
+2. Wave speeds.  A periodic strip (L_x = 4 L_y) of 400 polydisperse frictional discs with
+   rolling resistance at p0: the tangent of the strip itself gives
+   c_P^2 = C_1111 / rho_b and c_S^2 = (C_1212 + (sigma0_11 - sigma0_22)/2) / rho_b (long-wave
+   limits of rho u_l,tt = d_k P_kl with the first Piola increment of a prestressed medium;
+   for the micropolar medium the acoustic shear branch has phi = curl(u)/2 at long waves
+   and c_S^2 = (mu + kappa/2)/rho: kappa alone does not enter); rho_b = the mass of the discs
+   with contacts per volume (rattlers do not take part in the wave).  The measured standing
+   wave speeds at k L = 2 pi and 4 pi are extrapolated to k = 0 (c = c0 (1 - b k^2)).
+   Tolerance 2 %: the two-mode extrapolation leaves O(k^4) (the two modes differ by < 5 %,
+   so < 1 %), the frequency fit residual is 1-2 % of the amplitude over 3 periods.
+3. Seed scatter.  Five 100-disc packings (seeds 1-5) give lambda, G, kappa whose spread over
+   the seeds must exceed by far what the solver contributes: rerunning one seed's probes
+   with a 100 times tighter relaxation tolerance, or a 10 times smaller amplitude, changes
+   each constant by less than 5 % of the spread over the seeds.
+4. Bad input: a missing file, a file that is not a LAMMPS data file, a packing that is not in
+   equilibrium, a pressure that is not the requested p0; each a PackingError naming the cause,
+   and exit code 2 from the command line.
+
+Run standalone:  /usr/bin/python3 test_calibrate_packing.py [-v]
+  (PYTHONPATH = LAMMPS python dir, LD_LIBRARY_PATH = in-tree LAMMPS build dir)
+"""
+
+import math
+import os
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import demfem_testing as dt  # noqa: E402
+
+sys.path.insert(0, os.path.join(dt.ROOT, "src", "DEMFEM", "tools"))
+from test_calibrate import lammps_module_problem  # noqa: E402
+
+_PROBLEM = lammps_module_problem()
+S3 = math.sqrt(3.0)
+
+
+def write_hex(path, nx, ny, r, d=1.0, rho_p=1.0, shift=None):
+    """nx x ny rectangles of two discs (spacing r), LAMMPS data file (atom_style sphere)."""
+    lx, ly = nx * r, ny * S3 * r
+    pts = []
+    for j in range(ny):
+        for i in range(nx):
+            pts.append(((i + 0.25) * r, (j + 0.25) * S3 * r))
+            pts.append(((i + 0.75) * r, (j + 0.75) * S3 * r))
+    pts = np.array(pts)
+    if shift is not None:
+        pts[0] += shift
+    with open(path, "w") as fh:
+        fh.write("hexagonal packing\n\n%d atoms\n1 atom types\n0 %.17g xlo xhi\n0 %.17g ylo yhi\n"
+                 "-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n" % (len(pts), lx, ly))
+        for k, (x, y) in enumerate(pts):
+            fh.write("%d 1 %.17g %.17g %.17g %.17g 0\n" % (k + 1, d, rho_p * 4 / math.pi, x, y))
+    return pts, np.array([lx, ly])
+
+
+def hex_oracle_T(pts, box, r, d, kt, kR, k_n, f0, kvec):
+    """T(k) of the linearised periodic hex lattice (numpy, no LAMMPS): rotations
+    th_i = sin(k.x_i) held, translations solved from the force balance (least squares: the
+    rigid translations are free), T = -2 sum_i tau_i sin(k.x_i) / V."""
+    n = len(pts)
+    R, Reff = 0.5 * d, 0.25 * d
+    arm = 0.5 * r                                   # torque lever arm R - delta0/2
+    Kuu = np.zeros((2 * n, 2 * n))
+    Kut = np.zeros((2 * n, n))
+    Ktu = np.zeros((n, 2 * n))
+    Ktt = np.zeros((n, n))
+    for i in range(n):
+        for j in range(n):
+            if i == j:
+                continue
+            dx = pts[i] - pts[j]
+            dx -= box * np.round(dx / box)
+            if abs(np.linalg.norm(dx) - r) > 1e-9:
+                continue
+            nv = dx / r
+            tv = np.array([-nv[1], nv[0]])
+            # force on i from contact ij: Df = -k_n (Du.n) n + f0/r (Du.t) t - kt xi t,
+            # xi = Du.t - R th_i - R th_j; Du = u_i - u_j
+            Mu = -k_n * np.outer(nv, nv) + (f0 / r - kt) * np.outer(tv, tv)
+            for a, sa in ((i, 1.0), (j, -1.0)):
+                Kuu[2 * i:2 * i + 2, 2 * a:2 * a + 2] += sa * Mu
+            Kut[2 * i:2 * i + 2, i] += kt * R * tv
+            Kut[2 * i:2 * i + 2, j] += kt * R * tv
+            # torque on i: arm kt xi - kR Reff^2 (th_i - th_j)
+            Ktu[i, 2 * i:2 * i + 2] += arm * kt * tv
+            Ktu[i, 2 * j:2 * j + 2] -= arm * kt * tv
+            Ktt[i, i] += -arm * kt * R - kR * Reff ** 2
+            Ktt[i, j] += -arm * kt * R + kR * Reff ** 2
+    th = np.sin(pts @ kvec)
+    u, *_ = np.linalg.lstsq(Kuu, -Kut @ th, rcond=None)
+    tau = Ktu @ u + Ktt @ th
+    return -2.0 * (tau @ th) / (box[0] * box[1])
+
+
+@unittest.skipIf(_PROBLEM, _PROBLEM or "")
+class HexLimit(unittest.TestCase):
+    kn, kt, kR, delta0 = 1.0e5, 8.0e4, 2.0e4, 1.0e-3
+
+    def calibrate(self, normal, kR, nx=8, ny=5):
+        import demfem_calibrate_packing as cp
+        r = 1.0 - self.delta0
+        tmp = tempfile.mkdtemp()
+        path = os.path.join(tmp, "hex.data")
+        pts, box = write_hex(path, nx, ny, r)
+        c = cp.Contact(normal, self.kn, self.kt, 0.5, kr=kR, mur=1.0 if kR else 0.0)
+        cell = cp.Cell(2, c)
+        cell.read(path, "data", density=1.0)     # set ... density/disc 1: m = pi R^2
+        # the relaxation to 1e-6 of the probe force scale (the default 1e-3 leaves 7e-5 in G:
+        # the particle rotations of the simple shear ring down at the rate 1/(2 tdamp))
+        cell.probe_tol = 1e-6
+        reff = 0.25
+        if normal == "hooke":
+            k_n, f0 = self.kn, self.kn * self.delta0
+        else:
+            a0 = math.sqrt(reff * self.delta0)
+            k_n, f0 = 1.5 * self.kn * a0, self.kn * a0 * self.delta0
+        p0 = S3 * f0 / r
+        self.assertEqual(cell.check_base(p0), [])
+        cal = cp.Calibration(cell, amp=1e-6)
+        const = cal.run()
+        cell.close()
+        return const, cal, dict(r=r, k_n=k_n, f0=f0, p0=p0, pts=pts - np.array([0.0, 0.0]),
+                                box=box)
+
+    def check_elastic(self, normal):
+        const, cal, g = self.calibrate(normal, 0.0)
+        k_n, kt, p0, r = g["k_n"], self.kt, g["p0"], g["r"]
+        lam_t = S3 / 4 * (k_n - kt) + 1.25 * p0
+        G_t = S3 / 4 * (k_n + kt) - 0.75 * p0
+        kap_t = S3 * kt / r
+        rep = cal.report
+        for name, got, want, pre in (("lambda", const["lambda"], lam_t, 1.25 * p0),
+                                     ("G", rep["G"], G_t, 0.75 * p0),
+                                     ("kappa", const["kappa"], kap_t, kap_t - S3 * kt)):
+            rel = abs(got / want - 1)
+            print("hex2d %s %s: tool %.10g closed form %.10g rel %.2e (prestress term %.2e)"
+                  % (normal, name, got, want, rel, pre / want))
+            self.assertLess(rel, 1e-5)
+            self.assertGreater(abs(pre / want), 100 * rel)    # the prestress term is resolved
+        self.assertLess(rep["iso_residual_elastic"], 1e-5)
+        self.assertLess(rep["iso_residual_kappa"], 1e-12)
+        self.assertEqual(rep["sliding_strain"], 0.0)
+        self.assertAlmostEqual(const["rho"], math.pi / 4 / (S3 / 2 * r * r), 12)
+        self.assertAlmostEqual(const["j"], 0.125, 14)
+
+    def test_hooke_strain_rotation(self):
+        self.check_elastic("hooke")
+
+    def test_hertz_strain_rotation(self):
+        self.check_elastic("hertz")
+
+    def test_curvature(self):
+        """T(k) against the numpy lattice (with and without rolling springs); the rolling part
+        against its closed form, and the fitted beta's rolling part against sqrt3/16 kR d^2."""
+        out = {}
+        for kR in (0.0, self.kR):
+            const, cal, g = self.calibrate("hooke", kR)
+            out[kR] = cal.curv["transverse"]
+            r, box = g["r"], g["box"]
+            pts = g["pts"]
+            for m in ("1", "2"):
+                # the tool averages the x and y directions: so does the oracle
+                Ts = [hex_oracle_T(pts, box, r, 1.0, self.kt, kR, g["k_n"], g["f0"],
+                                   2 * math.pi * int(m) * np.eye(2)[dd] / box[dd])
+                      for dd in (0, 1)]
+                want = np.mean(Ts)
+                got = cal.curv["transverse"]["T"][m]
+                print("hex2d curvature kR %g mode %s: T tool %.10g numpy lattice %.10g rel %.2e"
+                      % (kR, m, got, want, abs(got / want - 1)))
+                self.assertLess(abs(got / want - 1), 1e-5)
+        # rolling part: closed-form lattice sum, and the two-mode beta against sqrt3/16 kR d^2
+        A = S3 / 2 * r * r
+        nb = [r * np.array([math.cos(q * math.pi / 3), math.sin(q * math.pi / 3)])
+              for q in range(6)]
+        Tr = {}
+        for m in ("1", "2"):
+            t = []
+            for dd in (0, 1):
+                kv = 2 * math.pi * int(m) * np.eye(2)[dd] / box[dd]
+                t.append(self.kR * 0.25 ** 2 * sum(1 - math.cos(kv @ l) for l in nb) / A)
+            Tr[m] = np.mean(t)
+            got = out[self.kR]["T"][m] - out[0.0]["T"][m]
+            self.assertLess(abs(got / Tr[m] - 1), 1e-6)
+        # beta: the rolling part of the two-mode fit against the same fit of the lattice sum,
+        # whose k -> 0 limit is sqrt3/16 kR d^2; sum_6 (1 - cos k.l) = 3/2 k^2 r^2 (1 - k^2 r^2
+        # / 16 + ...), so the two-mode fit is low by (k1^2 + k2^2) r^2 / 16 + O(k^4)
+        k2 = out[0.0]["k2"]
+        beta_roll = out[self.kR]["B"] - out[0.0]["B"]
+        want2 = (Tr["2"] - Tr["1"]) / (k2["2"] - k2["1"])
+        lim = S3 / 16 * self.kR
+        bias = (k2["1"] + k2["2"]) * r * r / 16
+        print("hex2d beta: rolling part of the fit %.8g, of the lattice sum %.8g (rel %.2e); "
+              "continuum sqrt3/16 kR d^2 = %.8g, fit bias %.3f (expected %.3f + O(k^4)); "
+              "without rolling springs the probe gives %.6g"
+              % (beta_roll, want2, abs(beta_roll / want2 - 1), lim, 1 - want2 / lim, bias,
+                 out[0.0]["B"]))
+        self.assertLess(abs(beta_roll / want2 - 1), 1e-5)
+        self.assertLess(abs((1 - want2 / lim) - bias), bias ** 2)
+
+
+@unittest.skipIf(_PROBLEM, _PROBLEM or "")
+class BadInput(unittest.TestCase):
+    def cell(self):
+        import demfem_calibrate_packing as cp
+        return cp, cp.Cell(2, cp.Contact("hooke", 1e5, 8e4, 0.5))
+
+    def test_missing_file(self):
+        cp, cell = self.cell()
+        with self.assertRaises(cp.PackingError) as ctx:
+            cell.read("/nonexistent/packing.data", "data")
+        self.assertIn("no such file", str(ctx.exception))
+        cell.close()
+
+    def test_unreadable_file(self):
+        cp, cell = self.cell()
+        tmp = tempfile.mkdtemp()
+        path = os.path.join(tmp, "garbage.data")
+        with open(path, "w") as fh:
+            fh.write("this is not a data file\n\n12 atoms\nxyz\n")
+        for kind in ("data", "restart"):
+            with self.assertRaises(cp.PackingError) as ctx:
+                cell.read(path, kind)
+            self.assertIn("cannot be read as a LAMMPS %s file" % kind, str(ctx.exception))
+        cell.close()
+
+    def test_not_in_equilibrium_and_pressure(self):
+        cp, cell = self.cell()
+        tmp = tempfile.mkdtemp()
+        path = os.path.join(tmp, "hex.data")
+        write_hex(path, 4, 3, 0.999, shift=np.array([1e-3, 0.0]))
+        cell.read(path, "data")
+        msgs = cell.check_base(1.0)
+        cell.close()
+        self.assertTrue(any("not in equilibrium" in m for m in msgs), msgs)
+        self.assertTrue(any("is not the requested p0 = 1" in m for m in msgs), msgs)
+
+    def test_command_line_exit_code(self):
+        import demfem_calibrate_packing as cp
+        rc = cp.main(["--data", "/nonexistent/packing.data"])
+        self.assertEqual(rc, 2)
+
+
+@unittest.skipIf(_PROBLEM, _PROBLEM or "")
+class WaveSpeeds(unittest.TestCase):
+    def test_strip(self):
+        import demfem_calibrate_packing as cp
+        c = cp.Contact("hooke", 1e5, 8e4, 0.5, kr=2e4, mur=0.2)
+        cell = cp.Cell(2, c, seed=3)
+        cell.build(400, 100.0, aspect=4.0)
+        self.assertEqual(cell.check_base(100.0), [])
+        cal = cp.Calibration(cell, amp=1e-6)
+        cal.strain()
+        C, s0 = cal.C, cell.sigma0
+        rho, _, rho_b = cell.inertia()
+        want = {"P": math.sqrt(C[0, 0, 0, 0] / rho_b),
+                "S": math.sqrt((C[0, 1, 0, 1] + 0.5 * (s0[0, 0] - s0[1, 1])) / rho_b)}
+        for name, pol in (("P", [1.0, 0.0, 0.0]), ("S", [0.0, 1.0, 0.0])):
+            cs = []
+            for m in (1, 2):
+                k, w, res, slide = cell.standing_wave(0, pol, 1e-6, want[name], mode=m)
+                cs.append((k, w / k))
+                self.assertLess(res, 0.05)
+                self.assertLess(slide, 0.02)
+            (k1, c1), (k2, c2) = cs
+            c0 = (c1 * k2 ** 2 - c2 * k1 ** 2) / (k2 ** 2 - k1 ** 2)
+            print("wave %s: c(kd=%.3f) %.5g, c(kd=%.3f) %.5g, extrapolated %.5g; tangent %.5g "
+                  "(rel %.2e; with rho incl. rattlers %.5g)" %
+                  (name, k1 * cell.dmean, c1, k2 * cell.dmean, c2, c0, want[name],
+                   c0 / want[name] - 1, want[name] * math.sqrt(rho_b / rho)))
+            self.assertLess(abs(c2 / c1 - 1), 0.05)
+            self.assertLess(abs(c0 / want[name] - 1), 0.02)
+        cell.close()
+
+
+@unittest.skipIf(_PROBLEM, _PROBLEM or "")
+class SeedScatter(unittest.TestCase):
+    def test_scatter_is_the_packings(self):
+        import demfem_calibrate_packing as cp
+        contact = cp.Contact("hooke", 1e5, 8e4, 0.5, kr=2e4, mur=0.2)
+        vals = []
+        for seed in range(1, 6):
+            cell = cp.Cell(2, contact, seed=seed)
+            cell.build(100, 100.0)
+            self.assertEqual(cell.check_base(100.0), [])
+            cal = cp.Calibration(cell, amp=1e-6)
+            lam, G, _ = cal.strain()
+            kap = cal.rotation()
+            vals.append((lam, G, kap))
+            if seed == 1:
+                alt = []
+                for tol, amp in ((1e-5, 1e-6), (1e-3, 1e-7)):
+                    cell.probe_tol = tol
+                    cal2 = cp.Calibration(cell, amp=amp)
+                    l2, G2, _ = cal2.strain()
+                    alt.append((l2, G2, cal2.rotation()))
+                cell.probe_tol = 1e-3
+            cell.close()
+        vals = np.array(vals)
+        spread = vals.max(axis=0) - vals.min(axis=0)
+        for name, i in (("lambda", 0), ("G", 1), ("kappa", 2)):
+            dev = max(abs(a[i] - vals[0, i]) for a in alt)
+            print("seed scatter %s: median %.6g, spread %.3g (%.1f %%); solver (tolerance, "
+                  "amplitude) %.3g" % (name, np.median(vals[:, i]), spread[i],
+                                      100 * spread[i] / np.median(vals[:, i]), dev))
+            self.assertLess(dev, 0.05 * spread[i])
+            self.assertTrue(np.all(vals[:, i] > 0))
+
+
+if __name__ == "__main__":
+    unittest.main()
