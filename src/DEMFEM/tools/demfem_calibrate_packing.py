@@ -185,7 +185,7 @@ class Cell:
                  c.pair_coeff(),
                  "timestep %.17g" % dt,
                  "compute pv all pressure NULL virial",
-                 "compute pl all pair/local force p4",
+                 "compute pl all pair/local force p4 p8",
                  "compute cn all contact/atom",
                  "thermo_style custom step pe ke c_pv[1] c_pv[2] c_pv[3] c_pv[4] c_pv[5] c_pv[6]",
                  "thermo_modify norm no")
@@ -365,16 +365,18 @@ class Cell:
         self.cmd("change_box all triclinic")
 
     # ---- equilibrium -------------------------------------------------------------------
-    def contact_forces(self):
-        """Normal and tangential force magnitudes (Fn, |Ft|) of the pairs within the cutoff
-        (compute pair/local: force = Fn, p4 = |Ft|)."""
+    def contact_forces(self, rolling=False):
+        """Normal and tangential force magnitudes (Fn, |Ft|[, |Fr|]) of the pairs within the
+        cutoff (compute pair/local: force = Fn, p4 = |Ft|, p8 = |Fr| the rolling force)."""
         from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY, LMP_SIZE_ROWS
         self.cmd("run 0")
         nl = self.L.extract_compute("pl", LMP_STYLE_LOCAL, LMP_SIZE_ROWS)
         if not nl:
             return np.zeros(0), np.zeros(0)
         arr = self.L.extract_compute("pl", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
-        a = np.array([[arr[i][0], arr[i][1]] for i in range(nl)])
+        a = np.array([[arr[i][0], arr[i][1], arr[i][2]] for i in range(nl)])
+        if rolling:
+            return a[:, 0], a[:, 1], a[:, 2]
         return a[:, 0], a[:, 1]
 
     def imbalance(self, rotations=True):
@@ -432,7 +434,8 @@ class Cell:
         self.sigma0 = self.stress()
         self.p_meas = -np.trace(self.sigma0) / self.dim
         self.mobilised0 = self.sliding_fraction()
-        self.rattlers = self.contact_numbers() == 0
+        self.cn0 = self.contact_numbers()
+        self.rattlers = self.cn0 == 0
         self.ke0 = self.L.get_thermo("ke")
         self.cmd("run 0 post no", "write_restart %s" % self.base)
 
@@ -462,13 +465,21 @@ class Cell:
         return out
 
     def sliding_fraction(self):
-        """Fraction of the touching contacts whose tangential force is at the Coulomb limit
-        |Ft| = mu Fn (to 1e-9 relative)."""
-        fn, ft = self.contact_forces()
+        """Fraction of the touching contacts at a Coulomb limit: |Ft| = mu Fn (sliding) or, with
+        rolling resistance, |Fr| = mu_R Fn (rolling slip), to 1e-9 relative."""
+        fn, ft, fr = self.contact_forces(rolling=True)
         t = fn > 0
         if not np.any(t):
             return 0.0
-        return float(np.mean(ft[t] >= self.contact.mu * fn[t] * (1.0 - 1e-9)))
+        lim = ft[t] >= self.contact.mu * fn[t] * (1.0 - 1e-9)
+        if self.contact.kr > 0:
+            lim |= fr[t] >= self.contact.mur * fn[t] * (1.0 - 1e-9)
+        return float(np.mean(lim))
+
+    def contact_changes(self):
+        """Contacts opened or closed since the reference state, over the reference contacts
+        (sum over the particles of |change of the contact number| / 2, a lower bound)."""
+        return float(np.abs(self.contact_numbers() - self.cn0).sum() / 2 / self.ncontacts)
 
     # ---- reading a packing -------------------------------------------------------------
     def read(self, path, kind, density=None):
@@ -578,7 +589,7 @@ class Cell:
                       "yz final %.17g" % hn[1, 2]]
         self._impose(vel, np.zeros_like(vel), nsub, " ".join(parts))
         ok = self._relax(True, a)
-        return self.stress(), ok, self.sliding_fraction()
+        return self.stress(), ok, (self.sliding_fraction(), self.contact_changes())
 
     def probe_rotation(self, field, a):
         """Rotation a * field (N x 3 rotation vectors) of the particles, box fixed, translations
@@ -589,7 +600,7 @@ class Cell:
         self._impose(np.zeros_like(w), (a / self.dt) * w, 1)
         ok = self._relax(False, a)
         self.cmd("run 0")
-        return self.gather("torque"), x, ok, self.sliding_fraction()
+        return self.gather("torque"), x, ok, (self.sliding_fraction(), self.contact_changes())
 
     def standing_wave(self, axis, pol, amp, c_guess, periods=3.0, samples=30, mode=1):
         """Free oscillation of a standing wave u ~ amp e sin(k.x), k = 2 pi mode / L along
@@ -727,7 +738,7 @@ def fit_isotropic_elastic(C, dim):
 class Calibration:
     """Probes of one Cell -> tangent constants and diagnostics."""
 
-    def __init__(self, cell, amp=1.0e-6, rot_amp=None, curv_amp=None, modes=(1, 2),
+    def __init__(self, cell, amp=1.0e-7, rot_amp=None, curv_amp=None, modes=(1, 2),
                  chunk=500, max_chunks=80):
         self.c = cell
         self.amp = float(amp)
@@ -755,7 +766,8 @@ class Calibration:
         lam, G, res = fit_isotropic_elastic(C, dim)
         self.C = C
         self.report.update(lambda_=lam, G=G, iso_residual_elastic=res,
-                           sliding_strain=max(slide), converged_strain=conv)
+                           sliding_strain=max(x[0] for x in slide),
+                           changed_strain=max(x[1] for x in slide), converged_strain=conv)
         return lam, G, res
 
     def rotation(self):
@@ -776,8 +788,9 @@ class Calibration:
         Ks = K[np.ix_(axes, axes)]
         kappa = -np.trace(Ks) / (2.0 * len(axes))
         res = float(np.linalg.norm(Ks + 2 * kappa * np.eye(len(axes))) / np.linalg.norm(Ks))
-        self.report.update(kappa=kappa, iso_residual_kappa=res, sliding_rotation=max(slide),
-                           converged_rotation=conv)
+        self.report.update(kappa=kappa, iso_residual_kappa=res,
+                           sliding_rotation=max(x[0] for x in slide),
+                           changed_rotation=max(x[1] for x in slide), converged_rotation=conv)
         return kappa
 
     def curvature(self):
@@ -826,7 +839,8 @@ class Calibration:
                              k2={str(m): float(k2[m]) for m in rows},
                              direction_spread=float(spread))
         self.curv = out
-        self.report.update(curvature=out, sliding_curvature=max(slide), converged_curvature=conv)
+        self.report.update(curvature=out, sliding_curvature=max(x[0] for x in slide),
+                           changed_curvature=max(x[1] for x in slide), converged_curvature=conv)
         return out
 
     def run(self):
@@ -876,11 +890,31 @@ def summarise(results):
                         rel_spread=float((v.max() - v.min()) / abs(med)) if med else 0.0,
                         values=v.tolist())
         for k in ("iso_residual_elastic", "iso_residual_kappa", "sliding_strain",
-                  "sliding_rotation", "sliding_curvature", "mobilised0", "p", "n"):
+                  "sliding_rotation", "sliding_curvature", "changed_strain", "changed_rotation",
+                  "changed_curvature", "mobilised0", "rattler_fraction",
+                  "rho_without_rattlers", "p", "n"):
             v = np.array([row[k] for row in rows], float)
             s[k] = dict(median=float(np.median(v)), min=float(v.min()), max=float(v.max()))
         out[str(size)] = s
     return out
+
+
+def positive_definite(c, dim):
+    """The conditions of libdemfem's demfem_material_check; '' or the violated ones."""
+    bad = []
+    if dim == 3:
+        conds = [("3 lambda + 2 mu + kappa > 0", 3 * c["lambda"] + 2 * c["mu"] + c["kappa"]),
+                 ("3 alpha + beta + gamma > 0", 3 * c["alpha"] + c["beta"] + c["gamma"]),
+                 ("beta + gamma > 0", c["beta"] + c["gamma"]), ("beta - gamma > 0",
+                                                                c["beta"] - c["gamma"])]
+    else:
+        conds = [("lambda + mu + kappa/2 > 0", c["lambda"] + c["mu"] + 0.5 * c["kappa"]),
+                 ("beta > 0", c["beta"])]
+    conds += [("2 mu + kappa > 0", 2 * c["mu"] + c["kappa"]), ("kappa > 0", c["kappa"])]
+    for name, v in conds:
+        if not v > 0:
+            bad.append("%s: %.6g" % (name, v))
+    return "; ".join(bad)
 
 
 def write_material(path, const, meta):
@@ -888,7 +922,8 @@ def write_material(path, const, meta):
              "# written by src/DEMFEM/tools/demfem_calibrate_packing.py on %s" %
              datetime.datetime.utcnow().strftime("%Y-%m-%d %H:%M UTC")]
     for m in meta:
-        lines.append("# " + m)
+        if not m.startswith("units "):
+            lines.append("# " + m)
     lines += ["# conventions (doc/src/demfem_formulation.rst, section 2):",
               "#   eps_kl = u_l,k + e_lkm phi_m, kap_kl = phi_k,l,",
               "#   sig_kl = lambda eps_mm d_kl + (mu+kappa) eps_kl + mu eps_lk,",
@@ -960,7 +995,8 @@ def main(argv=None):
     ap.add_argument("--mur", type=float, default=0.0, help="rolling friction coefficient")
     ap.add_argument("--ktw", type=float, default=0.0, help="twisting stiffness (sds), 0 = none")
     ap.add_argument("--mutw", type=float, default=0.0, help="twisting friction coefficient")
-    ap.add_argument("--amp", type=float, default=1.0e-6, help="strain probe amplitude")
+    ap.add_argument("--amp", type=float, default=1.0e-7, help="probe amplitude (strain; "
+                    "rotation and curvature probes too unless given)")
     ap.add_argument("--rot-amp", type=float, default=None, help="rotation probe amplitude")
     ap.add_argument("--curv-amp", type=float, default=None, help="curvature probe amplitude")
     ap.add_argument("--modes", type=int, nargs=2, default=[1, 2],
@@ -1003,15 +1039,29 @@ def main(argv=None):
         for k in REPORTED:
             meta.append("  %-6s median %.6g  min %.6g  max %.6g  spread %.3g" %
                         (k, s[k]["median"], s[k]["min"], s[k]["max"], s[k]["rel_spread"]))
-        meta.append("  isotropy residual (elastic) median %.3g, (kappa) %.3g" %
-                    (s["iso_residual_elastic"]["median"], s["iso_residual_kappa"]["median"]))
-        meta.append("  contacts at the Coulomb limit: reference %.3g, after the probes: strain "
-                    "%.3g, rotation %.3g, curvature %.3g (max)" %
-                    (s["mobilised0"]["median"], s["sliding_strain"]["max"],
-                     s["sliding_rotation"]["max"], s["sliding_curvature"]["max"]))
+        meta.append("  G = mu + kappa/2 (classical shear modulus) median %.6g  spread %.3g" %
+                    (s["G"]["median"], s["G"]["rel_spread"]))
+        meta.append("  isotropy residual (elastic) median %.3g%s" %
+                    (s["iso_residual_elastic"]["median"], "" if args.dim == 2 else
+                     ", (kappa) %.3g" % s["iso_residual_kappa"]["median"]))
+        meta.append("  contacts at a Coulomb limit (sliding or rolling): reference %.3g, after the "
+                    "probes: strain %.3g, rotation %.3g, curvature %.3g (max over probes and seeds)"
+                    % (s["mobilised0"]["median"], s["sliding_strain"]["max"],
+                       s["sliding_rotation"]["max"], s["sliding_curvature"]["max"]))
+        meta.append("  contacts opened or closed by the probes: strain %.3g, rotation %.3g, "
+                    "curvature %.3g (max)" % (s["changed_strain"]["max"],
+                                               s["changed_rotation"]["max"],
+                                               s["changed_curvature"]["max"]))
+        meta.append("  rattlers (no contact) %.3g of the particles; rho without them %.6g" %
+                    (s["rattler_fraction"]["median"], s["rho_without_rattlers"]["median"]))
     if args.dim == 3:
         meta.append("3d: plane rotation fields give beta and alpha + gamma only; alpha + gamma "
                     "is written as alpha, gamma = 0")
+    pd = positive_definite(const, args.dim)
+    if pd:
+        meta.append("WARNING: not positive definite (%s): fix demfem will refuse this material" % pd)
+        sys.stderr.write("demfem_calibrate_packing.py: warning: the constants are not positive "
+                         "definite (%s)\n" % pd)
     meta.append("units %s" % args.units)
     text = write_material(args.out, const, meta)
     sys.stdout.write(text)
