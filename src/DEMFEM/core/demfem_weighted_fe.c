@@ -135,17 +135,14 @@ void demfem_wfe_counts(const demfem_wfe *W, int32_t *n_full, int32_t *n_blended,
   if (n_empty) *n_empty = W->n_empty;
 }
 
-/* f[npe][nd] += cw * B^T (sigma, m) at xi of one element:
- *   f_a,l     += cw (dN_a,k sigma_kl)                           l < dim
- *   f_a,rot_l += cw (dN_a,j m_lj + N_a t_l),  t = -e_lmn sigma_mn
- * (in 2d only l = z), the weak form of demfem_element.c's kernels. */
-static void qp_force_general(const demfem_wfe *W, const double *xe, const double *ue,
-                             const double *xi, double cw, double *f)
+/* f[npe][nd] += wd * B^T (s, m) at one point with shape functions N[npe] and
+ * gradients dN[npe][dim]:
+ *   f_a,l     += wd (dN_a,k s_kl)                           l < dim
+ *   f_a,rot_l += wd (dN_a,j m_lj + N_a t_l),  t = -e_lmn s_mn
+ * (in 2d only l = z), the weak form of demfem_element.c's kernels; s, m 3x3. */
+static void add_BT_stress(const demfem_wfe *W, const double *N, const double *dN, const double *s,
+                          const double *m, double wd, double *f)
 {
-  double N[DEMFEM_MAX_NPE], dN[DEMFEM_MAX_NPE * 3], det, s[9], m[9];
-  demfem_elem_geometry(W->type, xe, xi, N, dN, NULL, &det, NULL);
-  demfem_elem_stress_at(W->type, &W->mat, xe, ue, xi, s, m, NULL);
-  double wd = cw * det;
   double t[3] = {s[7] - s[5], s[2] - s[6], s[3] - s[1]};
   const int dim = W->dim, nd = W->nd;
   for (int a = 0; a < W->npe; ++a) {
@@ -164,6 +161,16 @@ static void qp_force_general(const demfem_wfe *W, const double *xe, const double
                            N[a] * t[l]);
     }
   }
+}
+
+/* f += cw * B^T (sigma, m)(ue) at xi of one element */
+static void qp_force_general(const demfem_wfe *W, const double *xe, const double *ue,
+                             const double *xi, double cw, double *f)
+{
+  double N[DEMFEM_MAX_NPE], dN[DEMFEM_MAX_NPE * 3], det, s[9], m[9];
+  demfem_elem_geometry(W->type, xe, xi, N, dN, NULL, &det, NULL);
+  demfem_elem_stress_at(W->type, &W->mat, xe, ue, xi, s, m, NULL);
+  add_BT_stress(W, N, dN, s, m, cw * det, f);
 }
 
 void demfem_wfe_force(const demfem_wfe *W, const double *U, double *F, double *energy)
@@ -216,4 +223,62 @@ void demfem_wfe_lumped_mass(const demfem_wfe *W, double *M)
       }
     }
   }
+}
+
+demfem_code demfem_wfe_body_load(const demfem_wfe *W, const double *b, const double *k, double *F,
+                                 demfem_error *err)
+{
+  if (!W || !F) return demfem_error_set(err, DEMFEM_ERR_ARG, "wfe_body_load: NULL argument");
+  const int32_t *conn = demfem_mesh_connectivity(W->mesh);
+  double xe[DEMFEM_MAX_NPE * 3], N[DEMFEM_MAX_NPE];
+  for (int32_t e = 0; e < W->ne; ++e) {
+    gather_x(W, e, xe);
+    const int32_t *ce = conn + (size_t)e * W->npe;
+    for (int q = 0; q < W->nq; ++q) {
+      double c = W->c[(size_t)e * W->nq + q], det;
+      if (c == 0.0) continue;
+      demfem_elem_geometry(W->type, xe, W->xi + q * W->dim, N, NULL, NULL, &det, NULL);
+      double wd = c * W->w[q] * det;
+      for (int a = 0; a < W->npe; ++a) {
+        double *Fa = F + (size_t)ce[a] * W->nd;
+        if (b)
+          for (int i = 0; i < W->dim; ++i) Fa[i] += wd * N[a] * b[i];
+        if (k)
+          for (int i = 0; i < W->nd - W->dim; ++i) Fa[W->dim + i] += wd * N[a] * k[i];
+      }
+    }
+  }
+  return DEMFEM_OK;
+}
+
+demfem_code demfem_wfe_prestress_force(const demfem_wfe *W, const double *sig0, double *F,
+                                       demfem_error *err)
+{
+  if (!W || !sig0 || !F)
+    return demfem_error_set(err, DEMFEM_ERR_ARG, "wfe_prestress_force: NULL argument");
+  const size_t n = (size_t)W->ne * W->nq * 9;
+  for (size_t i = 0; i < n; ++i)
+    if (!isfinite(sig0[i]))
+      return demfem_error_set(err, DEMFEM_ERR_ARG,
+                              "wfe_prestress_force: initial stress component %d at element %d "
+                              "point %d is not finite",
+                              (int)(i % 9), (int)(i / 9 / W->nq), (int)(i / 9 % W->nq));
+  const int32_t *conn = demfem_mesh_connectivity(W->mesh);
+  const double zero[9] = {0};
+  double xe[DEMFEM_MAX_NPE * 3], N[DEMFEM_MAX_NPE], dN[DEMFEM_MAX_NPE * 3];
+  double fe[DEMFEM_MAX_ELEM_DOF];
+  for (int32_t e = 0; e < W->ne; ++e) {
+    gather_x(W, e, xe);
+    const int32_t *ce = conn + (size_t)e * W->npe;
+    memset(fe, 0, sizeof fe);
+    for (int q = 0; q < W->nq; ++q) {
+      double c = W->c[(size_t)e * W->nq + q], det;
+      if (c == 0.0) continue;
+      demfem_elem_geometry(W->type, xe, W->xi + q * W->dim, N, dN, NULL, &det, NULL);
+      add_BT_stress(W, N, dN, sig0 + ((size_t)e * W->nq + q) * 9, zero, c * W->w[q] * det, fe);
+    }
+    for (int a = 0; a < W->npe; ++a)
+      for (int d = 0; d < W->nd; ++d) F[(size_t)ce[a] * W->nd + d] += fe[a * W->nd + d];
+  }
+  return DEMFEM_OK;
 }

@@ -6,6 +6,8 @@
  *   M_a   = rho     sum_e sum_q c_q wd_q N_a(x_q)   (translations)
  *           rho j   sum_e sum_q c_q wd_q N_a(x_q)   (rotations)
  *   U_c   = 1/2 U . K_c U                            (weighted strain energy)
+ *   F0_a  = sum_e sum_q c_q wd_q B_a(x_q)^T sigma0(x_q)  (initial stress)
+ *   Fb_a  = sum_e sum_q c_q wd_q N_a(x_q) (b, k)         (body force and couple)
  *
  * wd_q = det J(x_q) * (Gauss weight).  The caller evaluates its weight
  * profile at the quadrature points returned by demfem_wfe_qp_coords, so that
@@ -70,6 +72,24 @@ void demfem_wfe_force(const demfem_wfe *wfe, const double *U, double *F, double 
 /* Weighted lumped mass M[num_nodes][ndof] (overwritten); M_a = 0 for a node
  * whose support has c = 0 everywhere. */
 void demfem_wfe_lumped_mass(const demfem_wfe *wfe, double *M);
+
+/* F[num_nodes][ndof] += the continuum share of a constant body force density
+ * b[dim] [force/volume] and body couple density k[nrot] [force length/volume]
+ * (nrot = 1 in 2d, 3 in 3d; either may be NULL): int (1 - w) N_a (b, k) dV
+ * (demfem_formulation.rst, section 17). */
+demfem_code demfem_wfe_body_load(const demfem_wfe *wfe, const double *b, const double *k,
+                                 double *F, demfem_error *err);
+
+/* F[num_nodes][ndof] += int (1 - w) B_a^T (sigma0, 0) dV: the internal force of
+ * an initial stress sigma0 in the reference state (linear theory: it adds
+ * sigma0 : eps to the energy density and F0 . U to the energy; no initial
+ * stiffness).  sig0[num_elems][nqp][9] is the 3x3 stress (row-major sig_kl,
+ * traction t_l = sig_kl n_k, demfem_element.h) at the points of
+ * demfem_wfe_qp_coords; in 2d only the in-plane block enters (and the skew
+ * part, on the microrotation).  DEMFEM_ERR_ARG for a non-finite component,
+ * naming it. */
+demfem_code demfem_wfe_prestress_force(const demfem_wfe *wfe, const double *sig0, double *F,
+                                       demfem_error *err);
 
 #ifdef __cplusplus
 }
