@@ -36,20 +36,31 @@ static double maxabs(const double *a, size_t n)
   return m;
 }
 
+/* the models on a graded box [lo, hi] (4 x 3 x 2 elements, affine) */
+static const double lo[3] = {1.0, -2.0, 0.5}, hi[3] = {5.0, 1.0, 2.5};
+static const demfem_material mat = {2.0, 1.5, 0.7, 0.3, 0.9, 0.4, 3.0, 0.05};
+
+static int create_box(demfem_elem_type type, demfem_mesh **mesh, demfem_fe **fe, demfem_wfe **W)
+{
+  int32_t n[3] = {4, 3, 2};
+  double grade[3] = {1.7, 0.6, 1.3};
+  demfem_error err;
+  *fe = NULL, *W = NULL;
+  CHECK(demfem_mesh_create_box(type, n, lo, hi, grade, mesh, &err) == DEMFEM_OK);
+  if (!*mesh) return 0;
+  CHECK(demfem_fe_create(*mesh, &mat, fe, &err) == DEMFEM_OK);
+  CHECK(demfem_wfe_create(*mesh, &mat, 2, W, &err) == DEMFEM_OK);
+  return *fe && *W;
+}
+
 static void run_type(demfem_elem_type type)
 {
   int dim = demfem_elem_dim(type);
-  int32_t n[3] = {4, 3, 2};
-  double lo[3] = {1.0, -2.0, 0.5}, hi[3] = {5.0, 1.0, 2.5}, grade[3] = {1.7, 0.6, 1.3};
   demfem_mesh *mesh = NULL;
+  demfem_fe *fe;
+  demfem_wfe *W;
   demfem_error err;
-  CHECK(demfem_mesh_create_box(type, n, lo, hi, grade, &mesh, &err) == DEMFEM_OK);
-  demfem_material mat = {2.0, 1.5, 0.7, 0.3, 0.9, 0.4, 3.0, 0.05};
-  demfem_fe *fe = NULL;
-  CHECK(demfem_fe_create(mesh, &mat, &fe, &err) == DEMFEM_OK);
-  demfem_wfe *W = NULL;
-  CHECK(demfem_wfe_create(mesh, &mat, 2, &W, &err) == DEMFEM_OK);
-  if (!fe || !W) return;
+  if (!create_box(type, &mesh, &fe, &W)) return;
   int nd = demfem_ndof_per_node(dim);
   int32_t nn = demfem_mesh_num_nodes(mesh), ne = demfem_mesh_num_elems(mesh);
   int nq = demfem_wfe_num_qp(W);
@@ -142,17 +153,11 @@ static void run_type(demfem_elem_type type)
 static void run_loads(demfem_elem_type type)
 {
   int dim = demfem_elem_dim(type);
-  int32_t n[3] = {4, 3, 2};
-  double lo[3] = {1.0, -2.0, 0.5}, hi[3] = {5.0, 1.0, 2.5}, grade[3] = {1.7, 0.6, 1.3};
   demfem_mesh *mesh = NULL;
+  demfem_fe *fe;
+  demfem_wfe *W;
   demfem_error err;
-  CHECK(demfem_mesh_create_box(type, n, lo, hi, grade, &mesh, &err) == DEMFEM_OK);
-  demfem_material mat = {2.0, 1.5, 0.7, 0.3, 0.9, 0.4, 3.0, 0.05};
-  demfem_fe *fe = NULL;
-  demfem_wfe *W = NULL;
-  CHECK(demfem_fe_create(mesh, &mat, &fe, &err) == DEMFEM_OK);
-  CHECK(demfem_wfe_create(mesh, &mat, 2, &W, &err) == DEMFEM_OK);
-  if (!fe || !W) return;
+  if (!create_box(type, &mesh, &fe, &W)) return;
   int nd = demfem_ndof_per_node(dim);
   int32_t nn = demfem_mesh_num_nodes(mesh), ne = demfem_mesh_num_elems(mesh);
   int nq = demfem_wfe_num_qp(W);

@@ -203,26 +203,13 @@ void demfem_wfe_force(const demfem_wfe *W, const double *U, double *F, double *e
   }
 }
 
+/* the lumped mass is the body load of a unit acceleration on every DOF */
 void demfem_wfe_lumped_mass(const demfem_wfe *W, double *M)
 {
   memset(M, 0, (size_t)W->nn * W->nd * sizeof *M);
-  const int32_t *conn = demfem_mesh_connectivity(W->mesh);
-  double xe[DEMFEM_MAX_NPE * 3], N[DEMFEM_MAX_NPE];
-  for (int32_t e = 0; e < W->ne; ++e) {
-    gather_x(W, e, xe);
-    const int32_t *ce = conn + (size_t)e * W->npe;
-    for (int q = 0; q < W->nq; ++q) {
-      double c = W->c[(size_t)e * W->nq + q], det;
-      if (c == 0.0) continue;
-      demfem_elem_geometry(W->type, xe, W->xi + q * W->dim, N, NULL, NULL, &det, NULL);
-      double wd = c * W->w[q] * det;
-      for (int a = 0; a < W->npe; ++a) {
-        double *Ma = M + (size_t)ce[a] * W->nd;
-        for (int d = 0; d < W->nd; ++d)
-          Ma[d] += wd * N[a] * W->mat.rho * (d < W->dim ? 1.0 : W->mat.j);
-      }
-    }
-  }
+  const double r = W->mat.rho, rj = W->mat.rho * W->mat.j;
+  const double b[3] = {r, r, r}, k[3] = {rj, rj, rj};
+  demfem_wfe_body_load(W, b, k, M, NULL);
 }
 
 demfem_code demfem_wfe_body_load(const demfem_wfe *W, const double *b, const double *k, double *F,
