@@ -140,8 +140,11 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
 
 FixDEMFEM::~FixDEMFEM()
 {
-  // the variables of weight v_name (variables outlive fixes: clear keeps them)
-  for (const std::string &name : wvar_ids) {
+  // the variables of the reference formulas (variables outlive fixes: clear keeps them)
+  std::vector<std::string> created(xyz_ids, xyz_ids + 3);
+  created.push_back(wvar.eq_id);
+  for (const RefFormula &rf : prestress_var) created.push_back(rf.eq_id);
+  for (const std::string &name : created) {
     if (name.empty() || input->variable->find(name.c_str()) < 0) continue;
     std::string n = name, del = "delete";
     char *args[2] = {&n[0], &del[0]};
@@ -251,6 +254,11 @@ void FixDEMFEM::init() try
                "restart file was written", id);
 
   check_integrators();
+  init_body();
+  if (update->whichflag == 2 && gravity_fix)
+    error->all(FLERR, "Fix demfem {}: the gravity keyword is not supported under minimize (fix "
+               "gravity {} does not act during a minimization); relax under gravity with damped "
+               "dynamics (the damp keyword)", id, gravity_id);
 
   dtv = update->dt;
   dtf = 0.5 * update->dt * force->ftm2v;
@@ -304,7 +312,10 @@ void FixDEMFEM::check_integrators()
 void FixDEMFEM::setup(int vflag) try
 {
   check_ghost_weights();
+  setup_reference();
   post_force(vflag);
+  if (balance_pending) report_balance();
+  balance_pending = 0;
   ke_prev = (damp > 0.0) ? particle_ke() + fe_ke() : 0.0;
 } catch (LAMMPSException &) {
   flush_output(lmp);
@@ -365,6 +376,7 @@ void FixDEMFEM::post_force(int /*vflag*/)
   double *radius = atom->radius;
   const int nlocal = atom->nlocal;
 
+  weight_gravity();
   pull_back();
   demfem_error err;
   if (demfem_held_mass_solve(held, fit_fx.data(), Fx.data(), fit_a.data(), A.data(), &err))
@@ -488,7 +500,7 @@ double FixDEMFEM::pair_energy()
 
 double FixDEMFEM::compute_scalar()
 {
-  return e_strain + e_ext;
+  return e_strain + e_ext + gravity_share_energy();
 }
 
 double FixDEMFEM::compute_vector(int n) try
@@ -498,8 +510,8 @@ double FixDEMFEM::compute_vector(int n) try
     case 1: return fe_ke();
     case 2: return e_strain;
     case 3: return pair_energy();
-    case 4: return e_ext;
-    case 5: return particle_ke() + fe_ke() + e_strain + pair_energy() + e_ext;
+    case 4: return e_ext + gravity_share_energy();
+    case 5: return particle_ke() + fe_ke() + e_strain + pair_energy() + e_ext + gravity_share_energy();
     case 6: return dissipated;
     case 7: return nghost;
     case 8: return nfit;

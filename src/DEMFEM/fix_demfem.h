@@ -11,6 +11,8 @@
      fix_demfem_roles.cpp     roles, slots, operators, and the per-step
                               slot communication (fit, ghosts, pull-back)
      fix_demfem_minimize.cpp  minimize: the free nodal DOFs as extra DOFs
+     fix_demfem_body.cpp      body forces, gravity and initial stress; the
+                              balance of the reference state
      fix_demfem_output.cpp    dump_mesh, restart, per-atom state
 ------------------------------------------------------------------------- */
 
@@ -139,25 +141,64 @@ class FixDEMFEM : public Fix {
   demfem_coupling *cpl;
   demfem_held *held;
 
+  // ---- formulas of the reference position X (fix_demfem_weight.cpp): an atom-style
+  // variable of x, y, z, evaluated at any point through an equal-style copy
+  struct RefFormula {
+    std::string var;        // the atom-style variable (name without v_)
+    std::string formula;    // its formula
+    std::string eq_id;      // the equal-style copy in the reference coordinates
+    int eq_index = -1;
+  };
+  std::string xyz_ids[3];    // the internal-style variables that hold X
+  int xyz_index[3];
+  mutable int ref_failed;    // a formula failed at some point on this rank
+  void setup_ref_formula(RefFormula &, const std::string &, const std::string &);
+  double eval_ref_formula(const RefFormula &, const double *, std::string *) const;
+
   // ---- the partition weight (fix_demfem_weight.cpp)
   static constexpr int WEIGHT_VARIABLE = 16;    // weight v_name (the core's profiles are 0-2)
   int wprofile;    // DEMFEM_WEIGHT_STEP/LINEAR/CUBIC, or WEIGHT_VARIABLE
   double wdir[3], ws0, ws1;
-  // weight v_name: the atom-style variable, its formula, and the variables the fix creates
-  // to evaluate it at any reference point (setup_weight_variable)
-  std::string wvar_name, wvar_formula;
-  std::string wvar_ids[4];
-  int wvar_index[4];
-  mutable int wvar_failed;    // the formula failed at some point on this rank
+  RefFormula wvar;               // weight v_name
   std::vector<double> node_w;    // w at the nodes' reference positions (set by build)
   int weight_index;              // the pair style's weight vector
 
   double weight_at(const double *, std::string *) const;
-  void setup_weight_variable();
   std::string weight_range_message(double, const double *, const std::string &,
                                    const std::string &) const;
   void check_ghost_weights();
   std::vector<double> ghost_w;    // the owners' pair weights, sent to the ghosts
+
+  // ---- body forces and initial stress (fix_demfem_body.cpp)
+  enum { PRESTRESS_NONE, PRESTRESS_COMPONENTS, PRESTRESS_LITHOSTATIC, PRESTRESS_PARTICLES };
+  std::string gravity_id;          // fix gravity of the particles (gravity keyword)
+  class Fix *gravity_fix;
+  double gvec[3];                  // its acceleration at this step
+  std::string body_arg[6];         // body force then couple density: a number or v_name
+  int body_var[6];                 // the equal-style variable, or -1 (constant)
+  double body_val[6];              // the value at this step
+  int have_body;
+  int prestress_mode;
+  std::string prestress_arg[6];    // components xx yy (zz) xy (xz yz): a number or v_name
+  RefFormula prestress_var[6];
+  double litho_K0, litho_s0, litho_q;
+  double sigma_measured[9];        // prestress particles: the measured mean stress
+  int sigma_measured_set;
+  int balance_pending;             // report the balance of the reference at the next setup
+  std::vector<double> F0;          // int (1 - w) B^T sigma0 dV, constant
+  std::vector<double> Fbody;       // the body loads at this step
+
+  void parse_body(int &, int, char **);
+  void parse_prestress(int &, int, char **);
+  void init_body();
+  void setup_prestress();
+  void measure_prestress();
+  void update_body_loads();
+  void weight_gravity();
+  double gravity_share_energy();
+  void setup_reference();
+  void check_prestress_balance();
+  void report_balance();
 
   // ---- nodal state [nn][ndof]
   std::vector<double> U, V, A, Fint, Fext, Fnode, Fx, Mw;

@@ -52,9 +52,10 @@ const MaterialConstant *material_constant(const std::string &name)
   return nullptr;
 }
 
-const std::set<std::string> KEYWORDS = {"mesh", "subset", "material", "overlap", "particles", "weight",
-                                        "mass", "damp", "quad", "inertia", "bc", "traction",
-                                        "couple", "dump_mesh"};
+const std::set<std::string> KEYWORDS = {
+    "mesh", "subset", "material", "overlap", "particles", "weight", "mass", "damp", "quad",
+    "inertia", "bc", "traction", "couple", "gravity", "body", "body_couple", "prestress",
+    "dump_mesh"};
 }    // namespace
 
 /* ---------------------------------------------------------------------- */
@@ -66,11 +67,20 @@ void FixDEMFEM::parse_args(int narg, char **arg)
   mass_option = DEMFEM_MASS_CONSISTENT;
   quad_order = 2;
   wprofile = -1;
-  for (int &k : wvar_index) k = -1;
-  wvar_failed = 0;
+  for (int &k : xyz_index) k = -1;
+  ref_failed = 0;
   wdir[0] = 1.0, wdir[1] = wdir[2] = 0.0;
   ws0 = 0.0, ws1 = 1.0;
   dump_every = 0;
+  gravity_fix = nullptr;
+  gvec[0] = gvec[1] = gvec[2] = 0.0;
+  have_body = 0;
+  for (int k = 0; k < 6; k++) body_var[k] = -1, body_val[k] = 0.0;
+  prestress_mode = PRESTRESS_NONE;
+  litho_K0 = litho_s0 = litho_q = 0.0;
+  sigma_measured_set = 0;
+  for (double &v : sigma_measured) v = 0.0;
+  balance_pending = 0;
   for (const MaterialConstant &c : MATERIAL_CONSTANTS) mat.*c.field = std::nan("");
   mat.alpha = mat.gamma = 0.0;    // default 0 (unused in 2d)
 
@@ -96,10 +106,10 @@ void FixDEMFEM::parse_args(int narg, char **arg)
       iarg += 2;
     } else if (kw == "weight") {
       if (iarg + 2 <= narg && strncmp(arg[iarg + 1], "v_", 2) == 0) {
-        // weight v_name: resolved when the roles are set (setup_weight_variable)
+        // weight v_name: resolved when the roles are set (setup_ref_formula)
         wprofile = WEIGHT_VARIABLE;
-        wvar_name = arg[iarg + 1] + 2;
-        if (wvar_name.empty()) error->all(FLERR, "Fix demfem: weight v_ needs a variable name");
+        wvar.var = arg[iarg + 1] + 2;
+        if (wvar.var.empty()) error->all(FLERR, "Fix demfem: weight v_ needs a variable name");
         iarg += 2;
       } else {
         if (iarg + 7 > narg)
@@ -186,6 +196,14 @@ void FixDEMFEM::parse_args(int narg, char **arg)
       for (int k = 0; k < nv; k++) l.val[k] = utils::numeric(FLERR, arg[iarg + 2 + k], false, lmp);
       loads.push_back(l);
       iarg += 2 + nv;
+    } else if (kw == "gravity") {
+      if (iarg + 2 > narg) error->all(FLERR, "Fix demfem: gravity needs the ID of a fix gravity");
+      gravity_id = arg[iarg + 1];
+      iarg += 2;
+    } else if (kw == "body" || kw == "body_couple") {
+      parse_body(iarg, narg, arg);
+    } else if (kw == "prestress") {
+      parse_prestress(iarg, narg, arg);
     } else if (kw == "dump_mesh") {
       if (iarg + 3 > narg) error->all(FLERR, "Fix demfem: dump_mesh needs N and a file name");
       dump_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);

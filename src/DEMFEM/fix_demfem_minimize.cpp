@@ -125,7 +125,10 @@ void FixDEMFEM::setup_pre_force(int vflag)
 void FixDEMFEM::min_setup(int vflag) try
 {
   check_ghost_weights();
+  setup_reference();
   min_post_force(vflag);
+  if (balance_pending) report_balance();
+  balance_pending = 0;
 } catch (LAMMPSException &) {
   flush_output(lmp);
   throw;

@@ -26,7 +26,10 @@ using namespace LAMMPS_NS;
 namespace {
 // first value of the global restart record, and of each atom's per-atom record: tells a
 // DEMFEM restart record from another fix's (bumped when the layout changes)
-constexpr int RESTART_MAGIC = 0x0DE3FE31;
+constexpr int RESTART_MAGIC = 0x0DE3FE32;
+// values before the nodal state: magic, nn, ndof, checksum (2), dissipated, measured prestress
+// (set flag and 9 components: the packing it was measured on is gone after a restart)
+constexpr int RESTART_HEADER = 16;
 }    // namespace
 
 /* ----------------------------------------------------------------------
@@ -113,7 +116,9 @@ void FixDEMFEM::write_restart(FILE *fp)
   if (comm->me != 0) return;
   const uint64_t h = mesh_checksum();
   std::vector<double> buf = {(double) RESTART_MAGIC, (double) nn, (double) ndof,
-                             (double) (h >> 32), (double) (h & 0xffffffffULL), dissipated};
+                             (double) (h >> 32), (double) (h & 0xffffffffULL), dissipated,
+                             (double) sigma_measured_set};
+  buf.insert(buf.end(), sigma_measured, sigma_measured + 9);
   buf.insert(buf.end(), U.begin(), U.end());
   buf.insert(buf.end(), V.begin(), V.end());
   int size = (int) (buf.size() * sizeof(double));
@@ -134,9 +139,11 @@ void FixDEMFEM::restart(char *buf)
                "fix with the mesh it had when the restart file was written", id, (int) d[1],
                (int) d[2], h, nn, ndof, mesh_checksum());
   dissipated = d[5];
+  sigma_measured_set = (int) d[6];
+  std::copy(d + 7, d + 16, sigma_measured);
   const size_t nd = U.size();
-  std::copy(d + 6, d + 6 + nd, U.begin());
-  std::copy(d + 6 + nd, d + 6 + 2 * nd, V.begin());
+  std::copy(d + RESTART_HEADER, d + RESTART_HEADER + nd, U.begin());
+  std::copy(d + RESTART_HEADER + nd, d + RESTART_HEADER + 2 * nd, V.begin());
   restart_nodal = 1;
 }
 

@@ -35,7 +35,7 @@ using namespace LAMMPS_NS;
 
 void FixDEMFEM::build()
 {
-  if (wprofile == WEIGHT_VARIABLE) setup_weight_variable();
+  if (wprofile == WEIGHT_VARIABLE) setup_ref_formula(wvar, "weight", "w");
 
   // weights at the nodes (replicated, so an error is raised on all ranks alike)
   const double *Y = demfem_mesh_coords(mesh);
@@ -52,6 +52,8 @@ void FixDEMFEM::build()
   assign_slots();
   setup_bcs();
   setup_loads();
+  F0.clear();
+  balance_pending = 1;    // the prestress and the balance report wait for the first setup
 
   demfem_error err;
   if (demfem_held_create(cpl, nn, ndof, dof_hold.data(), &held, &err))
@@ -513,17 +515,23 @@ void FixDEMFEM::refit_velocities()
 }
 
 /* ----------------------------------------------------------------------
-   FE internal and external forces on all nodes: Fnode = Fext - K_c U
+   FE internal and external forces on all nodes:
+   Fnode = Fext + Fbody - K_c U - F0; strain energy 1/2 U.K_c U + F0.U
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::compute_node_force()
 {
   demfem_wfe_force(wfe, U.data(), Fint.data(), &e_strain);
-  double ext = 0.0;
+  update_body_loads();
+  const bool body = !Fbody.empty(), pre = !F0.empty();
+  double ext = 0.0, e0 = 0.0;
   for (size_t k = 0; k < U.size(); k++) {
-    Fnode[k] = Fext[k] - Fint[k];
-    ext -= Fext[k] * U[k];
+    const double fl = Fext[k] + (body ? Fbody[k] : 0.0), f0 = pre ? F0[k] : 0.0;
+    Fnode[k] = fl - Fint[k] - f0;
+    ext -= fl * U[k];
+    e0 += f0 * U[k];
   }
+  e_strain += e0;
   e_ext = ext;
 }
 

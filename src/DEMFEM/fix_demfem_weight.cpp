@@ -85,70 +85,55 @@ const std::set<std::string> WEIGHT_CONSTANTS = {"PI", "yes", "no", "on", "off", 
 }    // namespace
 
 /* ----------------------------------------------------------------------
-   w at reference point X.  For weight v_name a failure of the formula
-   (sqrt or log of a negative number, division by 0: Variable's error->one)
-   is caught and returned in *problem with w = NaN, so that the caller can
-   raise it on all ranks: an error->one would abort through MPI_Abort and
-   lose the message in a batch run.
+   w at reference point X (weight v_name: see eval_ref_formula for *problem)
 ------------------------------------------------------------------------- */
 
 double FixDEMFEM::weight_at(const double *X, std::string *problem) const
 {
+  if (wprofile == WEIGHT_VARIABLE) return eval_ref_formula(wvar, X, problem);
   double w;
-  if (wprofile == WEIGHT_VARIABLE) {
-    // after a failure the Variable stays marked as being evaluated, and evaluating it again
-    // would be a collective error->all ("circular dependency") on this rank alone: a hang
-    if (wvar_failed) return std::nan("");
-    Variable *var = input->variable;
-    for (int d = 0; d < 3; d++) var->internal_set(wvar_index[d], X[d]);
-    try {
-      return var->compute_equal(wvar_index[3]);
-    } catch (LAMMPSException &e) {
-      wvar_failed = 1;
-      if (problem) *problem = utils::trim(e.what());    // message is protected in 2026
-      return std::nan("");
-    }
-  }
   demfem_weight_at((demfem_weight_profile) wprofile, dim, X, wdir, ws0, ws1, &w, nullptr, nullptr);
   return w;
 }
 
 /* ----------------------------------------------------------------------
-   weight v_name: check that the atom-style variable is a function of x, y, z
-   only and create the variables that evaluate it at any reference point X:
-   internal-style demfem_ID_x, _y, _z and the equal-style demfem_ID_w, the
-   formula with the whole identifiers x, y, z replaced by v_demfem_ID_x ...
-   Why not the atom-style variable itself: Variable::compute_atom() evaluates
-   only at the atoms' current positions, and the weight is needed at the nodes
-   and quadrature points too, where contacts and elements must see the same
-   partition.  Evaluating one equal-style copy at every point (particles
-   included) gives that: the same formula through the same evaluator, and the
-   reference positions X instead of the current x.
+   a formula of the reference position X at any point (the weight v_name,
+   the prestress components): check that the atom-style variable is a
+   function of x, y, z only and create the variables that evaluate it at any
+   X: internal-style demfem_ID_x, _y, _z (shared) and an equal-style
+   demfem_ID_<suffix>, the formula with the whole identifiers x, y, z
+   replaced by v_demfem_ID_x ...  Why not the atom-style variable itself:
+   Variable::compute_atom() evaluates only at the atoms' current positions,
+   and these fields are needed at the nodes and quadrature points too, where
+   contacts and elements must see the same partition.  Evaluating one
+   equal-style copy at every point (particles included) gives that: the same
+   formula through the same evaluator, and the reference positions X instead
+   of the current x.  `what` names the formula in messages ("weight").
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::setup_weight_variable()
+void FixDEMFEM::setup_ref_formula(RefFormula &rf, const std::string &what,
+                                  const std::string &suffix)
 {
   Variable *var = input->variable;
-  const int ivar = var->find(wvar_name.c_str());
-  if (ivar < 0) error->all(FLERR, "Fix demfem: weight variable {} does not exist", wvar_name);
+  const int ivar = var->find(rf.var.c_str());
+  if (ivar < 0) error->all(FLERR, "Fix demfem: {} variable {} does not exist", what, rf.var);
   const char *formula = atom_formula(var, ivar);
   if (!formula)
-    error->all(FLERR, "Fix demfem: weight variable {} is not an atom-style variable (variable {} "
-               "atom \"formula of x, y, z\")", wvar_name, wvar_name);
-  wvar_formula = formula;
-
-  for (int d = 0; d < 3; d++) wvar_ids[d] = fmt::format("demfem_{}_{}", id, "xyz"[d]);
-  wvar_ids[3] = fmt::format("demfem_{}_w", id);
+    error->all(FLERR, "Fix demfem: {} variable {} is not an atom-style variable (variable {} "
+               "atom \"formula of x, y, z\")", what, rf.var, rf.var);
+  rf.formula = formula;
+  rf.eq_id = fmt::format("demfem_{}_{}", id, suffix);
+  for (int d = 0; d < 3; d++) xyz_ids[d] = fmt::format("demfem_{}_{}", id, "xyz"[d]);
 
   // rewrite, token by token as Variable::evaluate() reads them
-  const std::string &f = wvar_formula;
+  const std::string &f = rf.formula;
   auto is = [&](size_t j, int (*cls)(int)) { return j < f.size() && cls((unsigned char) f[j]); };
-  auto reject = [&](const std::string &what) {
-    error->all(FLERR, "Fix demfem: weight variable {} must be a function of the reference "
+  auto reject = [&](const std::string &use) {
+    error->all(FLERR, "Fix demfem: {} variable {} must be a function of the reference "
                "coordinates x, y, z only, but its formula \"{}\" uses {} (allowed: x, y, z, "
                "numbers, operators, parentheses, the functions sqrt exp ln log abs sin cos tan "
                "asin acos atan atan2 ceil floor round, PI, and v_name of equal-style variables)",
-               wvar_name, f, what);
+               what, rf.var, f, use);
   };
   std::string out;
   size_t i = 0;
@@ -173,7 +158,7 @@ void FixDEMFEM::setup_weight_variable()
       const char next = (k < f.size()) ? f[k] : '\0';
       if (next == '[') reject(fmt::format("'{}[' (an indexed value)", word));
       if (word == "x" || word == "y" || word == "z") {
-        out += "v_" + wvar_ids[word[0] - 'x'];
+        out += "v_" + xyz_ids[word[0] - 'x'];
       } else if (next == '(' && WEIGHT_FUNCTIONS.count(word)) {
         out += word;
       } else if (next != '(' && WEIGHT_CONSTANTS.count(word)) {
@@ -199,24 +184,50 @@ void FixDEMFEM::setup_weight_variable()
 
   // internal-style variables are created once (redefining one is not needed)
   for (int d = 0; d < 3; d++) {
-    if (var->find(wvar_ids[d].c_str()) >= 0) continue;
-    std::string n = wvar_ids[d], s = "internal", v = "0.0";
-    char *args[3] = {&n[0], &s[0], &v[0]};
-    var->set(3, args);
+    if (var->find(xyz_ids[d].c_str()) < 0) {
+      std::string n = xyz_ids[d], s = "internal", v = "0.0";
+      char *args[3] = {&n[0], &s[0], &v[0]};
+      var->set(3, args);
+    }
+    xyz_index[d] = var->find(xyz_ids[d].c_str());
+    if (xyz_index[d] < 0 || !var->internalstyle(xyz_index[d]))
+      error->all(FLERR, "Fix demfem: variable {} exists and is not internal-style", xyz_ids[d]);
   }
-  std::string n = wvar_ids[3], s = "equal";
+  std::string n = rf.eq_id, s = "equal";
   char *args[3] = {&n[0], &s[0], &out[0]};
   var->set(3, args);
-  for (int k = 0; k < 4; k++) wvar_index[k] = var->find(wvar_ids[k].c_str());
-  for (int d = 0; d < 3; d++)
-    if (wvar_index[d] < 0 || !var->internalstyle(wvar_index[d]))
-      error->all(FLERR, "Fix demfem: variable {} exists and is not internal-style", wvar_ids[d]);
-  if (wvar_index[3] < 0 || !var->equalstyle(wvar_index[3]))
-    error->all(FLERR, "Fix demfem: variable {} exists and is not equal-style", wvar_ids[3]);
+  rf.eq_index = var->find(rf.eq_id.c_str());
+  if (rf.eq_index < 0 || !var->equalstyle(rf.eq_index))
+    error->all(FLERR, "Fix demfem: variable {} exists and is not equal-style", rf.eq_id);
   if (comm->me == 0)
-    utils::logmesg(lmp, "Fix demfem {}: weight = atom-style variable {}, w(X) = {}, evaluated at "
-                   "reference positions as variable {} equal \"{}\"\n", id, wvar_name,
-                   wvar_formula, wvar_ids[3], out);
+    utils::logmesg(lmp, "Fix demfem {}: {} = atom-style variable {} = {}, evaluated at "
+                   "reference positions X as variable {} equal \"{}\"\n", id, what, rf.var,
+                   rf.formula, rf.eq_id, out);
+}
+
+/* ----------------------------------------------------------------------
+   a reference formula at X.  A failure of the formula (sqrt or log of a
+   negative number, division by 0: Variable's error->one) is caught and
+   returned in *problem with NaN, so that the caller can raise it on all
+   ranks: an error->one would abort through MPI_Abort and lose the message in
+   a batch run.
+------------------------------------------------------------------------- */
+
+double FixDEMFEM::eval_ref_formula(const RefFormula &rf, const double *X,
+                                   std::string *problem) const
+{
+  // after a failure the Variable stays marked as being evaluated, and evaluating it again
+  // would be a collective error->all ("circular dependency") on this rank alone: a hang
+  if (ref_failed) return std::nan("");
+  Variable *var = input->variable;
+  for (int d = 0; d < 3; d++) var->internal_set(xyz_index[d], X[d]);
+  try {
+    return var->compute_equal(rf.eq_index);
+  } catch (LAMMPSException &e) {
+    ref_failed = 1;
+    if (problem) *problem = utils::trim(e.what());    // message is protected in 2026
+    return std::nan("");
+  }
 }
 
 // w outside [0, 1] or not a number (only weight v_name can give one) at `where`; `why` is the
@@ -226,9 +237,9 @@ std::string FixDEMFEM::weight_range_message(double w, const double *X, const std
 {
   if (!why.empty())
     return fmt::format("Fix demfem: weight variable {} cannot be evaluated at {}, reference point "
-                       "({}, {}, {}): {}", wvar_name, where, X[0], X[1], X[2], why);
+                       "({}, {}, {}): {}", wvar.var, where, X[0], X[1], X[2], why);
   return fmt::format("Fix demfem: weight variable {} is {} at {}, reference point ({}, {}, {}); "
-                     "a weight must lie in [0, 1]", wvar_name, w, where, X[0], X[1], X[2]);
+                     "a weight must lie in [0, 1]", wvar.var, w, where, X[0], X[1], X[2]);
 }
 
 /* ----------------------------------------------------------------------

@@ -1173,43 +1173,17 @@ void PairDEMFEMGranular::reset_dt()
 }
 
 /* ----------------------------------------------------------------------
-   single(): force and elastic energy of one contact, history not advanced
-   fforce = normal force / r; svector as pair granular:
-   fs1,fs2,fs3,|fs|, fr1,fr2,fr3,|fr| (rolling force), twisting torque, delx,dely,delz
+   one contact (i, j) at the current state from a copy h of its history,
+   which is not advanced: false if the pair does not touch (and is not bonded)
 ------------------------------------------------------------------------- */
 
-double PairDEMFEMGranular::single(int i, int j, int itype, int jtype, double rsq,
-                                  double /*factor_coul*/, double /*factor_lj*/, double &fforce)
+bool PairDEMFEMGranular::evaluate_contact(int i, int j, int itype, int jtype, double rsq, double *h,
+                                          demfem_contact &c)
 {
-  for (int m = 0; m < single_extra; m++) svector[m] = 0.0;
-  fforce = 0.0;
-  const int nall = atom->nlocal + atom->nghost;
-  if ((i >= nall) || (j >= nall))
-    error->all(FLERR, "Not enough atoms for pair demfem/granular single function");
-
   double *radius = atom->radius;
   const double radsum = radius[i] + radius[j];
-  double hcopy[DEMFEM_CONTACT_HIST_MAX] = {0.0};
-  double *h = hcopy;
-
-  if (use_history) {
-    if ((fix_history == nullptr) || (fix_history->firstvalue == nullptr))
-      error->one(FLERR, "Pair demfem/granular single computation needs history");
-    const int jnum = list->numneigh[i];
-    const int *jlist = list->firstneigh[i];
-    int found = -1;
-    for (int jj = 0; jj < jnum; jj++) {
-      neighprev++;
-      if (neighprev >= jnum) neighprev = 0;
-      if ((jlist[neighprev] & NEIGHMASK) == j) { found = neighprev; break; }
-    }
-    if (found >= 0) {
-      for (int k = 0; k < size_history; k++)
-        hcopy[k] = fix_history->firstvalue[i][size_history * found + k];
-    }
-  }
   const bool bonded = (layout.ioff_b >= 0) && (h[layout.ioff_b] == 1.0);
-  if (!bonded && !(rsq < radsum * radsum)) return 0.0;
+  if (!bonded && !(rsq < radsum * radsum)) return false;
 
   double **x = atom->x;
   double **v = atom->v;
@@ -1217,7 +1191,6 @@ double PairDEMFEMGranular::single(int i, int j, int itype, int jtype, double rsq
   const double dely = x[i][1] - x[j][1];
   const double delz = x[i][2] - x[j][2];
   const double r = sqrt(rsq);
-  demfem_contact c;
   c.n[0] = delx / r;
   c.n[1] = dely / r;
   c.n[2] = delz / r;
@@ -1246,6 +1219,78 @@ double PairDEMFEMGranular::single(int i, int j, int itype, int jtype, double rsq
     demfem_contact_eval_gran(p, &c, h, p->normal != DEMFEM_NORMAL_HOOKE);
   else
     demfem_contact_eval(p, &c, h, &layout);
+  return true;
+}
+
+/* ----------------------------------------------------------------------
+   every contact of the neighbor list once, unweighted, at the current state
+   and with the history not advanced: fn(i, j, F), F = the force on i from j.
+   A pair with a ghost j is in the lists of two ranks when newton_pair is off,
+   and is visited on the rank of the smaller atom ID only.
+------------------------------------------------------------------------- */
+
+void PairDEMFEMGranular::for_each_contact(const std::function<void(int, int, const double *)> &fn)
+{
+  if (!list) return;
+  const int nlocal = atom->nlocal;
+  const tagint *tag = atom->tag;
+  double **x = atom->x;
+  const int *type = atom->type;
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    const int *jlist = list->firstneigh[i];
+    const int jnum = list->numneigh[i];
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      if (j >= nlocal && !force->newton_pair && tag[j] < tag[i]) continue;
+      double h[DEMFEM_CONTACT_HIST_MAX] = {0.0};
+      if (use_history && fix_history && fix_history->firstvalue)
+        for (int k = 0; k < size_history; k++)
+          h[k] = fix_history->firstvalue[i][size_history * jj + k];
+      const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+      demfem_contact c;
+      if (evaluate_contact(i, j, type[i], type[j], dx * dx + dy * dy + dz * dz, h, c))
+        fn(i, j, c.f);
+    }
+  }
+}
+
+/* ----------------------------------------------------------------------
+   single(): force and elastic energy of one contact, history not advanced
+   fforce = normal force / r; svector as pair granular:
+   fs1,fs2,fs3,|fs|, fr1,fr2,fr3,|fr| (rolling force), twisting torque, delx,dely,delz
+------------------------------------------------------------------------- */
+
+double PairDEMFEMGranular::single(int i, int j, int itype, int jtype, double rsq,
+                                  double /*factor_coul*/, double /*factor_lj*/, double &fforce)
+{
+  for (int m = 0; m < single_extra; m++) svector[m] = 0.0;
+  fforce = 0.0;
+  const int nall = atom->nlocal + atom->nghost;
+  if ((i >= nall) || (j >= nall))
+    error->all(FLERR, "Not enough atoms for pair demfem/granular single function");
+
+  double h[DEMFEM_CONTACT_HIST_MAX] = {0.0};
+
+  if (use_history) {
+    if ((fix_history == nullptr) || (fix_history->firstvalue == nullptr))
+      error->one(FLERR, "Pair demfem/granular single computation needs history");
+    const int jnum = list->numneigh[i];
+    const int *jlist = list->firstneigh[i];
+    int found = -1;
+    for (int jj = 0; jj < jnum; jj++) {
+      neighprev++;
+      if (neighprev >= jnum) neighprev = 0;
+      if ((jlist[neighprev] & NEIGHMASK) == j) { found = neighprev; break; }
+    }
+    if (found >= 0) {
+      for (int k = 0; k < size_history; k++)
+        h[k] = fix_history->firstvalue[i][size_history * found + k];
+    }
+  }
+  demfem_contact c;
+  if (!evaluate_contact(i, j, itype, jtype, rsq, h, c)) return 0.0;
+  const double delx = c.del[0], dely = c.del[1], delz = c.del[2], r = c.r;
   const double w =
       contact_weight((weight_index >= 0) ? atom->dvector[weight_index] : nullptr, i, j);
 

@@ -18,6 +18,7 @@ PairStyle(demfem/granular,PairDEMFEMGranular);
 
 #include "demfem_contact.h"
 
+#include <functional>
 #include <string>
 
 namespace LAMMPS_NS {
@@ -48,6 +49,8 @@ class PairDEMFEMGranular : public Pair {
   void *extract(const char *, int &) override;
   // name of the per-atom weight vector (without "d_"), empty without the weight keyword
   const std::string &weight_vector_name() const { return weight_name; }
+  // every contact once, unweighted, history not advanced: fn(i, j, force on i from j)
+  void for_each_contact(const std::function<void(int, int, const double *)> &fn);
   // the signature of Pair::transfer_history changed in 2023 (a feature test on pair.h,
   // cmake/LAMMPSFeatures.cmake, says which one this LAMMPS has)
 #ifdef DEMFEM_HAVE_TRANSFER_HISTORY_IJ
@@ -100,6 +103,7 @@ class PairDEMFEMGranular : public Pair {
   double nbroken_local;    // bonds broken on this rank (cumulative)
 
   void allocate();
+  bool evaluate_contact(int, int, int, int, double, double *, demfem_contact &);
   template <int NORMAL, int TANG, int ROLL, int TWIST, int DISS> void eval(int eflag);
   template <int D, int NORMAL, int TANG, int ROLL> void dispatch_twist(int eflag);
   template <int D, int NORMAL, int TANG> void dispatch_roll(int eflag);

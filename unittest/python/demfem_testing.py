@@ -291,6 +291,18 @@ def read_dump(path):
     return frames
 
 
+def read_vtu(path):
+    """The fields of a dump_mesh VTU file: dict name -> flat array, and "points" (n x 3)."""
+    with open(path) as fh:
+        text = fh.read()
+    out = {}
+    for m in re.finditer(r'<DataArray[^>]*Name="([^"]+)"[^>]*>(.*?)</DataArray>', text, re.S):
+        out[m.group(1)] = np.array([float(v) for v in m.group(2).split()])
+    m = re.search(r'<Points>\s*<DataArray[^>]*>(.*?)</DataArray>', text, re.S)
+    out["points"] = np.array([float(v) for v in m.group(1).split()]).reshape(-1, 3)
+    return out
+
+
 def pair_header(style, plugin=None):
     """Lines that select the pair style (with ``plugin load`` if needed); pair_coeff follows."""
     s = ""

@@ -34,20 +34,6 @@ def strip_input(fix_options, extra="", nsteps=2000):
     return text
 
 
-def read_vtu_field(path, name):
-    with open(path) as fh:
-        text = fh.read()
-    m = re.search(r'Name="%s"[^>]*>(.*?)</DataArray>' % re.escape(name), text, re.S)
-    return np.array([float(v) for v in m.group(1).split()])
-
-
-def vtu_points(path):
-    with open(path) as fh:
-        text = fh.read()
-    m = re.search(r'<Points>\s*<DataArray[^>]*>(.*?)</DataArray>', text, re.S)
-    return np.array([float(v) for v in m.group(1).split()]).reshape(-1, 3)
-
-
 @unittest.skipIf(dt.intree_lmp() is None, "needs lmp")
 class Options(unittest.TestCase):
     def energy_run(self, opts, label, overlap=None):
@@ -106,9 +92,8 @@ class Options(unittest.TestCase):
             "region       overlap", "region       ybot block 31 INF INF -0.4 INF INF units box\n"
                                     "region       overlap")
         r = dt.run_lammps(text, args=["-var", "out", "100"])
-        P = vtu_points(r.path("mesh.2000.vtu"))
-        U = read_vtu_field(r.path("mesh.2000.vtu"), "displacement").reshape(-1, 3)
-        role = read_vtu_field(r.path("mesh.2000.vtu"), "role")
+        vtu = dt.read_vtu(r.path("mesh.2000.vtu"))
+        P, U, role = vtu["points"], vtu["displacement"].reshape(-1, 3), vtu["role"]
         xhi = np.abs(P[:, 0] - 60.0) < 1e-12
         ylo = (np.abs(P[:, 1] + 0.5) < 1e-12) & (P[:, 0] > 31.0)
         t = 2000 * 0.002

@@ -18,7 +18,6 @@ field's scale (measured values are printed).
 """
 
 import os
-import re
 import unittest
 
 import numpy as np
@@ -110,13 +109,6 @@ def part2_variable_script():
             + "run 500\n")
 
 
-def read_vtu_field(path, name):
-    with open(path) as fh:
-        text = fh.read()
-    m = re.search(r'Name="%s"[^>]*>(.*?)</DataArray>' % re.escape(name), text, re.S)
-    return np.array([float(v) for v in m.group(1).split()])
-
-
 @unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
 class Parallel(unittest.TestCase):
     @classmethod
@@ -129,7 +121,7 @@ class Parallel(unittest.TestCase):
         # reference position X (per-atom output of the fix) instead
         key = np.lexsort((np.round(atoms["f_cpl[7]"], 6), np.round(atoms["f_cpl[6]"], 6)))
         atoms = {k: v[key] for k, v in atoms.items()}
-        disp = read_vtu_field(r.path("mesh.1000.vtu"), "displacement")
+        disp = dt.read_vtu(r.path("mesh.1000.vtu"))["displacement"]
         etot = r.thermo[-1]["f_cpl[6]"][-1]
         return atoms, disp, etot
 

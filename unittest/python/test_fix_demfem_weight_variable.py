@@ -76,17 +76,6 @@ def strip_input(weight, variable=None, extra=""):
     return text
 
 
-def read_vtu(path):
-    with open(path) as fh:
-        text = fh.read()
-    out = {}
-    for m in re.finditer(r'<DataArray[^>]*Name="([^"]+)"[^>]*>(.*?)</DataArray>', text, re.S):
-        out[m.group(1)] = np.array([float(v) for v in m.group(2).split()])
-    m = re.search(r'<Points>\s*<DataArray[^>]*>(.*?)</DataArray>', text, re.S)
-    out["points"] = np.array([float(v) for v in m.group(1).split()]).reshape(-1, 3)
-    return out
-
-
 def rel(a, b):
     s = float(np.max(np.abs(b)))
     d = float(np.max(np.abs(np.asarray(a) - np.asarray(b))))
@@ -111,7 +100,7 @@ class SameAsBuiltin(unittest.TestCase):
         w = da[0]["f_cpl[2]"]
         self.assertTrue(np.any((w > 0.0) & (w < 1.0)) or name == "step")
         # nodal continuum weight 1 - w, displacement, pulled-back force (dump_mesh)
-        va, vb = (read_vtu(r.path("mesh.%d.vtu" % NSTEPS)) for r in (a, b))
+        va, vb = (dt.read_vtu(r.path("mesh.%d.vtu" % NSTEPS)) for r in (a, b))
         for c in ("continuum_weight", "displacement", "force", "velocity", "rotation"):
             worst["node " + c] = rel(vb[c], va[c])
         # every thermo column (energies, counts, fit residual)
@@ -203,7 +192,7 @@ class Radial(unittest.TestCase):
         d = self.r.dump("atoms.dump")[0]
         X, Y, w = d["f_cpl[6]"], d["f_cpl[7]"], d["f_cpl[2]"]
         ew = float(np.max(np.abs(w - radial_numpy(X, Y))))
-        v = read_vtu(self.r.path("mesh.%d.vtu" % self.NSTEPS))
+        v = dt.read_vtu(self.r.path("mesh.%d.vtu" % self.NSTEPS))
         P = v["points"]
         en = float(np.max(np.abs(v["continuum_weight"] - (1.0 - radial_numpy(P[:, 0], P[:, 1])))))
         roles = np.bincount((d["f_cpl[1]"] + 1).astype(int), minlength=4)

@@ -1,0 +1,554 @@
+/* ----------------------------------------------------------------------
+   DEMFEM package for LAMMPS: fix demfem -- body forces and the initial
+   stress of the continuum, and the balance of the reference state
+   (doc/src/demfem_formulation.rst, section 17).
+
+   An external field is partitioned like the kinetic energy: the particles
+   carry w of it, the continuum 1 - w.  Gravity comes from one fix gravity,
+   which acts on the particles with their whole mass before fix demfem's
+   post_force; this fix takes (1 - w) m g off each of them and puts
+   int (1 - w) rho g N_a on the nodes.  Body force and couple densities act
+   on the continuum only.  The initial stress sigma0 adds the constant nodal
+   force F0 = int (1 - w) B^T sigma0 dV (linear theory).
+------------------------------------------------------------------------- */
+
+#include "fix_demfem.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "group.h"
+#include "input.h"
+#include "modify.h"
+#include "update.h"
+#include "utils.h"
+#include "variable.h"
+
+#include "pair_demfem_granular.h"
+
+#include "demfem_coupling.h"
+#include "demfem_element.h"
+#include "demfem_locate.h"
+#include "demfem_mesh.h"
+#include "demfem_weighted_fe.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+
+namespace {
+const char *STRESS_NAMES[2][6] = {{"sxx", "syy", "sxy"}, {"sxx", "syy", "szz", "sxy", "sxz", "syz"}};
+// row-major 3x3 entries of each component (symmetric)
+const int STRESS_IJ[2][6][2] = {{{0, 0}, {1, 1}, {0, 1}},
+                                {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}}};
+// largest out-of-balance of the coupled reference, in mean contact forces, without a warning
+constexpr double BALANCE_WARN = 0.1;
+}    // namespace
+
+/* ----------------------------------------------------------------------
+   body bx by [bz]  /  body_couple c | cx cy cz: numbers or v_name (equal-style)
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::parse_body(int &iarg, int narg, char **arg)
+{
+  const bool couple = (strcmp(arg[iarg], "body_couple") == 0);
+  const int nv = couple ? ndof - dim : dim, first = couple ? dim : 0;
+  if (iarg + 1 + nv > narg)
+    error->all(FLERR, "Fix demfem: {} needs {} values in {}d (numbers or v_name of equal-style "
+               "variables)", arg[iarg], nv, dim);
+  for (int k = 0; k < nv; k++) {
+    const char *v = arg[iarg + 1 + k];
+    body_arg[first + k] = v;
+    if (strncmp(v, "v_", 2) != 0) body_val[first + k] = utils::numeric(FLERR, v, false, lmp);
+  }
+  have_body = 1;
+  iarg += 1 + nv;
+}
+
+/* ----------------------------------------------------------------------
+   prestress sxx syy sxy (2d) | sxx syy szz sxy sxz syz (3d): numbers or v_name
+   prestress lithostatic K0 s0 [q]
+   prestress particles
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::parse_prestress(int &iarg, int narg, char **arg)
+{
+  if (prestress_mode != PRESTRESS_NONE) error->all(FLERR, "Fix demfem: prestress given twice");
+  const int nc = (dim == 2) ? 3 : 6;
+  const std::string usage = fmt::format(
+      "prestress needs {} stress components {} (numbers or v_name of atom-style variables of x, "
+      "y, z), or lithostatic K0 s0 [q], or particles", nc,
+      dim == 2 ? "sxx syy sxy" : "sxx syy szz sxy sxz syz");
+  if (iarg + 2 > narg) error->all(FLERR, "Fix demfem: {}", usage);
+  const std::string form = arg[iarg + 1];
+  if (form == "particles") {
+    prestress_mode = PRESTRESS_PARTICLES;
+    iarg += 2;
+  } else if (form == "lithostatic") {
+    if (iarg + 4 > narg) error->all(FLERR, "Fix demfem: prestress lithostatic needs K0 s0 [q]");
+    litho_K0 = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+    litho_s0 = utils::numeric(FLERR, arg[iarg + 3], false, lmp);
+    iarg += 4;
+    if (iarg < narg && utils::is_double(arg[iarg]))
+      litho_q = utils::numeric(FLERR, arg[iarg++], false, lmp);
+    if (!(litho_K0 >= 0.0) || !std::isfinite(litho_K0))
+      error->all(FLERR, "Fix demfem: prestress lithostatic: K0 = {} must be >= 0", litho_K0);
+    if (!std::isfinite(litho_s0) || !std::isfinite(litho_q))
+      error->all(FLERR, "Fix demfem: prestress lithostatic: s0 and q must be finite");
+    prestress_mode = PRESTRESS_LITHOSTATIC;
+  } else {
+    if (iarg + 1 + nc > narg)
+      error->all(FLERR, "Fix demfem: {} (got {} values)", usage,
+                 std::min(narg - iarg - 1, nc - 1));
+    for (int k = 0; k < nc; k++) {
+      const char *v = arg[iarg + 1 + k];
+      prestress_arg[k] = v;
+      if (strncmp(v, "v_", 2) == 0)
+        prestress_var[k].var = v + 2;
+      else if (!utils::is_double(v))
+        error->all(FLERR, "Fix demfem: prestress component {} = {} is neither a number nor "
+                   "v_name; {}", STRESS_NAMES[dim - 2][k], v, usage);
+    }
+    prestress_mode = PRESTRESS_COMPONENTS;
+    iarg += 1 + nc;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   init: the fix gravity, the body-force variables, and where the fixes that
+   add forces to the group stand
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::init_body()
+{
+  int me_index = -1;
+  for (int f = 0; f < modify->nfix; f++)
+    if (modify->fix[f] == this) me_index = f;
+
+  gravity_fix = nullptr;
+  if (!gravity_id.empty()) {
+    int ig = -1;
+    for (int f = 0; f < modify->nfix; f++)
+      if (gravity_id == modify->fix[f]->id) ig = f;
+    if (ig < 0) error->all(FLERR, "Fix demfem: gravity fix {} does not exist", gravity_id);
+    gravity_fix = modify->fix[ig];
+    if (!utils::strmatch(gravity_fix->style, "^gravity"))
+      error->all(FLERR, "Fix demfem: gravity fix {} is a fix {}, not a fix gravity", gravity_id,
+                 gravity_fix->style);
+    int gdim;
+    if (!gravity_fix->extract("gvec", gdim))
+      error->all(FLERR, "Fix demfem: fix gravity {} does not provide its acceleration",
+                 gravity_id);
+  }
+
+  // a fix that adds forces after fix demfem's post_force is not seen by the coupling
+  int *mask = atom->mask;
+  for (int f = me_index + 1; f < modify->nfix; f++) {
+    Fix *other = modify->fix[f];
+    if (!utils::strmatch(other->style, "^gravity") && !utils::strmatch(other->style, "^addforce") &&
+        !utils::strmatch(other->style, "^aveforce"))
+      continue;
+    int nboth = 0, all;
+    for (int i = 0; i < atom->nlocal; i++)
+      if ((mask[i] & groupbit) && (mask[i] & other->groupbit)) nboth++;
+    MPI_Allreduce(&nboth, &all, 1, MPI_INT, MPI_SUM, world);
+    if (all)
+      error->all(FLERR, "Fix demfem {}: fix {} ({}) acts on {} atoms of group {} but is defined "
+                 "after fix demfem, so its forces would miss the coupled equations of motion; "
+                 "define it before fix demfem", id, other->id, other->style, all,
+                 group->names[igroup]);
+  }
+
+  for (int k = 0; k < ndof; k++) {
+    body_var[k] = -1;
+    if (body_arg[k].compare(0, 2, "v_") != 0) continue;
+    body_var[k] = input->variable->find(body_arg[k].c_str() + 2);
+    if (body_var[k] < 0)
+      error->all(FLERR, "Fix demfem: body variable {} does not exist", body_arg[k].substr(2));
+    if (!input->variable->equalstyle(body_var[k]))
+      error->all(FLERR, "Fix demfem: body variable {} is not equal-style", body_arg[k].substr(2));
+  }
+}
+
+/* ----------------------------------------------------------------------
+   the body loads of this step on the nodes: int (1 - w) N_a (rho g + b, k),
+   which is the weighted lumped mass times (g + b/rho, k/(rho j))
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::update_body_loads()
+{
+  if (!gravity_fix && !have_body) return;
+  if (Fbody.size() != U.size()) Fbody.assign(U.size(), 0.0);
+  if (gravity_fix) {
+    int gdim;
+    const double *g = (const double *) gravity_fix->extract("gvec", gdim);
+    for (int d = 0; d < 3; d++) gvec[d] = g[d];
+  }
+  int any_var = 0;
+  for (int k = 0; k < ndof; k++) any_var |= (body_var[k] >= 0);
+  if (any_var) {
+    modify->clearstep_compute();
+    for (int k = 0; k < ndof; k++)
+      if (body_var[k] >= 0) body_val[k] = input->variable->compute_equal(body_var[k]);
+    modify->addstep_compute(update->ntimestep + 1);
+  }
+  double acc[6];
+  for (int d = 0; d < ndof; d++)
+    acc[d] = (d < dim) ? gvec[d] + body_val[d] / mat.rho : body_val[d] / (mat.rho * mat.j);
+  for (size_t k = 0; k < Fbody.size(); k++) Fbody[k] = Mw[k] * acc[k % ndof];
+}
+
+/* ----------------------------------------------------------------------
+   the particles' share of gravity: fix gravity has added m g to every atom of
+   its group; a group atom keeps w m g
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::weight_gravity()
+{
+  if (!gravity_fix) return;
+  double **f = atom->f;
+  const double *rmass = atom->rmass;
+  const int *mask = atom->mask;
+  const int gbit = gravity_fix->groupbit;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (role[i] == ROLE_NONE || !(mask[i] & gbit)) continue;
+    const double c = (1.0 - pa[i][PA_WEIGHT]) * rmass[i];
+    if (c == 0.0) continue;
+    for (int d = 0; d < dim; d++) f[i][d] -= c * gvec[d];
+  }
+}
+
+/* ----------------------------------------------------------------------
+   the potential of the gravity share the particles do not carry,
+   + sum (1 - w) m g . q, which fix gravity's energy counts in full
+------------------------------------------------------------------------- */
+
+double FixDEMFEM::gravity_share_energy()
+{
+  if (!gravity_fix) return 0.0;
+  double **x = atom->x;
+  const imageint *image = atom->image;
+  const double *rmass = atom->rmass;
+  const int *mask = atom->mask;
+  double e = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (role[i] == ROLE_NONE || !(mask[i] & gravity_fix->groupbit)) continue;
+    double xu[3];
+    domain->unmap(x[i], image[i], xu);
+    for (int d = 0; d < dim; d++)
+      e += (1.0 - pa[i][PA_WEIGHT]) * rmass[i] * gvec[d] * (xu[d] - pa[i][PA_X + d]);
+  }
+  double all;
+  MPI_Allreduce(&e, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+  return all;
+}
+
+/* ----------------------------------------------------------------------
+   F0 = int (1 - w) B^T sigma0 dV at the first setup after the roles are set
+   (gravity and the pair forces of the reference are known by then)
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::setup_prestress()
+{
+  F0.assign(U.size(), 0.0);
+  if (prestress_mode == PRESTRESS_NONE) return;
+  const int ne = demfem_mesh_num_elems(mesh), nq = demfem_wfe_num_qp(wfe);
+  const double *xq = demfem_wfe_qp_coords(wfe);
+  std::vector<double> sig((size_t) ne * nq * 9, 0.0);
+  const int nc = (dim == 2) ? 3 : 6;
+
+  double s_uniform[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  double ghat[3] = {0, 0, 0}, gmag = 0.0;
+  if (prestress_mode == PRESTRESS_PARTICLES) {
+    if (!sigma_measured_set && restart_nodal)
+      error->all(FLERR, "Fix demfem {}: prestress particles: the restart file holds no measured "
+                 "prestress (it was written by a fix demfem without prestress particles), and "
+                 "the packing it was measured on is no longer the current one", id);
+    if (!sigma_measured_set) measure_prestress();
+    std::copy(sigma_measured, sigma_measured + 9, s_uniform);
+  } else if (prestress_mode == PRESTRESS_LITHOSTATIC) {
+    if (!gravity_fix)
+      error->all(FLERR, "Fix demfem: prestress lithostatic needs the gravity keyword (the fix "
+                 "gravity that gives its direction and magnitude)");
+    gmag = sqrt(gvec[0] * gvec[0] + gvec[1] * gvec[1] + gvec[2] * gvec[2]);
+    if (gmag == 0.0)
+      error->all(FLERR, "Fix demfem: prestress lithostatic: the acceleration of fix gravity {} is "
+                 "zero at the first run", gravity_id);
+    for (int d = 0; d < 3; d++) ghat[d] = gvec[d] / gmag;
+  } else {
+    for (int k = 0; k < nc; k++)
+      if (!prestress_var[k].var.empty())
+        setup_ref_formula(prestress_var[k], fmt::format("prestress {}", STRESS_NAMES[dim - 2][k]),
+                          STRESS_NAMES[dim - 2][k]);
+  }
+
+  for (int e = 0; e < ne; e++) {
+    for (int q = 0; q < nq; q++) {
+      const size_t p = (size_t) e * nq + q;
+      double X[3] = {xq[p * dim], xq[p * dim + 1], dim == 3 ? xq[p * dim + 2] : 0.0};
+      double *s = &sig[p * 9];
+      if (prestress_mode == PRESTRESS_PARTICLES) {
+        std::copy(s_uniform, s_uniform + 9, s);
+      } else if (prestress_mode == PRESTRESS_LITHOSTATIC) {
+        // depth below the surface plane -ghat.X = s0
+        const double depth = litho_s0 + ghat[0] * X[0] + ghat[1] * X[1] + ghat[2] * X[2];
+        if (depth < -1e-10 * std::max(1.0, std::fabs(litho_s0)))
+          error->all(FLERR, "Fix demfem: prestress lithostatic: quadrature point {} of element {} "
+                     "at ({}, {}, {}) lies {} above the surface s0 = {} (the mesh must lie below "
+                     "it)", q, e, X[0], X[1], X[2], -depth, litho_s0);
+        const double sv = -(litho_q + mat.rho * gmag * std::max(depth, 0.0));
+        for (int a = 0; a < 3; a++)
+          for (int b = 0; b < 3; b++)
+            s[3 * a + b] = sv * (litho_K0 * (a == b) + (1.0 - litho_K0) * ghat[a] * ghat[b]);
+      } else {
+        for (int k = 0; k < nc; k++) {
+          double v;
+          if (prestress_var[k].var.empty()) {
+            v = utils::numeric(FLERR, prestress_arg[k], false, lmp);
+          } else {
+            std::string why;
+            v = eval_ref_formula(prestress_var[k], X, &why);
+            if (!why.empty())
+              error->all(FLERR, "Fix demfem: prestress variable {} cannot be evaluated at "
+                         "quadrature point {} of element {}, reference point ({}, {}, {}): {}",
+                         prestress_var[k].var, q, e, X[0], X[1], X[2], why);
+          }
+          if (!std::isfinite(v))
+            error->all(FLERR, "Fix demfem: prestress {} is {} at quadrature point {} of element "
+                       "{}, reference point ({}, {}, {}); a stress must be finite",
+                       STRESS_NAMES[dim - 2][k], v, q, e, X[0], X[1], X[2]);
+          const int a = STRESS_IJ[dim - 2][k][0], b = STRESS_IJ[dim - 2][k][1];
+          s[3 * a + b] = s[3 * b + a] = v;
+        }
+      }
+    }
+  }
+  demfem_error err;
+  if (demfem_wfe_prestress_force(wfe, sig.data(), F0.data(), &err))
+    lib_error("prestress", err.message);
+}
+
+/* ----------------------------------------------------------------------
+   prestress particles: the mean stress of the reference packing,
+   sigma = -1/V sum_c r_c (x) F_c (r = x_i - x_j, F on i), over the contacts
+   between atoms of the group whose midpoint lies in an element wholly in the
+   particle domain or the overlap ("covered"), V = their volume.  Uniform, and
+   symmetrised: a per-element field of a finite packing is not divergence
+   free, and its noise would act on the continuum as a body force.
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::measure_prestress()
+{
+  auto pair = dynamic_cast<PairDEMFEMGranular *>(force->pair_match("demfem/granular", 1));
+  const int ne = demfem_mesh_num_elems(mesh);
+  const int32_t *conn = demfem_mesh_connectivity(mesh);
+  const double *Y = demfem_mesh_coords(mesh);
+
+  std::vector<int> covered(ne, 1);
+  for (int e = 0; e < ne; e++)
+    for (int a = 0; a < npe; a++) {
+      const int n = conn[(size_t) e * npe + a];
+      double Ya[3] = {Y[n * dim], Y[n * dim + 1], dim == 3 ? Y[n * dim + 2] : 0.0};
+      const int inP = particles_id.empty() ? (node_w[n] > 0.0) : region_match(particles_id, Ya);
+      if (!inP && region_match(overlap_id, Ya) != 1) covered[e] = 0;
+    }
+  std::vector<double> S((size_t) ne * 9 + 1, 0.0), Sall((size_t) ne * 9 + 1, 0.0);
+  const int *mask = atom->mask;
+  double **x = atom->x;
+  double ncontact = 0.0;
+  pair->for_each_contact([&](int i, int j, const double *F) {
+    if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return;
+    double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
+    double M[3];
+    for (int d = 0; d < 3; d++) M[d] = pa[i][PA_X + d] - 0.5 * del[d];
+    if (dim == 2) M[2] = 0.0;
+    int32_t e;
+    double xi[3];
+    if (demfem_locate(loc, M, &e, xi, nullptr) != DEMFEM_OK || !covered[e]) return;
+    for (int a = 0; a < 3; a++)
+      for (int b = 0; b < 3; b++) S[(size_t) e * 9 + 3 * a + b] -= del[a] * F[b];
+    ncontact += 1.0;
+  });
+  S[(size_t) ne * 9] = ncontact;
+  MPI_Allreduce(S.data(), Sall.data(), (int) S.size(), MPI_DOUBLE, MPI_SUM, world);
+
+  double vol = 0.0, sum[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  std::vector<double> ve(ne, 0.0);
+  const demfem_elem_type type = demfem_mesh_elem_type(mesh);
+  int ncov = 0;
+  for (int e = 0; e < ne; e++) {
+    if (!covered[e]) continue;
+    double xe[DEMFEM_MAX_NPE * 3], ml[DEMFEM_MAX_NPE];
+    for (int a = 0; a < npe; a++)
+      for (int d = 0; d < dim; d++) xe[a * dim + d] = Y[conn[(size_t) e * npe + a] * dim + d];
+    demfem_error err;
+    if (demfem_elem_mass(type, xe, ml, nullptr, &err)) lib_error("element volume", err.message);
+    for (int a = 0; a < npe; a++) ve[e] += ml[a];
+    vol += ve[e];
+    ncov++;
+    for (int k = 0; k < 9; k++) sum[k] += Sall[(size_t) e * 9 + k];
+  }
+  const double nall = Sall[(size_t) ne * 9];
+  if (ncov == 0 || nall == 0.0)
+    error->all(FLERR, "Fix demfem: prestress particles: {}", ncov == 0 ?
+               "no element lies wholly in the particle domain or the overlap region, where the "
+               "packing is measured" : "no contact between particles of the group in the "
+               "elements under the particles (is the packing prestressed?)");
+  for (int a = 0; a < 3; a++)
+    for (int b = 0; b < 3; b++)
+      sigma_measured[3 * a + b] = 0.5 * (sum[3 * a + b] + sum[3 * b + a]) / vol;
+  if (dim == 2)
+    for (int k = 0; k < 3; k++) sigma_measured[3 * k + 2] = sigma_measured[6 + k] = 0.0;
+  sigma_measured_set = 1;
+
+  // how uniform the packing is: the element means about the mean (Frobenius norms)
+  double norm = 0.0, dev = 0.0;
+  for (int k = 0; k < 9; k++) norm += sigma_measured[k] * sigma_measured[k];
+  for (int e = 0; e < ne; e++) {
+    if (!covered[e]) continue;
+    double d2 = 0.0;
+    for (int a = 0; a < dim; a++)
+      for (int b = 0; b < dim; b++) {
+        const double se = 0.5 * (Sall[(size_t) e * 9 + 3 * a + b] +
+                                 Sall[(size_t) e * 9 + 3 * b + a]) / ve[e];
+        d2 += (se - sigma_measured[3 * a + b]) * (se - sigma_measured[3 * a + b]);
+      }
+    dev += d2 * ve[e];
+  }
+  if (comm->me == 0) {
+    const double *s = sigma_measured;
+    utils::logmesg(lmp, "Fix demfem {}: prestress measured from {} contacts in {} elements (volume "
+                   "{:.6g}): sxx {:.6g} syy {:.6g} szz {:.6g} sxy {:.6g} sxz {:.6g} syz {:.6g}; "
+                   "element means scatter about it by {:.3g} (rms, relative)\n", id,
+                   (bigint) nall, ncov, vol, s[0], s[4], s[8], s[1], s[2], s[5],
+                   norm > 0.0 ? sqrt(dev / vol / norm) : 0.0);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   the continuum alone: where w = 0 on a whole element patch, the initial
+   stress must balance the body loads and tractions, or the continuum
+   drifts away from its reference.  Residual F_ext + F_body - F0 on the free
+   DOFs of those nodes, warned about when above 1e-3 of the largest of them.
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::check_prestress_balance()
+{
+  if (prestress_mode == PRESTRESS_NONE || comm->me != 0) return;
+  const int ne = demfem_mesh_num_elems(mesh);
+  const int32_t *conn = demfem_mesh_connectivity(mesh);
+  std::vector<int> pure(nn, 1);
+  for (int e = 0; e < ne; e++) {
+    int all0 = 1;
+    for (int a = 0; a < npe; a++) all0 &= (node_w[conn[(size_t) e * npe + a]] == 0.0);
+    if (!all0)
+      for (int a = 0; a < npe; a++) pure[conn[(size_t) e * npe + a]] = 0;
+  }
+  double scale = 0.0, worst = 0.0;
+  int worst_node = -1;
+  for (size_t k = 0; k < U.size(); k++) {
+    const double fb = Fbody.empty() ? 0.0 : Fbody[k];
+    scale = std::max({scale, std::fabs(F0[k]), std::fabs(fb), std::fabs(Fext[k])});
+    const int a = (int) (k / ndof);
+    if (!pure[a] || node_role[a] != DEMFEM_NODE_FREE || dof_hold[k] != HOLD_NONE) continue;
+    const double r = std::fabs(Fext[k] + fb - F0[k]);
+    if (r > worst) worst = r, worst_node = a;
+  }
+  if (worst_node >= 0 && worst > 1e-3 * scale) {
+    const double *Y = demfem_mesh_coords(mesh);
+    error->warning(FLERR, "Fix demfem {}: the initial stress does not balance the body force and "
+                   "loads of the continuum: at free node {} ({}, {}{}) the residual is {:.3g} of "
+                   "the largest nodal load; the continuum will move away from its reference. "
+                   "Check rho, the gravity, the prestress gradient, and the tractions "
+                   "sigma0.n on free boundaries", id, worst_node, Y[worst_node * dim],
+                   Y[worst_node * dim + 1],
+                   dim == 3 ? fmt::format(", {}", Y[worst_node * dim + 2]) : "", worst / scale);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   the first setup after the roles are set: how far the coupled reference is
+   from equilibrium.  The largest acceleration of a free DOF times the mean
+   particle mass, in mean contact forces (unweighted, of the group's
+   contacts): particles (fit and free) and free nodes (translations).
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::report_balance()
+{
+  auto pair = dynamic_cast<PairDEMFEMGranular *>(force->pair_match("demfem/granular", 1));
+  const int *mask = atom->mask;
+  double s[3] = {0.0, 0.0, 0.0};    // sum |F|, contacts, particles' mass
+  pair->for_each_contact([&](int i, int j, const double *F) {
+    if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return;
+    s[0] += sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2]);
+    s[1] += 1.0;
+  });
+  double amax = 0.0;
+  tagint worst = MAXTAGINT;
+  int nparticles = 0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (role[i] == ROLE_NONE) continue;
+    s[2] += atom->rmass[i];
+    nparticles++;
+    if (role[i] == ROLE_GHOST) continue;
+    const double *f = atom->f[i];
+    const double a = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) / atom->rmass[i];
+    if (a > amax || (a == amax && atom->tag[i] < worst)) amax = a, worst = atom->tag[i];
+  }
+  double sall[3], amax_all;
+  int np_all;
+  MPI_Allreduce(s, sall, 3, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(&nparticles, &np_all, 1, MPI_INT, MPI_SUM, world);
+  MPI_Allreduce(&amax, &amax_all, 1, MPI_DOUBLE, MPI_MAX, world);
+  tagint mine = (amax == amax_all) ? worst : MAXTAGINT, worst_all;
+  MPI_Allreduce(&mine, &worst_all, 1, MPI_LMP_TAGINT, MPI_MIN, world);
+
+  double anode = 0.0;
+  int worst_node = -1;
+  for (size_t k = 0; k < A.size(); k++) {
+    const int a = (int) (k / ndof), d = (int) (k % ndof);
+    if (d >= dim || node_role[a] != DEMFEM_NODE_FREE || dof_hold[k] != HOLD_NONE) continue;
+    double an = 0.0;
+    for (int c = 0; c < dim; c++) an += A[(size_t) a * ndof + c] * A[(size_t) a * ndof + c];
+    an = sqrt(an);
+    if (an > anode) anode = an, worst_node = a;
+  }
+  if (comm->me != 0) return;
+  if (sall[1] == 0.0 || sall[0] == 0.0) {
+    utils::logmesg(lmp, "Fix demfem {}: reference state: no contact forces between particles of "
+                   "group {} (a stress-free reference)\n", id, group->names[igroup]);
+    return;
+  }
+  const double fmean = sall[0] / sall[1], mmean = sall[2] / np_all;
+  const double rp = amax_all * mmean / fmean, rn = anode * mmean / fmean;
+  utils::logmesg(lmp, "Fix demfem {}: balance of the coupled reference: mean contact force "
+                 "{:.6g} ({} contacts); largest out-of-balance force (acceleration times the "
+                 "mean particle mass) {:.3g} mean contact forces at a particle (atom {}), {:.3g} "
+                 "at a node (node {})\n", id, fmean, (bigint) sall[1], rp, worst_all, rn,
+                 worst_node);
+  if (rp > BALANCE_WARN || rn > BALANCE_WARN)
+    error->warning(FLERR, "Fix demfem {}: the coupled reference state is out of balance by {:.3g} "
+                   "mean contact forces ({}): a prestressed packing needs the continuum "
+                   "prestressed to match (prestress keyword), gravity on both (gravity keyword) "
+                   "and far-boundary tractions or bcs that hold the prestress", id,
+                   std::max(rp, rn), rp >= rn ? fmt::format("atom {}", worst_all) :
+                   fmt::format("node {}", worst_node));
+}
+
+/* ----------------------------------------------------------------------
+   at the first setup after the roles are set (gravity, the variables and the
+   pair forces of the reference are known by then): the body loads, F0, and
+   the check of the continuum's own balance
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::setup_reference()
+{
+  if (!balance_pending) return;
+  update_body_loads();
+  setup_prestress();
+  check_prestress_balance();
+}
