@@ -490,8 +490,9 @@ class Cell:
             if kind == "restart":
                 self.cmd("read_restart %s" % path)
             else:
-                self._pair_style()
                 self.cmd("read_data %s" % path)
+                # after the box: 29 Sep 2021's pair style creates a fix in its constructor
+                self._pair_style()
         except Exception as exc:  # noqa: BLE001  (LAMMPS raises a plain Exception)
             raise PackingError("packing file %s cannot be read as a LAMMPS %s file: %s"
                                % (path, "restart" if kind == "restart" else "data",
