@@ -243,6 +243,31 @@ class HexLimit(unittest.TestCase):
         self.assertLess(abs((1 - want2 / lim) - bias), bias ** 2)
 
 
+    def test_restart_file(self):
+        """The packing read back from a restart file (with its contact histories: here the
+        tool's own reference state) gives the same state and constants as its data file."""
+        import demfem_calibrate_packing as cp
+        tmp = tempfile.mkdtemp()
+        path = os.path.join(tmp, "hex.data")
+        write_hex(path, 4, 3, 1.0 - self.delta0)
+        out = []
+        for kind in ("data", "restart"):
+            cell = cp.Cell(2, cp.Contact("hooke", self.kn, self.kt, 0.5))
+            cell.read(path if kind == "data" else restart, kind)
+            if kind == "data":
+                restart = os.path.join(tmp, "hex.restart")
+                cell.cmd("run 0 post no", "write_restart %s" % restart)
+            cal = cp.Calibration(cell, amp=1e-6)
+            lam, G, _ = cal.strain()
+            out.append((cell.p_meas, lam, G, cal.rotation()))
+            cell.close()
+        # the same state to round-off; the constants to 1e-8 (the atoms come back in another
+        # order, and the relaxation, stopped at 1e-3 of the probe force, amplifies round-off)
+        self.assertLess(abs(out[0][0] / out[1][0] - 1), 1e-14)
+        for a, b in zip(out[0][1:], out[1][1:]):
+            self.assertLess(abs(a / b - 1), 1e-8)
+
+
 @unittest.skipIf(_PROBLEM, _PROBLEM or "")
 class BadInput(unittest.TestCase):
     def cell(self):

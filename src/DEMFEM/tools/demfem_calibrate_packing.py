@@ -224,7 +224,6 @@ class Cell:
         Lb[0] *= aspect
         x = self._random_positions(d, Lb, rng)
         self.dmin, self.dmean = float(d.min()), float(d.mean())
-        self.p0 = float(p0)
         self._header()
         zr = "-0.5 0.5" if dim == 2 else "0 %.17g" % Lb[2]
         self.cmd("region cell block 0 %.17g 0 %.17g %s" % (Lb[0], Lb[1], zr),
@@ -237,7 +236,7 @@ class Cell:
             self.cmd("set atom %d diameter %.17g" % (i + 1, d[i]))
         self.cmd("set group all %s %.17g" % (dens, density))
         self._pair_style()
-        dt = self._dt_estimate(p0)
+        dt = self._dt_estimate(p0, density)
         self._settings(dt)
         self._compress(p0, max_cycles)
         self.origin = "built: %d %s, d in [%g, %g], density %g, seed %d, phi0 %g, aspect %g" % (
@@ -267,20 +266,18 @@ class Cell:
                 raise PackingError("could not place particle %d at phi0 (lower phi0)" % i)
         return pos
 
-    def _dt_estimate(self, p0):
+    def _dt_estimate(self, p0, density):
         """dt = 0.05 sqrt(m_min / k), k the contact stiffness at the mean force ~ p0 d^(dim-1)."""
+        self._set_stiffness(p0 * self.dmean ** (self.dim - 1))
+        return 0.05 * math.sqrt(self._mass(self.dmin, density) / self.k_contact)
+
+    def _set_stiffness(self, f):
+        """k_contact: the larger of kt and the normal tangent stiffness at the normal force f
+        between two particles of mean size (Hertz: F = kn sqrt(R_eff delta) delta)."""
         c = self.contact
-        m = self._mass(self.dmin, 1.0)
-        if c.normal == "hooke":
-            k = c.kn
-        else:
-            f = p0 * self.dmean ** (self.dim - 1)
-            reff = 0.25 * self.dmean
-            delta = (f / (c.kn * math.sqrt(reff))) ** (2.0 / 3.0)
-            k = c.stiffness(delta, reff)
-        k = max(k, c.kt)
-        self.k_contact = k
-        return 0.05 * math.sqrt(m / k)
+        reff = 0.25 * self.dmean
+        delta = f / c.kn if c.normal == "hooke" else (f / (c.kn * math.sqrt(reff))) ** (2.0 / 3.0)
+        self.k_contact = max(c.stiffness(delta, reff), c.kt)
 
     def _mass(self, dia, rho_p):
         return (math.pi / 4.0 * dia ** 2 if self.shape == "disc" else math.pi / 6.0 * dia ** 3) * rho_p
@@ -434,6 +431,7 @@ class Cell:
         self.sigma0 = self.stress()
         self.p_meas = -np.trace(self.sigma0) / self.dim
         self.mobilised0 = self.sliding_fraction()
+        self.near_limit0 = self.sliding_fraction(0.01)
         self.cn0 = self.contact_numbers()
         self.rattlers = self.cn0 == 0
         self.ke0 = self.L.get_thermo("ke")
@@ -464,16 +462,16 @@ class Cell:
             out[ids[i] - 1] = cn[i]
         return out
 
-    def sliding_fraction(self):
+    def sliding_fraction(self, within=1e-9):
         """Fraction of the touching contacts at a Coulomb limit: |Ft| = mu Fn (sliding) or, with
-        rolling resistance, |Fr| = mu_R Fn (rolling slip), to 1e-9 relative."""
+        rolling resistance, |Fr| = mu_R Fn (rolling slip), to `within` relative."""
         fn, ft, fr = self.contact_forces(rolling=True)
         t = fn > 0
         if not np.any(t):
             return 0.0
-        lim = ft[t] >= self.contact.mu * fn[t] * (1.0 - 1e-9)
+        lim = ft[t] >= self.contact.mu * fn[t] * (1.0 - within)
         if self.contact.kr > 0:
-            lim |= fr[t] >= self.contact.mur * fn[t] * (1.0 - 1e-9)
+            lim |= fr[t] >= self.contact.mur * fn[t] * (1.0 - within)
         return float(np.mean(lim))
 
     def contact_changes(self):
@@ -513,20 +511,11 @@ class Cell:
             self.cmd("set group all %s %.17g" % (dens, density))
         rad = self.gather("radius", 1)[:, 0]
         self.dmin, self.dmean = 2 * float(rad.min()), 2 * float(rad.mean())
-        self.p0 = None
-        # dt from the actual contact stiffness
+        # dt from the contact stiffness at the mean contact force
         self._settings(1.0)
         fn, _ = self.contact_forces()
         m = np.array(self.L.gather_atoms("rmass", 1, 1)[:], float)
-        f = np.mean(fn[fn > 0]) if np.any(fn > 0) else 1.0
-        c = self.contact
-        if c.normal == "hooke":
-            k = c.kn
-        else:
-            reff = 0.25 * self.dmean
-            delta = (f / (c.kn * math.sqrt(reff))) ** (2.0 / 3.0)
-            k = c.stiffness(delta, reff)
-        self.k_contact = max(k, c.kt)
+        self._set_stiffness(np.mean(fn[fn > 0]) if np.any(fn > 0) else 1.0)
         self.dt = 0.05 * math.sqrt(m.min() / self.k_contact)
         self.cmd("timestep %.17g" % self.dt)
         self.tdamp = self.tdamp_tc * self.dt / 0.05
@@ -863,6 +852,7 @@ class Calibration:
         r = self.report
         r.update(constants=const, p=c.p_meas, sigma0=c.sigma0.tolist(), n=c.natoms(),
                  volume=c.volume(), ncontacts=c.ncontacts, mobilised0=c.mobilised0,
+                 near_limit0=c.near_limit0,
                  fmax0=c.fmax0, tmax0=c.tmax0, steps=c.nsteps, origin=c.origin,
                  C=self.C.tolist(), G=G, rho_without_rattlers=rho_bb,
                  rattler_fraction=float(np.mean(c.rattlers)),
@@ -892,7 +882,7 @@ def summarise(results):
                         values=v.tolist())
         for k in ("iso_residual_elastic", "iso_residual_kappa", "sliding_strain",
                   "sliding_rotation", "sliding_curvature", "changed_strain", "changed_rotation",
-                  "changed_curvature", "mobilised0", "rattler_fraction",
+                  "changed_curvature", "mobilised0", "near_limit0", "rattler_fraction",
                   "rho_without_rattlers", "p", "n"):
             v = np.array([row[k] for row in rows], float)
             s[k] = dict(median=float(np.median(v)), min=float(v.min()), max=float(v.max()))
@@ -1049,6 +1039,8 @@ def main(argv=None):
                     "probes: strain %.3g, rotation %.3g, curvature %.3g (max over probes and seeds)"
                     % (s["mobilised0"]["median"], s["sliding_strain"]["max"],
                        s["sliding_rotation"]["max"], s["sliding_curvature"]["max"]))
+        meta.append("  contacts within 1 %% of a Coulomb limit in the reference state %.3g"
+                    % s["near_limit0"]["median"])
         meta.append("  contacts opened or closed by the probes: strain %.3g, rotation %.3g, "
                     "curvature %.3g (max)" % (s["changed_strain"]["max"],
                                                s["changed_rotation"]["max"],
