@@ -184,6 +184,7 @@ class FixDEMFEM : public Fix {
   double litho_K0, litho_s0, litho_q;
   double sigma_measured[9];        // prestress particles: the measured mean stress
   int sigma_measured_set;
+  double sigma0_covered[9];        // the continuum's initial stress, mean over covered elements
   int balance_pending;             // report the balance of the reference at the next setup
   std::vector<double> F0;          // int (1 - w) B^T sigma0 dV, constant
   std::vector<double> Fbody;       // the body loads at this step
@@ -192,7 +193,9 @@ class FixDEMFEM : public Fix {
   void parse_prestress(int &, int, char **);
   void init_body();
   void setup_prestress();
-  void measure_prestress();
+  std::vector<int> covered_elements() const;
+  std::vector<double> element_volumes() const;
+  bool packing_stress(double *, double &, double &, double &);
   void update_body_loads();
   void weight_gravity();
   double gravity_share_energy();

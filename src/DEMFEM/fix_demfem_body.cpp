@@ -45,8 +45,10 @@ const char *STRESS_NAMES[2][6] = {{"sxx", "syy", "sxy"}, {"sxx", "syy", "szz", "
 // row-major 3x3 entries of each component (symmetric)
 const int STRESS_IJ[2][6][2] = {{{0, 0}, {1, 1}, {0, 1}},
                                 {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}}};
-// largest out-of-balance of the coupled reference, in mean contact forces, without a warning
-constexpr double BALANCE_WARN = 0.1;
+// largest out-of-balance force of the coupled reference, in mean contact forces, and relative
+// mismatch of the packing's and the continuum's mean stress, without a warning
+constexpr double BALANCE_WARN = 1.0;
+constexpr double PRESTRESS_MISMATCH_WARN = 0.1;
 }    // namespace
 
 /* ----------------------------------------------------------------------
@@ -255,6 +257,7 @@ double FixDEMFEM::gravity_share_energy()
 void FixDEMFEM::setup_prestress()
 {
   F0.assign(U.size(), 0.0);
+  for (double &v : sigma0_covered) v = 0.0;
   if (prestress_mode == PRESTRESS_NONE) return;
   const int ne = demfem_mesh_num_elems(mesh), nq = demfem_wfe_num_qp(wfe);
   const double *xq = demfem_wfe_qp_coords(wfe);
@@ -268,7 +271,22 @@ void FixDEMFEM::setup_prestress()
       error->all(FLERR, "Fix demfem {}: prestress particles: the restart file holds no measured "
                  "prestress (it was written by a fix demfem without prestress particles), and "
                  "the packing it was measured on is no longer the current one", id);
-    if (!sigma_measured_set) measure_prestress();
+    if (!sigma_measured_set) {
+      double vol, nc, scatter;
+      if (!packing_stress(sigma_measured, vol, nc, scatter))
+        error->all(FLERR, "Fix demfem: prestress particles: {}", vol == 0.0 ?
+                   "no element lies wholly in the particle domain or the overlap region, where "
+                   "the packing is measured" : "no contact between particles of the group in "
+                   "the elements under the particles (is the packing prestressed?)");
+      sigma_measured_set = 1;
+      const double *m = sigma_measured;
+      if (comm->me == 0)
+        utils::logmesg(lmp, "Fix demfem {}: prestress measured from {} contacts in the covered "
+                       "elements (volume {:.6g}): sxx {:.6g} syy {:.6g} szz {:.6g} sxy {:.6g} "
+                       "sxz {:.6g} syz {:.6g}; element means scatter about it by {:.3g} (rms, "
+                       "relative)\n", id, (bigint) nc, vol, m[0], m[4], m[8], m[1], m[2], m[5],
+                       scatter);
+    }
     std::copy(sigma_measured, sigma_measured + 9, s_uniform);
   } else if (prestress_mode == PRESTRESS_LITHOSTATIC) {
     if (!gravity_fix)
@@ -330,24 +348,32 @@ void FixDEMFEM::setup_prestress()
   demfem_error err;
   if (demfem_wfe_prestress_force(wfe, sig.data(), F0.data(), &err))
     lib_error("prestress", err.message);
+
+  // its mean over the covered elements, for the comparison with the packing (report_balance)
+  const std::vector<int> covered = covered_elements();
+  const std::vector<double> ve = element_volumes();
+  double vol = 0.0;
+  for (double &v : sigma0_covered) v = 0.0;
+  for (int e = 0; e < ne; e++) {
+    if (!covered[e]) continue;
+    vol += ve[e];
+    for (int q = 0; q < nq; q++)
+      for (int k = 0; k < 9; k++) sigma0_covered[k] += ve[e] / nq * sig[((size_t) e * nq + q) * 9 + k];
+  }
+  if (vol > 0.0)
+    for (double &v : sigma0_covered) v /= vol;
 }
 
 /* ----------------------------------------------------------------------
-   prestress particles: the mean stress of the reference packing,
-   sigma = -1/V sum_c r_c (x) F_c (r = x_i - x_j, F on i), over the contacts
-   between atoms of the group whose midpoint lies in an element wholly in the
-   particle domain or the overlap ("covered"), V = their volume.  Uniform, and
-   symmetrised: a per-element field of a finite packing is not divergence
-   free, and its noise would act on the continuum as a body force.
+   the elements wholly in the particle domain or the overlap region, where
+   the packing fills the element ("covered")
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::measure_prestress()
+std::vector<int> FixDEMFEM::covered_elements() const
 {
-  auto pair = dynamic_cast<PairDEMFEMGranular *>(force->pair_match("demfem/granular", 1));
   const int ne = demfem_mesh_num_elems(mesh);
   const int32_t *conn = demfem_mesh_connectivity(mesh);
   const double *Y = demfem_mesh_coords(mesh);
-
   std::vector<int> covered(ne, 1);
   for (int e = 0; e < ne; e++)
     for (int a = 0; a < npe; a++) {
@@ -356,10 +382,27 @@ void FixDEMFEM::measure_prestress()
       const int inP = particles_id.empty() ? (node_w[n] > 0.0) : region_match(particles_id, Ya);
       if (!inP && region_match(overlap_id, Ya) != 1) covered[e] = 0;
     }
+  return covered;
+}
+
+/* ----------------------------------------------------------------------
+   the mean stress of the packing now, sigma = -1/V sum_c r_c (x) F_c
+   (r = x_i - x_j, F on i), over the contacts between atoms of the group whose
+   midpoint lies in a covered element, V = the covered volume; symmetrised.
+   Also the rms scatter of the element means about it (relative, Frobenius)
+   and the number of contacts.  False if no element is covered or no contact
+   counted.  Collective.
+------------------------------------------------------------------------- */
+
+bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, double &scatter)
+{
+  auto pair = dynamic_cast<PairDEMFEMGranular *>(force->pair_match("demfem/granular", 1));
+  const int ne = demfem_mesh_num_elems(mesh);
+  const std::vector<int> covered = covered_elements();
   std::vector<double> S((size_t) ne * 9 + 1, 0.0), Sall((size_t) ne * 9 + 1, 0.0);
   const int *mask = atom->mask;
   double **x = atom->x;
-  double ncontact = 0.0;
+  double n = 0.0;
   pair->for_each_contact([&](int i, int j, const double *F) {
     if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return;
     double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
@@ -371,62 +414,56 @@ void FixDEMFEM::measure_prestress()
     if (demfem_locate(loc, M, &e, xi, nullptr) != DEMFEM_OK || !covered[e]) return;
     for (int a = 0; a < 3; a++)
       for (int b = 0; b < 3; b++) S[(size_t) e * 9 + 3 * a + b] -= del[a] * F[b];
-    ncontact += 1.0;
+    n += 1.0;
   });
-  S[(size_t) ne * 9] = ncontact;
+  S[(size_t) ne * 9] = n;
   MPI_Allreduce(S.data(), Sall.data(), (int) S.size(), MPI_DOUBLE, MPI_SUM, world);
 
-  double vol = 0.0, sum[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-  std::vector<double> ve(ne, 0.0);
-  const demfem_elem_type type = demfem_mesh_elem_type(mesh);
-  int ncov = 0;
+  std::vector<double> ve = element_volumes();
+  vol = 0.0;
+  double sum[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   for (int e = 0; e < ne; e++) {
     if (!covered[e]) continue;
+    vol += ve[e];
+    for (int k = 0; k < 9; k++) sum[k] += Sall[(size_t) e * 9 + k];
+  }
+  ncontact = Sall[(size_t) ne * 9];
+  if (vol == 0.0 || ncontact == 0.0) return false;
+  for (int k = 0; k < 9; k++) sigma[k] = 0.0;
+  for (int a = 0; a < dim; a++)
+    for (int b = 0; b < dim; b++) sigma[3 * a + b] = 0.5 * (sum[3 * a + b] + sum[3 * b + a]) / vol;
+
+  double norm = 0.0, dev = 0.0;
+  for (int k = 0; k < 9; k++) norm += sigma[k] * sigma[k];
+  for (int e = 0; e < ne; e++) {
+    if (!covered[e]) continue;
+    for (int a = 0; a < dim; a++)
+      for (int b = 0; b < dim; b++) {
+        const double se =
+            0.5 * (Sall[(size_t) e * 9 + 3 * a + b] + Sall[(size_t) e * 9 + 3 * b + a]) / ve[e];
+        dev += (se - sigma[3 * a + b]) * (se - sigma[3 * a + b]) * ve[e];
+      }
+  }
+  scatter = (norm > 0.0) ? sqrt(dev / vol / norm) : 0.0;
+  return true;
+}
+
+// the volume (2d: area) of every element
+std::vector<double> FixDEMFEM::element_volumes() const
+{
+  const int ne = demfem_mesh_num_elems(mesh);
+  const int32_t *conn = demfem_mesh_connectivity(mesh);
+  const double *Y = demfem_mesh_coords(mesh);
+  const demfem_elem_type type = demfem_mesh_elem_type(mesh);
+  std::vector<double> ve(ne, 0.0);
+  for (int e = 0; e < ne; e++) {
     double xe[DEMFEM_MAX_NPE * 3], ml[DEMFEM_MAX_NPE];
     for (int a = 0; a < npe; a++)
       for (int d = 0; d < dim; d++) xe[a * dim + d] = Y[conn[(size_t) e * npe + a] * dim + d];
-    demfem_error err;
-    if (demfem_elem_mass(type, xe, ml, nullptr, &err)) lib_error("element volume", err.message);
+    demfem_elem_mass(type, xe, ml, nullptr, nullptr);    // the mesh has valid Jacobians
     for (int a = 0; a < npe; a++) ve[e] += ml[a];
-    vol += ve[e];
-    ncov++;
-    for (int k = 0; k < 9; k++) sum[k] += Sall[(size_t) e * 9 + k];
   }
-  const double nall = Sall[(size_t) ne * 9];
-  if (ncov == 0 || nall == 0.0)
-    error->all(FLERR, "Fix demfem: prestress particles: {}", ncov == 0 ?
-               "no element lies wholly in the particle domain or the overlap region, where the "
-               "packing is measured" : "no contact between particles of the group in the "
-               "elements under the particles (is the packing prestressed?)");
-  for (int a = 0; a < 3; a++)
-    for (int b = 0; b < 3; b++)
-      sigma_measured[3 * a + b] = 0.5 * (sum[3 * a + b] + sum[3 * b + a]) / vol;
-  if (dim == 2)
-    for (int k = 0; k < 3; k++) sigma_measured[3 * k + 2] = sigma_measured[6 + k] = 0.0;
-  sigma_measured_set = 1;
-
-  // how uniform the packing is: the element means about the mean (Frobenius norms)
-  double norm = 0.0, dev = 0.0;
-  for (int k = 0; k < 9; k++) norm += sigma_measured[k] * sigma_measured[k];
-  for (int e = 0; e < ne; e++) {
-    if (!covered[e]) continue;
-    double d2 = 0.0;
-    for (int a = 0; a < dim; a++)
-      for (int b = 0; b < dim; b++) {
-        const double se = 0.5 * (Sall[(size_t) e * 9 + 3 * a + b] +
-                                 Sall[(size_t) e * 9 + 3 * b + a]) / ve[e];
-        d2 += (se - sigma_measured[3 * a + b]) * (se - sigma_measured[3 * a + b]);
-      }
-    dev += d2 * ve[e];
-  }
-  if (comm->me == 0) {
-    const double *s = sigma_measured;
-    utils::logmesg(lmp, "Fix demfem {}: prestress measured from {} contacts in {} elements (volume "
-                   "{:.6g}): sxx {:.6g} syy {:.6g} szz {:.6g} sxy {:.6g} sxz {:.6g} syz {:.6g}; "
-                   "element means scatter about it by {:.3g} (rms, relative)\n", id,
-                   (bigint) nall, ncov, vol, s[0], s[4], s[8], s[1], s[2], s[5],
-                   norm > 0.0 ? sqrt(dev / vol / norm) : 0.0);
-  }
+  return ve;
 }
 
 /* ----------------------------------------------------------------------
@@ -472,9 +509,14 @@ void FixDEMFEM::check_prestress_balance()
 
 /* ----------------------------------------------------------------------
    the first setup after the roles are set: how far the coupled reference is
-   from equilibrium.  The largest acceleration of a free DOF times the mean
-   particle mass, in mean contact forces (unweighted, of the group's
-   contacts): particles (fit and free) and free nodes (translations).
+   from equilibrium.  (1) The largest acceleration of a free DOF times the
+   mean particle mass, in mean contact forces (unweighted, of the group's
+   contacts): particles (fit and free) and free nodes (translations).  In a
+   random packing this is at least the element-scale noise of the discrete
+   forces against a smooth continuum (about 0.2 in examples/coupled-prestress),
+   so only a gross imbalance is warned about.  (2) The systematic part: the
+   packing's mean stress in the covered elements against the continuum's
+   initial stress there (not after a restart, where the packing has moved).
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::report_balance()
@@ -506,35 +548,61 @@ void FixDEMFEM::report_balance()
   MPI_Allreduce(&amax, &amax_all, 1, MPI_DOUBLE, MPI_MAX, world);
   tagint mine = (amax == amax_all) ? worst : MAXTAGINT, worst_all;
   MPI_Allreduce(&mine, &worst_all, 1, MPI_LMP_TAGINT, MPI_MIN, world);
+  if (sall[1] == 0.0 || sall[0] == 0.0) {
+    if (comm->me == 0)
+      utils::logmesg(lmp, "Fix demfem {}: reference state: no contact forces between particles "
+                     "of group {} (a stress-free reference)\n", id, group->names[igroup]);
+    return;
+  }
 
   double anode = 0.0;
   int worst_node = -1;
-  for (size_t k = 0; k < A.size(); k++) {
-    const int a = (int) (k / ndof), d = (int) (k % ndof);
-    if (d >= dim || node_role[a] != DEMFEM_NODE_FREE || dof_hold[k] != HOLD_NONE) continue;
+  for (int a = 0; a < nn; a++) {
+    if (node_role[a] != DEMFEM_NODE_FREE) continue;
     double an = 0.0;
-    for (int c = 0; c < dim; c++) an += A[(size_t) a * ndof + c] * A[(size_t) a * ndof + c];
-    an = sqrt(an);
-    if (an > anode) anode = an, worst_node = a;
-  }
-  if (comm->me != 0) return;
-  if (sall[1] == 0.0 || sall[0] == 0.0) {
-    utils::logmesg(lmp, "Fix demfem {}: reference state: no contact forces between particles of "
-                   "group {} (a stress-free reference)\n", id, group->names[igroup]);
-    return;
+    for (int c = 0; c < dim; c++)
+      if (dof_hold[(size_t) a * ndof + c] == HOLD_NONE)
+        an += A[(size_t) a * ndof + c] * A[(size_t) a * ndof + c];
+    if (sqrt(an) > anode) anode = sqrt(an), worst_node = a;
   }
   const double fmean = sall[0] / sall[1], mmean = sall[2] / np_all;
   const double rp = amax_all * mmean / fmean, rn = anode * mmean / fmean;
+
+  double sp[9], vol, nc, scatter, mismatch = -1.0;
+  const bool measured = !restart_nodal && packing_stress(sp, vol, nc, scatter);
+  if (measured) {
+    double d2 = 0.0, n2 = 0.0;
+    for (int k = 0; k < 9; k++) {
+      d2 += (sigma0_covered[k] - sp[k]) * (sigma0_covered[k] - sp[k]);
+      n2 += sp[k] * sp[k];
+    }
+    mismatch = (n2 > 0.0) ? sqrt(d2 / n2) : 0.0;
+  }
+  if (comm->me != 0) return;
   utils::logmesg(lmp, "Fix demfem {}: balance of the coupled reference: mean contact force "
                  "{:.6g} ({} contacts); largest out-of-balance force (acceleration times the "
                  "mean particle mass) {:.3g} mean contact forces at a particle (atom {}), {:.3g} "
                  "at a node (node {})\n", id, fmean, (bigint) sall[1], rp, worst_all, rn,
                  worst_node);
+  if (measured) {
+    const double *c = sigma0_covered;
+    utils::logmesg(lmp, "Fix demfem {}: mean stress in the covered elements: packing sxx {:.6g} "
+                   "syy {:.6g} szz {:.6g} sxy {:.6g} sxz {:.6g} syz {:.6g}, continuum prestress "
+                   "sxx {:.6g} syy {:.6g} szz {:.6g} sxy {:.6g} sxz {:.6g} syz {:.6g}: they "
+                   "differ by {:.3g} (relative)\n", id, sp[0], sp[4], sp[8], sp[1], sp[2], sp[5],
+                   c[0], c[4], c[8], c[1], c[2], c[5], mismatch);
+    if (mismatch > PRESTRESS_MISMATCH_WARN)
+      error->warning(FLERR, "Fix demfem {}: the packing carries a mean stress that the "
+                     "continuum's initial stress does not match (they differ by {:.3g} in the "
+                     "covered elements): the two will strain each other until they balance; "
+                     "give the continuum the packing's stress (prestress particles, or "
+                     "lithostatic, or components) and far-boundary tractions or bcs that hold "
+                     "it", id, mismatch);
+  }
   if (rp > BALANCE_WARN || rn > BALANCE_WARN)
     error->warning(FLERR, "Fix demfem {}: the coupled reference state is out of balance by {:.3g} "
-                   "mean contact forces ({}): a prestressed packing needs the continuum "
-                   "prestressed to match (prestress keyword), gravity on both (gravity keyword) "
-                   "and far-boundary tractions or bcs that hold the prestress", id,
+                   "mean contact forces ({}): check the prestress, gravity on both descriptions "
+                   "(gravity keyword) and the far-boundary tractions or bcs", id,
                    std::max(rp, rn), rp >= rn ? fmt::format("atom {}", worst_all) :
                    fmt::format("node {}", worst_node));
 }
