@@ -223,6 +223,7 @@ class FixDEMFEM : public Fix {
   void setup_bcs();
   void setup_loads();
   int region_match(const std::string &, const double *) const;
+  void reference_in_box(int, double *) const;
   void set_pair_weights();
   void refit_positions();
   void refit_velocities();

@@ -407,7 +407,8 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
     if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return;
     double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
     double M[3];
-    for (int d = 0; d < 3; d++) M[d] = pa[i][PA_X + d] - 0.5 * del[d];
+    reference_in_box(i, M);
+    for (int d = 0; d < 3; d++) M[d] -= 0.5 * del[d];
     if (dim == 2) M[2] = 0.0;
     int32_t e;
     double xi[3];

@@ -114,7 +114,8 @@ void FixDEMFEM::assign_roles()
     slot[i] = -1;
     pa[i][PA_WEIGHT] = 1.0;
     if (!(mask[i] & groupbit)) continue;
-    const double *X = &pa[i][PA_X];
+    double X[3];
+    reference_in_box(i, X);
     std::string why;
     const double w = weight_at(X, &why);
     pa[i][PA_WEIGHT] = w;
@@ -170,7 +171,8 @@ void FixDEMFEM::assign_roles()
                                             "w < 1 but lie outside the mesh {}: the continuum "
                                             "share 1 - w of their contacts would be carried by "
                                             "no element; extend the mesh over the whole weight "
-                                            "ramp, or move the ramp inside the mesh",
+                                            "ramp, or move the ramp inside the mesh (reference "
+                                            "positions are taken inside the periodic box)",
                                             nall, group->names[igroup], uncovered_msg));
   tagint first_massless;
   MPI_Allreduce(&nmassless, &nall, 1, MPI_INT, MPI_SUM, world);
@@ -203,7 +205,9 @@ void FixDEMFEM::assign_slots()
     if (role[i] != ROLE_GHOST && role[i] != ROLE_FIT) continue;
     mine.push_back((double) atom->tag[i]);
     mine.push_back(role[i]);
-    for (int d = 0; d < 3; d++) mine.push_back(pa[i][PA_X + d]);
+    double X[3];
+    reference_in_box(i, X);
+    for (int d = 0; d < 3; d++) mine.push_back(X[d]);
     mine.push_back(atom->rmass[i]);
     mine.push_back(atom->radius[i]);
     mine.push_back(pa[i][PA_WEIGHT]);
@@ -393,6 +397,25 @@ void FixDEMFEM::check_roles()
     error->all(FLERR, "Fix demfem {}: atoms of group {} were deleted or lost since the roles were "
                "set: {} ghosts, {} fit and {} free particles now, {}, {} and {} then", id,
                group->names[igroup], all[0], all[1], all[2], nghost, nfit, nfree);
+}
+
+/* ----------------------------------------------------------------------
+   the reference position of atom i where the mesh, the weight and the
+   regions see it: in a periodic dimension, inside the periodic box.  The
+   displacement stays x - X with both unwrapped, so an atom that crossed a
+   periodic boundary before the roles were set (nonzero image flags) is
+   located where it is, not one period away.
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::reference_in_box(int i, double *X) const
+{
+  for (int d = 0; d < 3; d++) {
+    X[d] = pa[i][PA_X + d];
+    if (!domain->periodicity[d]) continue;
+    const double L = domain->prd[d], lo = domain->boxlo[d];
+    X[d] -= L * std::floor((X[d] - lo) / L);
+    if (X[d] >= lo + L) X[d] -= L;    // round-off of the floor
+  }
 }
 
 /* ---------------------------------------------------------------------- */

@@ -14,7 +14,10 @@ spacing (each row carries the mass of one row spacing).  Measured: nodal settlem
 the top settlement, element stress 3e-4 of the bottom stress (a linear FE solution of a
 quadratic displacement is nodally exact, so this is the coupling's share), particles 5.5e-3
 (the lattice is discrete and its ramp keeps the patch-test residual of issue 11), top
-settlement 7e-5.  Energy: the work of gravity equals strain energy plus damping work to 1e-7.
+settlement 7e-5.  Energy: the work of gravity equals strain energy plus damping work to 2.5e-6
+of the strain energy.  Without the particles' share (fix gravity's whole m g kept) the
+settlement is 12% too large.  The same column moved across the periodic boundary before the
+fix is defined (80 atoms with image flag 1): the same nodal displacements to 1.2e-11.
 """
 
 import math
@@ -113,6 +116,22 @@ class LithostaticColumn(unittest.TestCase):
         self.assertLess(top_err, 1e-3)
         self.assertLess(lateral, 1e-3)
         self.assertLess(part_err, 1e-2)
+
+    def test_image_flags(self):
+        # the same column moved by 4 (two elements, a symmetry of mesh and lattice) across the
+        # periodic boundary before the fix is defined: 80 atoms get image flag 1 and unwrapped
+        # reference positions outside the mesh, which the roles take inside the periodic box
+        moved = HEAD.replace("create_atoms 1 region parts\n",
+                             "create_atoms 1 region parts\ndisplace_atoms all move 4 0 0 units box\n"
+                             "write_dump all custom image.dump id ix\n")
+        r = dt.run_lammps(moved + GRAVITY + FIX + RUN)
+        ix = r.dump("image.dump")[0]["ix"]
+        self.assertEqual(int(np.sum(ix != 0)), 80)
+        u = dt.read_vtu(r.path("mesh.%d.vtu" % NSTEPS))["displacement"]
+        u0 = dt.read_vtu(self.r.path("mesh.%d.vtu" % NSTEPS))["displacement"]
+        d = float(np.max(np.abs(u - u0)) / np.max(np.abs(u0)))
+        print("\n  column moved across the periodic boundary: nodal displacements %.1e" % d)
+        self.assertLess(d, 1e-9)
 
     def test_energy_balance(self):
         th = self.r.thermo[0]
