@@ -1,7 +1,7 @@
 /* ----------------------------------------------------------------------
    DEMFEM package for LAMMPS: fix demfem -- body forces and the initial
    stress of the continuum, and the balance of the reference state
-   (doc/src/demfem_formulation.rst, section 17).
+   (doc/src/demfem_formulation.rst, section 16).
 
    An external field is partitioned like the kinetic energy: the particles
    carry w of it, the continuum 1 - w.  Gravity comes from one fix gravity,

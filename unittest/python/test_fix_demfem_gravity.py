@@ -1,4 +1,4 @@
-"""fix demfem under gravity (issue 8, item 1; doc/src/demfem_formulation.rst, section 17).
+"""fix demfem under gravity (issue 8, item 1; doc/src/demfem_formulation.rst, section 16).
 
 A bonded 2d hexagonal column (nearest-neighbour distance 1, periodic in x, width 10), particles
 on top (22 <= y <= 40), a Q4 continuum below (0 <= y <= 34, rollers on its sides below the
@@ -21,6 +21,7 @@ fix is defined (80 atoms with image flag 1): the same nodal displacements to 1.2
 """
 
 import math
+import os
 import unittest
 
 import numpy as np
@@ -30,60 +31,23 @@ import demfem_testing as dt
 RHO, G = 1.1547005, 0.03
 LAM, MU, KAPPA = 216.50635, 216.50635, 866.02540
 M = LAM + 2 * MU + KAPPA
-NSTEPS = 15000
+NSTEPS = 15000    # the example's default
 
-HEAD = """
-units        lj
-dimension    2
-atom_style   sphere
-boundary     p f p
-comm_modify  vel yes
-lattice      hex 1.1547005383792515 origin 0.0 0.1 0.0
-region       box block 0 10 -1 42 -0.5 0.5 units box
-create_box   1 box
-region       parts block INF INF 22.0 40.0 INF INF units box
-create_atoms 1 region parts
-set          group all diameter 1.0
-set          group all mass 1.0
-fix          wprop all property/atom d_wdem ghost yes
-pair_style   demfem/granular bond/tol 1e-6 weight wdem
-pair_coeff   * * hooke 1000.0 0.0 tangential linear_history 500.0 0.0 0.5 &
-             bond 1000.0 500.0 100.0 10.0 0.0
-neighbor     0.3 bin
-neigh_modify delay 0 every 1 check yes
-region       overlap block INF INF 22.0 30.5 INF INF units box
-"""
-
-GRAVITY = "fix          grav all gravity %g vector 0 -1 0\n" % G
-
-FIX = """
-fix          cpl all demfem mesh box Q4 5 17 0.0 10.0 0.0 34.0 &
-             subset left xlo y 0 30.5 subset right xhi y 0 30.5 &
-             material lambda %g mu %g kappa %g beta 50.0 rho %g j 0.1 &
-             overlap overlap weight linear 0 -1 0 -29.5 -23.0 damp 3.0 &
-             bc left disp 0 NULL bc right disp 0 NULL bc ylo disp 0 0 gravity grav &
-             dump_mesh %d mesh.*.vtu
-fix_modify   cpl energy yes
-""" % (LAM, MU, KAPPA, RHO, NSTEPS)
-
-RUN = """
-fix_modify   grav energy yes
-fix          2d all enforce2d
-timestep     0.002
-thermo_style custom step pe f_cpl[3] f_cpl[4] f_cpl[5] f_cpl[6] f_cpl[7] f_grav
-thermo_modify norm no format float %%.15g
-thermo       %d
-run          %d
-dump         d all custom 1 atoms.dump id x y f_cpl[1] f_cpl[7]
-run          0
-""" % (NSTEPS, NSTEPS)
+with open(os.path.join(dt.ROOT, "examples", "coupled-column", "in.column")) as fh:
+    SCRIPT = fh.read()
+GRAVITY = "fix          grav all gravity ${g} vector 0 -1 0\n"
+FIXLINE = SCRIPT[SCRIPT.index("fix          cpl"):SCRIPT.index("fix_modify   cpl energy yes\n")]
+# the parts, for the error cases
+HEAD = SCRIPT[:SCRIPT.index(GRAVITY)]
+FIX = FIXLINE + "fix          2d all enforce2d\n"
+assert GRAVITY in SCRIPT and "gravity grav" in FIXLINE
 
 
 @unittest.skipIf(dt.intree_lmp() is None, "needs lmp")
 class LithostaticColumn(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.r = dt.run_lammps(HEAD + GRAVITY + FIX + RUN)
+        cls.r = dt.run_lammps(SCRIPT)
 
     def analytic(self, y, H):
         return -(RHO * G / M) * (H * y - 0.5 * y * y)
@@ -121,10 +85,10 @@ class LithostaticColumn(unittest.TestCase):
         # the same column moved by 4 (two elements, a symmetry of mesh and lattice) across the
         # periodic boundary before the fix is defined: 80 atoms get image flag 1 and unwrapped
         # reference positions outside the mesh, which the roles take inside the periodic box
-        moved = HEAD.replace("create_atoms 1 region parts\n",
-                             "create_atoms 1 region parts\ndisplace_atoms all move 4 0 0 units box\n"
-                             "write_dump all custom image.dump id ix\n")
-        r = dt.run_lammps(moved + GRAVITY + FIX + RUN)
+        moved = SCRIPT.replace("create_atoms 1 region parts\n",
+                               "create_atoms 1 region parts\ndisplace_atoms all move 4 0 0 units "
+                               "box\nwrite_dump all custom image.dump id ix\n")
+        r = dt.run_lammps(moved)
         ix = r.dump("image.dump")[0]["ix"]
         self.assertEqual(int(np.sum(ix != 0)), 80)
         u = dt.read_vtu(r.path("mesh.%d.vtu" % NSTEPS))["displacement"]
@@ -137,11 +101,12 @@ class LithostaticColumn(unittest.TestCase):
         th = self.r.thermo[0]
         egrav = th["f_grav"] + th["f_cpl[5]"]    # fix gravity (whole mass) + the fix's share
         strain = th["f_cpl[3]"] + th["f_cpl[4]"]
-        balance = (egrav - egrav[0]) + (strain - strain[0]) + th["f_cpl[7]"]
-        rel = np.max(np.abs(balance)) / strain[-1]
-        print("\n  column: gravity work %.6g, strain energy %.6g, damping work %.6g; balance "
-              "%.1e of the strain energy" % (egrav[0] - egrav[-1], strain[-1],
-                                              th["f_cpl[7]"][-1], rel))
+        # the partitioned total (kinetic, strain, pair, loads) + fix gravity + damping work
+        total = th["f_cpl[6]"] + th["f_grav"] + th["f_cpl[7]"]
+        rel = np.max(np.abs(total - total[0])) / strain[-1]
+        print("\n  column: gravity work %.6g, strain energy %.6g, damping work %.6g; energy "
+              "balance %.1e of the strain energy over the run" % (egrav[0] - egrav[-1],
+                                                                   strain[-1], th["f_cpl[7]"][-1], rel))
         # at rest: work of gravity = 2 x strain energy (linear system)
         self.assertLess(abs((egrav[0] - egrav[-1]) - 2 * strain[-1]) / strain[-1], 1e-4)
         self.assertLess(rel, 1e-5)
@@ -167,7 +132,7 @@ class GravityErrors(unittest.TestCase):
                     "demfem")
 
     def test_under_minimize(self):
-        script = HEAD + GRAVITY + FIX + "fix 2d all enforce2d\nminimize 0 1e-8 10 100\n"
+        script = HEAD + GRAVITY + FIX + "minimize 0 1e-8 10 100\n"
         self.expect(script, "the gravity keyword is not supported under minimize")
 
 

@@ -1,5 +1,5 @@
 """fix demfem prestress: a prestressed frictional random packing coupled to a continuum stays in
-equilibrium (issue 8, item 2; doc/src/demfem_formulation.rst, section 17).
+equilibrium (issue 8, item 2; doc/src/demfem_formulation.rst, section 16).
 
 System: examples/coupled-prestress/in.prestress, the 611 polydisperse frictional discs (mu = 0.5)
 of a packing compressed to a pressure of 8.4 (mean contact force 7.2, mean overlap about 7e-3

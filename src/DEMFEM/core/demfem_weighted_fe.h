@@ -76,7 +76,7 @@ void demfem_wfe_lumped_mass(const demfem_wfe *wfe, double *M);
 /* F[num_nodes][ndof] += the continuum share of a constant body force density
  * b[dim] [force/volume] and body couple density k[nrot] [force length/volume]
  * (nrot = 1 in 2d, 3 in 3d; either may be NULL): int (1 - w) N_a (b, k) dV
- * (demfem_formulation.rst, section 17). */
+ * (demfem_formulation.rst, section 16). */
 demfem_code demfem_wfe_body_load(const demfem_wfe *wfe, const double *b, const double *k,
                                  double *F, demfem_error *err);
 
