@@ -64,8 +64,12 @@ void FixDEMFEM::parse_body(int &iarg, int narg, char **arg)
                "variables)", arg[iarg], nv, dim);
   for (int k = 0; k < nv; k++) {
     const char *v = arg[iarg + 1 + k];
+    const bool var = (strncmp(v, "v_", 2) == 0);
+    if (!var && !utils::is_double(v))
+      error->all(FLERR, "Fix demfem: {} needs {} values in {}d (numbers or v_name of equal-style "
+                 "variables), not '{}'", arg[iarg], nv, dim, v);
     body_arg[first + k] = v;
-    if (strncmp(v, "v_", 2) != 0) body_val[first + k] = utils::numeric(FLERR, v, false, lmp);
+    if (!var) body_val[first + k] = utils::numeric(FLERR, v, false, lmp);
   }
   have_body = 1;
   iarg += 1 + nv;

@@ -18,6 +18,11 @@ settlement 7e-5.  Energy: the work of gravity equals strain energy plus damping 
 of the strain energy.  Without the particles' share (fix gravity's whole m g kept) the
 settlement is 12% too large.  The same column moved across the periodic boundary before the
 fix is defined (80 atoms with image flag 1): the same nodal displacements to 1.2e-11.
+The same loading written as fix addforce with the pair weight (d_wdem m g) on the particles and
+body on the continuum (a constant, and an equal-style variable): the same nodal field to 1e-11.
+With "prestress lithostatic" (surface at H, K0 = lambda/M) the continuum carries the column's
+weight from the start: its settlement is 8.4e-4 of the run without prestress.  A uniform
+prestress under gravity is warned about.
 """
 
 import math
@@ -112,6 +117,64 @@ class LithostaticColumn(unittest.TestCase):
         self.assertLess(rel, 1e-5)
 
 
+    def nodal_uy(self, r):
+        v = dt.read_vtu(r.path("mesh.%d.vtu" % NSTEPS))
+        return v["points"], v["displacement"].reshape(-1, 3)[:, 1]
+
+    def test_body_and_addforce(self):
+        # the same loading written without the gravity keyword: the particles' share by fix
+        # addforce with the pair weight (doc/src/fix_demfem.rst), the continuum's by body, once
+        # as a constant and once as an equal-style variable
+        P, u0 = self.nodal_uy(self.r)
+        for body in ("%.17g" % (-RHO * G), "v_b"):
+            script = SCRIPT.replace(GRAVITY, 'variable b equal %.17g\nvariable fy atom '
+                                    '-d_wdem*mass*${g}\nfix grav all addforce 0.0 v_fy 0.0\n'
+                                    % (-RHO * G))
+            script = script.replace("gravity grav", "body 0.0 %s" % body)
+            script = script.replace("fix_modify   grav energy yes\n", "")
+            script = script.replace(" f_grav", "")
+            _, u = self.nodal_uy(dt.run_lammps(script))
+            d = float(np.max(np.abs(u - u0)) / np.max(np.abs(u0)))
+            print("\n  body %s + fix addforce with the weight against the gravity keyword: "
+                  "nodal displacements %.1e" % (body, d))
+            # round-off: the particles' share is m g - (1 - w) m g in one run, w m g in the other
+            self.assertLess(d, 1e-10)
+
+    def test_lithostatic_prestress(self):
+        # the continuum starts from the lithostatic stress of the whole column (surface at H,
+        # K0 = lambda/M of uniaxial strain): it carries its own weight and the particles' from
+        # the start, so it stays where it is while the stress-free particles above settle
+        f = self.r.dump("atoms.dump")
+        f = f[max(f)]
+        H = f["f_cpl[7]"].max() + math.sqrt(3) / 4
+        script = SCRIPT.replace("gravity grav", "gravity grav prestress lithostatic %.17g %.17g"
+                                % (LAM / M, H))
+        r = dt.run_lammps(script)
+        self.assertNotIn("does not balance", r.log)
+        P, u = self.nodal_uy(r)
+        _, u0 = self.nodal_uy(self.r)
+        cont = P[:, 1] <= 22.0 + 1e-9
+        rel = float(np.max(np.abs(u[cont])) / np.max(np.abs(u0[cont])))
+        g = r.dump("atoms.dump")
+        g = g[max(g)]
+        Y = g["f_cpl[7]"]
+        # the particles above the ramp settle as a column on a rigid base at the ramp: the
+        # displacement difference between the top and y = 30 is the same as without prestress
+        top = np.argmax(Y)
+        print("\n  lithostatic prestress: continuum settlement %.1e of the run without it; top "
+              "particle %.6e (without: %.6e)" % (rel, g["y"][top] - Y[top],
+                                                 f["y"][top] - f["f_cpl[7]"][top]))
+        self.assertLess(rel, 1e-2)
+
+    def test_prestress_against_gravity_warned(self):
+        # a uniform prestress cannot balance gravity: the fix warns at the first run
+        script = SCRIPT.replace("gravity grav", "gravity grav prestress -1.0 -1.0 0.0")
+        script = script.replace("variable     nsteps index 15000", "variable     nsteps index 10")
+        r = dt.run_lammps(script)
+        self.assertRegex(r.log, r"WARNING: Fix demfem cpl: the initial stress does not balance "
+                         r"the body force and loads of the continuum: at free node \d+")
+
+
 @unittest.skipIf(dt.intree_lmp() is None, "needs lmp")
 class GravityErrors(unittest.TestCase):
     def expect(self, script, pattern):
@@ -130,6 +193,14 @@ class GravityErrors(unittest.TestCase):
         self.expect(HEAD + FIX.replace("gravity grav", "") + GRAVITY + "run 0\n",
                     "fix grav (gravity) acts on 200 atoms of group all but is defined after fix "
                     "demfem")
+
+    def test_body_variable(self):
+        self.expect(HEAD + FIX.replace("gravity grav", "body 0 v_nosuch") + "run 0\n",
+                    "body variable nosuch does not exist")
+        self.expect(HEAD + "variable b atom y\n" + FIX.replace("gravity grav", "body 0 v_b")
+                    + "run 0\n", "body variable b is not equal-style")
+        self.expect(HEAD + FIX.replace("gravity grav", "body 0") + "run 0\n",
+                    "body needs 2 values in 2d")
 
     def test_under_minimize(self):
         script = HEAD + GRAVITY + FIX + "minimize 0 1e-8 10 100\n"
