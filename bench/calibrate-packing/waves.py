@@ -2,7 +2,8 @@
 """P and S standing waves in a long periodic strip of frictional discs (bench/calibrate-packing).
 
 Builds the strip with demfem_calibrate_packing's protocol, measures its own tangent (strain
-probes), the standing-wave speeds at k L_x = 2 pi and 4 pi (+- loading, damped-cosine fit)
+probes), the standing-wave speeds at two modes (P: k L_x = 2 pi, 4 pi; S: 2 pi, 6 pi; +- loading,
+damped-cosine fit)
 and their k -> 0 extrapolation, and compares them with the long-wave speeds of the tangent
 of the strip and of the calibrated isotropic constants of a separate study (--ref JSON of
 demfem_calibrate_packing.py: medians of lambda, G and rho without rattlers).
@@ -59,9 +60,11 @@ def main():
                       big["rho_without_rattlers"]["median"])
         ref = {"P": math.sqrt((lr + 2 * Gr) / rb), "S": math.sqrt(Gr / rb)}
         out["ref"] = ref
-    for name, pol in (("P", [1.0, 0.0, 0.0]), ("S", [0.0, 1.0, 0.0])):
+    # c_P ~ 1.9 c_S: the P mode m and the S mode 2m have nearly the same frequency and the
+    # disorder couples them, so S takes modes 1 and 3
+    for name, pol, modes in (("P", [1.0, 0.0, 0.0], (1, 2)), ("S", [0.0, 1.0, 0.0], (1, 3))):
         cs = []
-        for m in (1, 2):
+        for m in modes:
             k, w, fres, slide = cell.standing_wave(0, pol, a.amp, own[name], mode=m)
             cs.append(dict(k=k, kd=k * cell.dmean, c=w / k, fit_residual=fres, sliding=slide))
         (k1, c1), (k2, c2) = [(x["k"], x["c"]) for x in cs]

@@ -33,14 +33,15 @@
    uniform-rotation probes of a Bravais lattice; for the curvature probes, whose translations
    relax, that is the error budget): 1e-5 relative; the prestress terms that the closed form
    must contain are 1e-3 to 3e-2 of the values (checked to be resolved).
-2. Wave speeds.  A periodic strip (L_x = 4 L_y) of 400 polydisperse frictional discs with
+2. Wave speeds.  A periodic strip (L_x = 4 L_y, 40 x 10 d) of 400 polydisperse frictional discs with
    rolling resistance at p0: the tangent of the strip itself gives
    c_P^2 = C_1111 / rho_b and c_S^2 = (C_1212 + (sigma0_11 - sigma0_22)/2) / rho_b (long-wave
    limits of rho u_l,tt = d_k P_kl with the first Piola increment of a prestressed medium;
    for the micropolar medium the acoustic shear branch has phi = curl(u)/2 at long waves
    and c_S^2 = (mu + kappa/2)/rho: kappa alone does not enter); rho_b = the mass of the discs
    with contacts per volume (rattlers do not take part in the wave).  The measured standing
-   wave speeds at k L = 2 pi and 4 pi are extrapolated to k = 0 (c = c0 (1 - b k^2)).
+   wave speeds at two modes (k L = 2 pi and 4 pi for P; 2 pi and 6 pi for S, whose mode 2 has
+   the frequency of the P mode 1) are extrapolated to k = 0 (c = c0 (1 - b k^2)).
    Tolerance 2 %: the two-mode extrapolation leaves O(k^4), of the order of the square of
    the relative dispersion between the two modes (7 % measured, so 0.5 %; asserted < 1 %),
    the damped-cosine fit leaves 1-12 % of the amplitude over 3 periods (a frequency error of
@@ -324,9 +325,12 @@ class WaveSpeeds(unittest.TestCase):
         rho, _, rho_b = cell.inertia()
         want = {"P": math.sqrt(C[0, 0, 0, 0] / rho_b),
                 "S": math.sqrt((C[0, 1, 0, 1] + 0.5 * (s0[0, 0] - s0[1, 1])) / rho_b)}
-        for name, pol in (("P", [1.0, 0.0, 0.0]), ("S", [0.0, 1.0, 0.0])):
+        # c_P ~ 1.9 c_S here, so the P mode m and the S mode 2m have nearly the same frequency
+        # and the disorder of the packing couples them (measured: the S mode 2 fit left 12 %
+        # of the amplitude, and mode 2 came out 14 % slower than mode 1); S takes modes 1, 3
+        for name, pol, modes in (("P", [1.0, 0.0, 0.0], (1, 2)), ("S", [0.0, 1.0, 0.0], (1, 3))):
             cs = []
-            for m in (1, 2):
+            for m in modes:
                 k, w, res, slide = cell.standing_wave(0, pol, 1e-6, want[name], mode=m)
                 cs.append((k, w / k))
                 # frequency uncertainty of a sinusoid fitted to N samples over 3 periods with

@@ -1010,7 +1010,7 @@ def main(argv=None):
             for seed in seeds:
                 rep = calibrate_cell(args, size, seed)
                 results.append((size, seed, rep))
-                sys.stderr.write("n %d seed %d: %s\n" % (size, seed, " ".join(
+                sys.stderr.write("%d particles, seed %d: %s\n" % (rep["n"], seed, " ".join(
                     "%s=%.6g" % (k, rep["constants"][k]) for k in REPORTED)))
     except PackingError as exc:
         sys.stderr.write("demfem_calibrate_packing.py: error: %s\n" % exc)
@@ -1023,10 +1023,11 @@ def main(argv=None):
             "LAMMPS version %s" % results[0][2]["lammps_version"],
             "contact: %s" % Contact(args.normal, args.kn, args.kt, args.mu, args.tangential,
                                     args.kr, args.mur, args.ktw, args.mutw).describe(),
-            "values: medians over %d packing(s) of the largest cell (n = %s)" %
-            (len(seeds), max(sizes))]
+            "values: medians over %d packing(s) of the largest cell (%d particles)" %
+            (len(seeds), big["n"]["median"])]
     for size, s in summ.items():
-        meta.append("cell n = %s: virial p median %.6g" % (size, s["p"]["median"]))
+        meta.append("cell of %d particles: virial p median %.6g" % (s["n"]["median"],
+                                                                   s["p"]["median"]))
         for k in REPORTED:
             meta.append("  %-6s median %.6g  min %.6g  max %.6g  spread %.3g" %
                         (k, s[k]["median"], s[k]["min"], s[k]["max"], s[k]["rel_spread"]))
