@@ -22,7 +22,8 @@ The same loading written as fix addforce with the pair weight (d_wdem m g) on th
 body on the continuum (a constant, and an equal-style variable): the same nodal field to 1e-11.
 With "prestress lithostatic" (surface at H, K0 = lambda/M) the continuum carries the column's
 weight from the start: its settlement is 8.4e-4 of the run without prestress.  A uniform
-prestress under gravity is warned about.
+prestress under gravity is warned about.  On 2 ranks, and across a write_restart/read_restart
+split, the nodal field equals the serial run's (0 and 1e-11).
 """
 
 import math
@@ -120,6 +121,34 @@ class LithostaticColumn(unittest.TestCase):
     def nodal_uy(self, r):
         v = dt.read_vtu(r.path("mesh.%d.vtu" % NSTEPS))
         return v["points"], v["displacement"].reshape(-1, 3)[:, 1]
+
+    def test_two_ranks(self):
+        if dt.mpirun_cmd() is None:
+            self.skipTest("needs mpirun")
+        _, u0 = self.nodal_uy(self.r)
+        _, u = self.nodal_uy(dt.run_lammps(SCRIPT, nprocs=2))
+        d = float(np.max(np.abs(u - u0)) / np.max(np.abs(u0)))
+        print("\n  column on 2 ranks: nodal displacements %.1e" % d)
+        self.assertLess(d, 1e-10)
+
+    def test_restart_split(self):
+        # 7500 steps, write_restart, read_restart, 7500 steps; fix gravity and fix demfem are
+        # defined again in the same order ("run 0 post no": see test_fix_demfem_parallel.py)
+        run = SCRIPT[SCRIPT.index("timestep"):]
+        part1 = (SCRIPT[:SCRIPT.index("thermo_style")] + "run 7500\nrun 0 post no\n"
+                 "write_restart split.restart\n")
+        head = SCRIPT[:SCRIPT.index("lattice")]
+        fixes = SCRIPT[SCRIPT.index("fix          wprop"):SCRIPT.index("timestep")]
+        fixes = fixes[:fixes.index("pair_style")] + fixes[fixes.index("neighbor"):]
+        part2 = (head + "read_restart split.restart\n" + fixes + "\n"
+                 + run.replace("run          ${nsteps}", "run          7500"))
+        r1 = dt.run_lammps(part1)
+        r2 = dt.run_lammps(part2, workdir=r1.workdir)
+        _, u0 = self.nodal_uy(self.r)
+        _, u = self.nodal_uy(r2)
+        d = float(np.max(np.abs(u - u0)) / np.max(np.abs(u0)))
+        print("\n  column restart split: nodal displacements %.1e" % d)
+        self.assertLess(d, 1e-10)
 
     def test_body_and_addforce(self):
         # the same loading written without the gravity keyword: the particles' share by fix
