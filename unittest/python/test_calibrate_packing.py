@@ -40,12 +40,16 @@
    for the micropolar medium the acoustic shear branch has phi = curl(u)/2 at long waves
    and c_S^2 = (mu + kappa/2)/rho: kappa alone does not enter); rho_b = the mass of the discs
    with contacts per volume (rattlers do not take part in the wave).  The measured standing
-   wave speeds at two modes (k L = 2 pi and 4 pi for P; 2 pi and 6 pi for S, whose mode 2 has
-   the frequency of the P mode 1) are extrapolated to k = 0 (c = c0 (1 - b k^2)).
+   P wave speeds at k L = 2 pi and 4 pi are extrapolated to k = 0 (c = c0 (1 - b k^2)).
    Tolerance 2 %: the two-mode extrapolation leaves O(k^4), of the order of the square of
    the relative dispersion between the two modes (7 % measured, so 0.5 %; asserted < 1 %),
    the damped-cosine fit leaves 1-12 % of the amplitude over 3 periods (a frequency error of
-   sqrt(12) res / (6 pi sqrt(N)) < 0.5 %, asserted), the amplitude (1e-6 d, a strain of 1.5e-7) is inside the linear range.
+   sqrt(12) res / (6 pi sqrt(N)) < 0.5 %, asserted), the amplitude (1e-6 d, a strain of
+   1.5e-7) is inside the linear range.  The S wave is compared at k L = 2 pi (its mode 2 has
+   the frequency of the P mode 1, and the disorder couples the two; its mode 3 is not a long
+   wave in this cell): c_S(k1) must lie between c_S (1 - 2 D - 0.5 %) and c_S (1 + 0.5 %),
+   D = 1 - c_P(k1)/c_P(0) the dispersion of the P wave at the same k (dispersion slows a
+   long wave down; 0.5 % for the fit and the tangent).
 3. Seed scatter.  Five 100-disc packings (seeds 1-5) give lambda, G, kappa whose spread over
    the seeds must exceed by far what the solver contributes: rerunning one seed's probes
    with a 100 times tighter relaxation tolerance, or a 10 times smaller amplitude (1e-8:
@@ -327,28 +331,39 @@ class WaveSpeeds(unittest.TestCase):
                 "S": math.sqrt((C[0, 1, 0, 1] + 0.5 * (s0[0, 0] - s0[1, 1])) / rho_b)}
         # c_P ~ 1.9 c_S here, so the P mode m and the S mode 2m have nearly the same frequency
         # and the disorder of the packing couples them (measured: the S mode 2 fit left 12 %
-        # of the amplitude, and mode 2 came out 14 % slower than mode 1); S takes modes 1, 3
-        for name, pol, modes in (("P", [1.0, 0.0, 0.0], (1, 2)), ("S", [0.0, 1.0, 0.0], (1, 3))):
-            cs = []
+        # of the amplitude, mode 2 came out 14 % slower than mode 1; mode 3, kd = 0.46, 7 %
+        # faster: not a long wave in this cell).  P: modes 1 and 2, extrapolated; S: mode 1,
+        # which the dispersion can only slow down, by about as much as the P wave's at the
+        # same k (measured with its two modes)
+        cs = {}
+        for name, pol, modes in (("P", [1.0, 0.0, 0.0], (1, 2)), ("S", [0.0, 1.0, 0.0], (1,))):
             for m in modes:
                 k, w, res, slide = cell.standing_wave(0, pol, 1e-6, want[name], mode=m)
-                cs.append((k, w / k))
+                cs[name, m] = (k, w / k)
                 # frequency uncertainty of a sinusoid fitted to N samples over 3 periods with
                 # a noise of res times the amplitude: sqrt(12) res / (2 pi 3 sqrt(N))
                 nsamp = len(cell.wave_record[0])
                 sig = math.sqrt(12.0) * res / (2 * math.pi * 3.0 * math.sqrt(nsamp))
-                print("wave %s mode %d: c %.5g, fit residual %.3f (frequency +- %.2e), at a "
-                      "Coulomb limit %.3f" % (name, m, w / k, res, sig, slide))
+                print("wave %s mode %d (kd %.3f): c %.5g, tangent %.5g, fit residual %.3f "
+                      "(frequency +- %.2e), at a Coulomb limit %.3f"
+                      % (name, m, k * cell.dmean, w / k, want[name], res, sig, slide))
                 self.assertLess(sig, 0.005)
                 self.assertLess(slide, 0.02)
-            (k1, c1), (k2, c2) = cs
-            c0 = (c1 * k2 ** 2 - c2 * k1 ** 2) / (k2 ** 2 - k1 ** 2)
-            print("wave %s: c(kd=%.3f) %.5g, c(kd=%.3f) %.5g, extrapolated %.5g; tangent %.5g "
-                  "(rel %.2e; with rho incl. rattlers %.5g)" %
-                  (name, k1 * cell.dmean, c1, k2 * cell.dmean, c2, c0, want[name],
-                   c0 / want[name] - 1, want[name] * math.sqrt(rho_b / rho)))
-            self.assertLess((c2 / c1 - 1) ** 2, 0.01)        # the O(k^4) remainder < 1 %
-            self.assertLess(abs(c0 / want[name] - 1), 0.02)
+        (k1, c1), (k2, c2) = cs["P", 1], cs["P", 2]
+        c0 = (c1 * k2 ** 2 - c2 * k1 ** 2) / (k2 ** 2 - k1 ** 2)
+        disp = 1 - c1 / c0
+        cS = cs["S", 1][1]
+        print("wave P: extrapolated %.5g, tangent %.5g (rel %.2e); dispersion at mode 1 %.2e; "
+              "wave S mode 1: rel %.2e to the tangent; with rho incl. rattlers the tangent "
+              "speeds are %.5g, %.5g" % (c0, want["P"], c0 / want["P"] - 1, disp,
+                                        cS / want["S"] - 1,
+                                        want["P"] * math.sqrt(rho_b / rho),
+                                        want["S"] * math.sqrt(rho_b / rho)))
+        self.assertLess((c2 / c1 - 1) ** 2, 0.01)        # the O(k^4) remainder < 1 %
+        self.assertLess(abs(c0 / want["P"] - 1), 0.02)
+        self.assertGreater(disp, 0.0)
+        self.assertLess(cS / want["S"] - 1, 0.005)
+        self.assertGreater(cS / want["S"] - 1, -2 * disp - 0.005)
         cell.close()
 
 
