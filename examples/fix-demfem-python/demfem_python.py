@@ -3,9 +3,10 @@
 nodal field into numpy arrays, and plot it with matplotlib.
 
 The run is examples/fix-demfem-basic/in.strip (a bonded hex strip coupled to a 22 x 4 Q4
-mesh, traction on the far face).  Nodal data come from the fix's global array (one row per
-node, doc/src/fix_demfem.rst): columns 1-2 reference position, 4-5 displacement, 9
-microrotation, 10-11 velocity, 16-17 pulled-back nodal force.
+mesh, traction on the far face).  Nodal data come from the fix's local array, a numpy view of
+the rows of its global array (one row per node, doc/src/fix_demfem.rst): columns 1-2
+reference position, 4-5 displacement, 9 microrotation, 10-11 velocity, 16-17 pulled-back
+nodal force.
 
     /usr/bin/python3 demfem_python.py [nsteps]     (writes fe_field.png)
 """
@@ -13,18 +14,17 @@ import os
 import sys
 
 import numpy as np
-from lammps import lammps, LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, LMP_SIZE_ROWS
+from lammps import lammps, LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY, LMP_TYPE_VECTOR
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 STRIP = os.path.join(HERE, "..", "fix-demfem-basic", "in.strip")
 
 
 def nodal_array(lmp, fix_id, cols):
-    """The fix's global array, columns `cols` (1-based as in the doc), as a numpy array; one
-    row per node.  The lammps module reads a fix's global array one element per call."""
-    nnodes = lmp.extract_fix(fix_id, LMP_STYLE_GLOBAL, LMP_SIZE_ROWS)
-    return np.array([[lmp.extract_fix(fix_id, LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, row, c - 1)
-                      for c in cols] for row in range(nnodes)])
+    """Columns `cols` (1-based as in the doc) of the fix's nodal rows, one row per node: a
+    copy of the numpy view (rank 0 holds all rows), which later runs keep updating."""
+    view = lmp.numpy.extract_fix(fix_id, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+    return view[:, [c - 1 for c in cols]].copy()
 
 
 def run(nsteps):
@@ -37,11 +37,14 @@ def run(nsteps):
         "phi": nodal_array(lmp, "cpl", (9,))[:, 0],
         "v": nodal_array(lmp, "cpl", (10, 11)),
         "f": nodal_array(lmp, "cpl", (16, 17)),
-        "energy": lmp.extract_fix("cpl", LMP_STYLE_GLOBAL, 1, 5),   # f_cpl[6], partitioned total
+        "energy": lmp.extract_fix("cpl", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, 5),   # f_cpl[6]
     }
-    # the last node's u_x through LAMMPS's own variable evaluator, as a cross-check
-    lmp.command(f"variable ulast equal f_cpl[{len(field['X'])}][4]")
+    # the last node's u_x through LAMMPS's own variable evaluator (the global array), and
+    # through the element-by-element path of the lammps module, as cross-checks
+    nnodes = len(field["X"])
+    lmp.command(f"variable ulast equal f_cpl[{nnodes}][4]")
     field["u_last_var"] = lmp.extract_variable("ulast", None, 0)
+    field["u_last_elem"] = lmp.extract_fix("cpl", LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, nnodes - 1, 3)
     lmp.close()
     return field
 

@@ -121,7 +121,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   peratom_freq = 1;
   dynamic_group_allow = 0;
   comm_forward = 1;
-  if (dump_every) nevery = dump_every;
+  init_local_array();
 
   // per-atom state: X = the unwrapped position now, theta = 0 (every atom: one that joins
   // the group later is caught by build() through its role, not by a stale X)
@@ -171,7 +171,7 @@ int FixDEMFEM::setmask()
   mask |= MIN_PRE_FORCE;
   mask |= MIN_POST_FORCE;
   mask |= MIN_ENERGY;
-  if (dump_every) mask |= END_OF_STEP;
+  mask |= END_OF_STEP;
   return mask;
 }
 
@@ -305,6 +305,7 @@ void FixDEMFEM::setup(int vflag) try
 {
   check_ghost_weights();
   post_force(vflag);
+  refresh_local_array();
   ke_prev = (damp > 0.0) ? particle_ke() + fe_ke() : 0.0;
 } catch (LAMMPSException &) {
   flush_output(lmp);
@@ -514,35 +515,39 @@ double FixDEMFEM::compute_vector(int n) try
   throw;
 }
 
-// nodal array: Y(3) u(3) phi(3) v(3) phidot(3) f(3) role moment(3)
+// nodal array: Y(3) u(3) phi(3) v(3) phidot(3) f(3) role moment(3); in 2d the z components
+// are 0 and the one microrotation is the z one
+void FixDEMFEM::node_row(int a, double *row) const
+{
+  const double *Y = demfem_mesh_coords(mesh) + (size_t) a * dim;
+  const size_t o = (size_t) a * ndof;
+  const int nrot = ndof - dim, r0 = 3 - nrot;
+  for (int c = 0; c < NARRCOL; c++) row[c] = 0.0;
+  for (int d = 0; d < dim; d++) {
+    row[d] = Y[d];
+    row[3 + d] = U[o + d];
+    row[9 + d] = V[o + d];
+    row[15 + d] = Fx[o + d];
+  }
+  for (int r = 0; r < nrot; r++) {
+    row[6 + r0 + r] = U[o + dim + r];
+    row[12 + r0 + r] = V[o + dim + r];
+    row[19 + r0 + r] = Fx[o + dim + r];
+  }
+  if (node_role[a] == DEMFEM_NODE_PRESCRIBED)
+    row[18] = 1.0;
+  else
+    for (int d = 0; d < ndof; d++)
+      if (dof_hold[o + d] != HOLD_NONE) row[18] = 2.0;
+}
+
+// rows and columns out of range read as 0 (29Sep2021's library passes them on unchecked)
 double FixDEMFEM::compute_array(int a, int c)
 {
-  if (a < 0 || a >= nn) return 0.0;
-  const double *Y = demfem_mesh_coords(mesh);
-  const size_t o = (size_t) a * ndof;
-  if (c < 3) return (c < dim) ? Y[a * dim + c] : 0.0;
-  if (c < 6) return (c - 3 < dim) ? U[o + c - 3] : 0.0;
-  if (c < 9) {
-    if (dim == 3) return U[o + 3 + c - 6];
-    return (c == 8) ? U[o + 2] : 0.0;
-  }
-  if (c < 12) return (c - 9 < dim) ? V[o + c - 9] : 0.0;
-  if (c < 15) {
-    if (dim == 3) return V[o + 3 + c - 12];
-    return (c == 14) ? V[o + 2] : 0.0;
-  }
-  if (c < 18) return (c - 15 < dim) ? Fx[o + c - 15] : 0.0;
-  if (c >= 19 && c < 22) {
-    if (dim == 3) return Fx[o + 3 + c - 19];
-    return (c == 21) ? Fx[o + 2] : 0.0;
-  }
-  if (c == 18) {
-    if (node_role[a] == DEMFEM_NODE_PRESCRIBED) return 1.0;
-    for (int d = 0; d < ndof; d++)
-      if (dof_hold[o + d] != HOLD_NONE) return 2.0;
-    return 0.0;
-  }
-  return 0.0;
+  if (a < 0 || a >= nn || c < 0 || c >= NARRCOL) return 0.0;
+  double row[NARRCOL];
+  node_row(a, row);
+  return row[c];
 }
 
 /* ---------------------------------------------------------------------- */

@@ -11,7 +11,8 @@
      fix_demfem_roles.cpp     roles, slots, operators, and the per-step
                               slot communication (fit, ghosts, pull-back)
      fix_demfem_minimize.cpp  minimize: the free nodal DOFs as extra DOFs
-     fix_demfem_output.cpp    dump_mesh, restart, per-atom state
+     fix_demfem_output.cpp    dump_mesh, the local array, restart, per-atom
+                              state
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -50,6 +51,7 @@ class FixDEMFEM : public Fix {
   void post_force(int) override;
   void final_integrate() override;
   void end_of_step() override;
+  void post_run() override;
   void reset_dt() override;
 
   // minimize: the free FE nodal DOFs are extra global minimizer DOFs
@@ -209,6 +211,13 @@ class FixDEMFEM : public Fix {
   double pair_energy();
 
   // ---- output (fix_demfem_output.cpp)
+  // the local array: the global array's rows, one block on rank 0 (a numpy view from
+  // Python), refreshed every local_freq steps (fix_modify local_every) and between runs
+  std::vector<double> local_block;
+  std::vector<double *> local_rows;
+  void node_row(int, double *) const;    // one row of the global array (fix_demfem.cpp)
+  void init_local_array();
+  void refresh_local_array();
   void check_dump_mesh();
   void write_mesh(bigint);
   uint64_t mesh_checksum() const;

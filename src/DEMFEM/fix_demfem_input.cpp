@@ -421,10 +421,17 @@ std::string FixDEMFEM::read_material_lines(FILE *fp, const std::string &file)
    fix_modify ID node a comp value
    fix_modify ID affine G11 .. Gdd t1 .. td [phi ...]
    fix_modify ID vaffine ...
+   fix_modify ID local_every N
 ------------------------------------------------------------------------- */
 
 int FixDEMFEM::modify_param(int narg, char **arg) try
 {
+  if (strcmp(arg[0], "local_every") == 0) {
+    if (narg < 2) error->all(FLERR, "fix_modify {} local_every needs a number of steps", id);
+    local_freq = utils::inumeric(FLERR, arg[1], false, lmp);
+    if (local_freq < 1) error->all(FLERR, "fix_modify {} local_every {}: must be >= 1", id, arg[1]);
+    return 2;
+  }
   if (strcmp(arg[0], "node") == 0) return modify_node(narg, arg);
   if (strcmp(arg[0], "affine") == 0 || strcmp(arg[0], "vaffine") == 0)
     return modify_affine(narg, arg);
@@ -457,6 +464,7 @@ int FixDEMFEM::modify_node(int narg, char **arg)
     error->all(FLERR, "fix_modify {} node: {} of node {} is held by a bc", id, arg[2], a);
   U[(size_t) a * ndof + c] = utils::numeric(FLERR, arg[3], false, lmp);
   refit_positions();
+  refresh_local_array();
   return 4;
 }
 
@@ -523,5 +531,6 @@ int FixDEMFEM::modify_affine(int narg, char **arg)
     refit_velocities();
   else
     refit_positions();
+  refresh_local_array();
   return used;
 }

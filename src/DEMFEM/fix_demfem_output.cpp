@@ -1,7 +1,8 @@
 /* ----------------------------------------------------------------------
-   DEMFEM package for LAMMPS: fix demfem -- dump_mesh (VTU files), restart
-   files (nodal state, and a checksum of the mesh it belongs to), and the
-   per-atom state that migrates with the atoms.
+   DEMFEM package for LAMMPS: fix demfem -- dump_mesh (VTU files), the
+   local array (the nodal rows as one block), restart files (nodal state,
+   and a checksum of the mesh it belongs to), and the per-atom state that
+   migrates with the atoms.
 ------------------------------------------------------------------------- */
 
 #include "fix_demfem.h"
@@ -18,6 +19,7 @@
 #include "demfem_mesh.h"
 #include "demfem_vtu.h"
 
+#include <algorithm>
 #include <cstring>
 #include <unistd.h>
 
@@ -49,8 +51,46 @@ void FixDEMFEM::check_dump_mesh()
                "writable", dump_file);
 }
 
+/* ----------------------------------------------------------------------
+   local array: the rows of the global array (node_row) copied into one
+   block, all nodes on rank 0 and none elsewhere, so that dump local and
+   compute reduce count each node once.  LAMMPS's Python module returns a
+   local array as a numpy view (lmp.numpy.extract_fix, LMP_STYLE_LOCAL),
+   where it reads a global array one element per call.  Refreshed at the
+   setup, after every run and minimization (post_run), by fix_modify node,
+   affine and vaffine, and during a run every local_freq steps: by default
+   never (a copy of every node on every step would cost 6.5% of the step
+   of a 10008-node mesh, bench/python-nodal), fix_modify local_every N for
+   dump local and other readers during a run.  The other ranks keep one row
+   of storage, so the pointer they return is readable.
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::init_local_array()
+{
+  local_flag = 1;
+  local_freq = MAXSMALLINT;    // no step of a run, until fix_modify local_every
+  size_local_rows = (comm->me == 0) ? nn : 0;
+  size_local_cols = size_array_cols;
+  const int nrow = std::max(size_local_rows, 1);
+  local_block.assign((size_t) nrow * size_local_cols, 0.0);
+  local_rows.resize(nrow);
+  for (int a = 0; a < nrow; a++) local_rows[a] = &local_block[(size_t) a * size_local_cols];
+  array_local = local_rows.data();
+}
+
+void FixDEMFEM::refresh_local_array()
+{
+  for (int a = 0; a < size_local_rows; a++) node_row(a, local_rows[a]);
+}
+
+void FixDEMFEM::post_run()
+{
+  refresh_local_array();
+}
+
 void FixDEMFEM::end_of_step() try
 {
+  if (update->ntimestep % local_freq == 0) refresh_local_array();
   if (dump_every && update->ntimestep % dump_every == 0) write_mesh(update->ntimestep);
 } catch (LAMMPSException &) {
   flush_output(lmp);
@@ -245,6 +285,7 @@ double FixDEMFEM::memory_usage()
 {
   double bytes = (double) atom->nmax * (PA_NCOL * sizeof(double) + 2 * sizeof(int));
   bytes += 9.0 * U.size() * sizeof(double);
+  bytes += (double) local_block.size() * sizeof(double) + local_rows.size() * sizeof(double *);
   bytes += (double) (nfit + nghost) * ndof * 10 * sizeof(double);
   return bytes;
 }

@@ -24,7 +24,7 @@ import numpy as np
 import demfem_testing as dt
 
 try:
-    from lammps import (lammps, LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY,
+    from lammps import (lammps, LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY,
                         LMP_TYPE_VECTOR)
 except ImportError:  # pragma: no cover
     lammps = None
@@ -98,10 +98,10 @@ def fix_vector(lmp, i):
 
 
 def read_nodes(lmp, nn):
-    a = np.zeros((nn, NCOL_NODE))
-    for r in range(nn):
-        for c in range(NCOL_NODE):
-            a[r, c] = lmp.extract_fix("cpl", LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, r, c)
+    """The nodal rows, a copy of the local array's numpy view (equal to the global array
+    read element by element: test_fix_demfem_local_array.py)."""
+    a = lmp.numpy.extract_fix("cpl", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY).copy()
+    assert a.shape == (nn, NCOL_NODE), a.shape
     return a
 
 
