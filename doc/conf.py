@@ -35,8 +35,9 @@ if os.path.exists(_LOCAL_MATHJAX):
 LAMMPS_MANUAL = "https://docs.lammps.org/"
 LAMMPS_PAGES = {
     "atom_style", "comm_modify", "compute_pair", "compute_pair_local", "compute_pe_atom",
-    "fix", "fix_box_relax", "fix_freeze", "fix_modify", "fix_nve_sphere", "fix_property_atom",
-    "fix_wall_gran", "fix_wall_reflect",
+    "compute_reduce", "dump",
+    "fix", "fix_box_relax", "fix_freeze", "fix_modify", "fix_nve_sphere", "fix_pour",
+    "fix_property_atom", "fix_wall_gran", "fix_wall_reflect",
     "minimize", "neighbor", "pair_coeff", "pair_gran", "pair_granular", "pair_modify",
     "plugin", "read_restart", "restart", "run_style", "thermo_modify", "units", "variable",
     "write_restart",
