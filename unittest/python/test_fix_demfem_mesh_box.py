@@ -15,7 +15,6 @@ import numpy as np
 
 import demfem_testing as dt
 import test_fix_demfem_batch_errors as be
-from test_fix_demfem_options import read_vtu_field, vtu_points
 
 
 def nodes_of(mesh_args, extra=""):
@@ -25,7 +24,8 @@ def nodes_of(mesh_args, extra=""):
     if rc != 0:
         raise AssertionError(out[-3000:])
     vtu = os.path.join(wd, "mesh.1.vtu")
-    return vtu_points(vtu), read_vtu_field(vtu, "role")
+    fields = dt.read_vtu(vtu)
+    return fields["points"], fields["role"]
 
 
 def grid_lines(v):
