@@ -308,7 +308,7 @@ void FixDEMFEM::setup_prestress()
         for (int k = 0; k < nc; k++) {
           double v;
           if (prestress_var[k].var.empty()) {
-            v = utils::numeric(FLERR, prestress_arg[k], false, lmp);
+            v = utils::numeric(FLERR, prestress_arg[k].c_str(), false, lmp);
           } else {
             std::string why;
             v = eval_ref_formula(prestress_var[k], X, &why);
