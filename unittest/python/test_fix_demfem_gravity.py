@@ -1,4 +1,4 @@
-"""fix demfem under gravity (issue 8, item 1; doc/src/demfem_formulation.rst, section 17).
+"""fix demfem under gravity (issue 8, item 1; doc/src/demfem_formulation.rst, section 16).
 
 A bonded 2d hexagonal column (nearest-neighbour distance 1, periodic in x, width 10), particles
 on top (22 <= y <= 40), a Q4 continuum below (0 <= y <= 34, rollers on its sides below the
@@ -14,10 +14,19 @@ spacing (each row carries the mass of one row spacing).  Measured: nodal settlem
 the top settlement, element stress 3e-4 of the bottom stress (a linear FE solution of a
 quadratic displacement is nodally exact, so this is the coupling's share), particles 5.5e-3
 (the lattice is discrete and its ramp keeps the patch-test residual of issue 11), top
-settlement 7e-5.  Energy: the work of gravity equals strain energy plus damping work to 1e-7.
+settlement 7e-5.  Energy: the work of gravity equals strain energy plus damping work to 2.5e-6
+of the strain energy.  Without the particles' share (fix gravity's whole m g kept) the
+settlement is 12% too large.  The same column moved across the periodic boundary before the
+fix is defined (80 atoms with image flag 1): the same nodal displacements to 1.2e-11.
+The same loading written as fix addforce with the pair weight (d_wdem m g) on the particles and
+body on the continuum (a constant, and an equal-style variable): the same nodal field to 1e-11.
+With "prestress lithostatic" (surface at H, K0 = lambda/M) the continuum carries the column's
+weight from the start: its settlement is 8.4e-4 of the run without prestress.  A uniform
+prestress under gravity is warned about.
 """
 
 import math
+import os
 import unittest
 
 import numpy as np
@@ -27,60 +36,23 @@ import demfem_testing as dt
 RHO, G = 1.1547005, 0.03
 LAM, MU, KAPPA = 216.50635, 216.50635, 866.02540
 M = LAM + 2 * MU + KAPPA
-NSTEPS = 15000
+NSTEPS = 15000    # the example's default
 
-HEAD = """
-units        lj
-dimension    2
-atom_style   sphere
-boundary     p f p
-comm_modify  vel yes
-lattice      hex 1.1547005383792515 origin 0.0 0.1 0.0
-region       box block 0 10 -1 42 -0.5 0.5 units box
-create_box   1 box
-region       parts block INF INF 22.0 40.0 INF INF units box
-create_atoms 1 region parts
-set          group all diameter 1.0
-set          group all mass 1.0
-fix          wprop all property/atom d_wdem ghost yes
-pair_style   demfem/granular bond/tol 1e-6 weight wdem
-pair_coeff   * * hooke 1000.0 0.0 tangential linear_history 500.0 0.0 0.5 &
-             bond 1000.0 500.0 100.0 10.0 0.0
-neighbor     0.3 bin
-neigh_modify delay 0 every 1 check yes
-region       overlap block INF INF 22.0 30.5 INF INF units box
-"""
-
-GRAVITY = "fix          grav all gravity %g vector 0 -1 0\n" % G
-
-FIX = """
-fix          cpl all demfem mesh box Q4 5 17 0.0 10.0 0.0 34.0 &
-             subset left xlo y 0 30.5 subset right xhi y 0 30.5 &
-             material lambda %g mu %g kappa %g beta 50.0 rho %g j 0.1 &
-             overlap overlap weight linear 0 -1 0 -29.5 -23.0 damp 3.0 &
-             bc left disp 0 NULL bc right disp 0 NULL bc ylo disp 0 0 gravity grav &
-             dump_mesh %d mesh.*.vtu
-fix_modify   cpl energy yes
-""" % (LAM, MU, KAPPA, RHO, NSTEPS)
-
-RUN = """
-fix_modify   grav energy yes
-fix          2d all enforce2d
-timestep     0.002
-thermo_style custom step pe f_cpl[3] f_cpl[4] f_cpl[5] f_cpl[6] f_cpl[7] f_grav
-thermo_modify norm no format float %%.15g
-thermo       %d
-run          %d
-dump         d all custom 1 atoms.dump id x y f_cpl[1] f_cpl[7]
-run          0
-""" % (NSTEPS, NSTEPS)
+with open(os.path.join(dt.ROOT, "examples", "coupled-column", "in.column")) as fh:
+    SCRIPT = fh.read()
+GRAVITY = "fix          grav all gravity ${g} vector 0 -1 0\n"
+FIXLINE = SCRIPT[SCRIPT.index("fix          cpl"):SCRIPT.index("fix_modify   cpl energy yes\n")]
+# the parts, for the error cases
+HEAD = SCRIPT[:SCRIPT.index(GRAVITY)]
+FIX = FIXLINE + "fix          2d all enforce2d\n"
+assert GRAVITY in SCRIPT and "gravity grav" in FIXLINE
 
 
 @unittest.skipIf(dt.intree_lmp() is None, "needs lmp")
 class LithostaticColumn(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.r = dt.run_lammps(HEAD + GRAVITY + FIX + RUN)
+        cls.r = dt.run_lammps(SCRIPT)
 
     def analytic(self, y, H):
         return -(RHO * G / M) * (H * y - 0.5 * y * y)
@@ -114,18 +86,93 @@ class LithostaticColumn(unittest.TestCase):
         self.assertLess(lateral, 1e-3)
         self.assertLess(part_err, 1e-2)
 
+    def test_image_flags(self):
+        # the same column moved by 4 (two elements, a symmetry of mesh and lattice) across the
+        # periodic boundary before the fix is defined: 80 atoms get image flag 1 and unwrapped
+        # reference positions outside the mesh, which the roles take inside the periodic box
+        moved = SCRIPT.replace("create_atoms 1 region parts\n",
+                               "create_atoms 1 region parts\ndisplace_atoms all move 4 0 0 units "
+                               "box\nwrite_dump all custom image.dump id ix\n")
+        r = dt.run_lammps(moved)
+        ix = r.dump("image.dump")[0]["ix"]
+        self.assertEqual(int(np.sum(ix != 0)), 80)
+        u = dt.read_vtu(r.path("mesh.%d.vtu" % NSTEPS))["displacement"]
+        u0 = dt.read_vtu(self.r.path("mesh.%d.vtu" % NSTEPS))["displacement"]
+        d = float(np.max(np.abs(u - u0)) / np.max(np.abs(u0)))
+        print("\n  column moved across the periodic boundary: nodal displacements %.1e" % d)
+        self.assertLess(d, 1e-9)
+
     def test_energy_balance(self):
         th = self.r.thermo[0]
         egrav = th["f_grav"] + th["f_cpl[5]"]    # fix gravity (whole mass) + the fix's share
         strain = th["f_cpl[3]"] + th["f_cpl[4]"]
-        balance = (egrav - egrav[0]) + (strain - strain[0]) + th["f_cpl[7]"]
-        rel = np.max(np.abs(balance)) / strain[-1]
-        print("\n  column: gravity work %.6g, strain energy %.6g, damping work %.6g; balance "
-              "%.1e of the strain energy" % (egrav[0] - egrav[-1], strain[-1],
-                                              th["f_cpl[7]"][-1], rel))
+        # the partitioned total (kinetic, strain, pair, loads) + fix gravity + damping work
+        total = th["f_cpl[6]"] + th["f_grav"] + th["f_cpl[7]"]
+        rel = np.max(np.abs(total - total[0])) / strain[-1]
+        print("\n  column: gravity work %.6g, strain energy %.6g, damping work %.6g; energy "
+              "balance %.1e of the strain energy over the run" % (egrav[0] - egrav[-1],
+                                                                   strain[-1], th["f_cpl[7]"][-1], rel))
         # at rest: work of gravity = 2 x strain energy (linear system)
         self.assertLess(abs((egrav[0] - egrav[-1]) - 2 * strain[-1]) / strain[-1], 1e-4)
         self.assertLess(rel, 1e-5)
+
+
+    def nodal_uy(self, r):
+        v = dt.read_vtu(r.path("mesh.%d.vtu" % NSTEPS))
+        return v["points"], v["displacement"].reshape(-1, 3)[:, 1]
+
+    def test_body_and_addforce(self):
+        # the same loading written without the gravity keyword: the particles' share by fix
+        # addforce with the pair weight (doc/src/fix_demfem.rst), the continuum's by body, once
+        # as a constant and once as an equal-style variable
+        P, u0 = self.nodal_uy(self.r)
+        for body in ("%.17g" % (-RHO * G), "v_b"):
+            script = SCRIPT.replace(GRAVITY, 'variable b equal %.17g\nvariable fy atom '
+                                    '-d_wdem*mass*${g}\nfix grav all addforce 0.0 v_fy 0.0\n'
+                                    % (-RHO * G))
+            script = script.replace("gravity grav", "body 0.0 %s" % body)
+            script = script.replace("fix_modify   grav energy yes\n", "")
+            script = script.replace(" f_grav", "")
+            _, u = self.nodal_uy(dt.run_lammps(script))
+            d = float(np.max(np.abs(u - u0)) / np.max(np.abs(u0)))
+            print("\n  body %s + fix addforce with the weight against the gravity keyword: "
+                  "nodal displacements %.1e" % (body, d))
+            # round-off: the particles' share is m g - (1 - w) m g in one run, w m g in the other
+            self.assertLess(d, 1e-10)
+
+    def test_lithostatic_prestress(self):
+        # the continuum starts from the lithostatic stress of the whole column (surface at H,
+        # K0 = lambda/M of uniaxial strain): it carries its own weight and the particles' from
+        # the start, so it stays where it is while the stress-free particles above settle
+        f = self.r.dump("atoms.dump")
+        f = f[max(f)]
+        H = f["f_cpl[7]"].max() + math.sqrt(3) / 4
+        script = SCRIPT.replace("gravity grav", "gravity grav prestress lithostatic %.17g %.17g"
+                                % (LAM / M, H))
+        r = dt.run_lammps(script)
+        self.assertNotIn("does not balance", r.log)
+        P, u = self.nodal_uy(r)
+        _, u0 = self.nodal_uy(self.r)
+        cont = P[:, 1] <= 22.0 + 1e-9
+        rel = float(np.max(np.abs(u[cont])) / np.max(np.abs(u0[cont])))
+        g = r.dump("atoms.dump")
+        g = g[max(g)]
+        Y = g["f_cpl[7]"]
+        # the particles above the ramp settle as a column on a rigid base at the ramp: the
+        # displacement difference between the top and y = 30 is the same as without prestress
+        top = np.argmax(Y)
+        print("\n  lithostatic prestress: continuum settlement %.1e of the run without it; top "
+              "particle %.6e (without: %.6e)" % (rel, g["y"][top] - Y[top],
+                                                 f["y"][top] - f["f_cpl[7]"][top]))
+        self.assertLess(rel, 1e-2)
+
+    def test_prestress_against_gravity_warned(self):
+        # a uniform prestress cannot balance gravity: the fix warns at the first run
+        script = SCRIPT.replace("gravity grav", "gravity grav prestress -1.0 -1.0 0.0")
+        script = script.replace("variable     nsteps index 15000", "variable     nsteps index 10")
+        r = dt.run_lammps(script)
+        self.assertRegex(r.log, r"WARNING: Fix demfem cpl: the initial stress does not balance "
+                         r"the body force and loads of the continuum: at free node \d+")
 
 
 @unittest.skipIf(dt.intree_lmp() is None, "needs lmp")
@@ -147,8 +194,16 @@ class GravityErrors(unittest.TestCase):
                     "fix grav (gravity) acts on 200 atoms of group all but is defined after fix "
                     "demfem")
 
+    def test_body_variable(self):
+        self.expect(HEAD + FIX.replace("gravity grav", "body 0 v_nosuch") + "run 0\n",
+                    "body variable nosuch does not exist")
+        self.expect(HEAD + "variable b atom y\n" + FIX.replace("gravity grav", "body 0 v_b")
+                    + "run 0\n", "body variable b is not equal-style")
+        self.expect(HEAD + FIX.replace("gravity grav", "body 0") + "run 0\n",
+                    "body needs 2 values in 2d")
+
     def test_under_minimize(self):
-        script = HEAD + GRAVITY + FIX + "fix 2d all enforce2d\nminimize 0 1e-8 10 100\n"
+        script = HEAD + GRAVITY + FIX + "minimize 0 1e-8 10 100\n"
         self.expect(script, "the gravity keyword is not supported under minimize")
 
 
