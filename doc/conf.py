@@ -34,7 +34,7 @@ if os.path.exists(_LOCAL_MATHJAX):
 # page starts linking to it.
 LAMMPS_MANUAL = "https://docs.lammps.org/"
 LAMMPS_PAGES = {
-    "atom_style", "comm_modify", "compute_pair", "compute_pair_local", "compute_pe_atom",
+    "atom_style", "comm_modify", "compute_displace_atom", "compute_pair", "compute_pair_local", "compute_pe_atom",
     "fix", "fix_box_relax", "fix_freeze", "fix_modify", "fix_nve_sphere", "fix_property_atom",
     "fix_gravity", "fix_wall_gran", "fix_wall_reflect",
     "minimize", "neighbor", "pair_coeff", "pair_gran", "pair_granular", "pair_modify",

@@ -18,7 +18,8 @@ settlement 7e-5.  Energy: the work of gravity equals strain energy plus damping 
 of the strain energy.  Without the particles' share (fix gravity's whole m g kept) the
 settlement is 12% too large.  The same column moved across the periodic boundary before the
 fix is defined (80 atoms with image flag 1): the same nodal displacements to 1.2e-11.
-The same loading written as fix addforce with the pair weight (d_wdem m g) on the particles and
+The same loading written as fix addforce with the pair weight (w m g, through compute
+property/atom d_wdem) on the particles and
 body on the continuum (a constant, and an equal-style variable): the same nodal field to 1e-11.
 With "prestress lithostatic" (surface at H, K0 = lambda/M) the continuum carries the column's
 weight from the start: its settlement is 8.4e-4 of the run without prestress.  A uniform
@@ -156,9 +157,9 @@ class LithostaticColumn(unittest.TestCase):
         # as a constant and once as an equal-style variable
         P, u0 = self.nodal_uy(self.r)
         for body in ("%.17g" % (-RHO * G), "v_b"):
-            script = SCRIPT.replace(GRAVITY, 'variable b equal %.17g\nvariable fy atom '
-                                    '-d_wdem*mass*${g}\nfix grav all addforce 0.0 v_fy 0.0\n'
-                                    % (-RHO * G))
+            script = SCRIPT.replace(GRAVITY, 'variable b equal %.17g\ncompute wdem all '
+                                    'property/atom d_wdem\nvariable fy atom -c_wdem*mass*${g}\n'
+                                    'fix grav all addforce 0.0 v_fy 0.0\n' % (-RHO * G))
             script = script.replace("gravity grav", "body 0.0 %s" % body)
             script = script.replace("fix_modify   grav energy yes\n", "")
             script = script.replace(" f_grav", "")
