@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# The comparison of examples/coupled-penetration (README.md): builds the bed (in.bed, unless
+# data.bed<W> exists), runs the DEM reference and the coupled run of in.punch, and compares
+# them (compare.py).  Last line:
+#   headline: dem_particles=<n> force_rel_l2=<e> far_field_rel=<f> speedup=<s>
+# Usage: bash headline.sh [W] [H] [extra in.punch -var options for the coupled run]
+# (default W = 80, H = 40: 3392 discs; about 5 min on one free core).  Run in a scratch
+# directory; DEMFEM_LMP names the LAMMPS binary (default: the in-tree build).
+set -euo pipefail
+HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+LMP=${DEMFEM_LMP:-$HERE/../../build/intree/build/lmp}
+W=${1:-80}
+H=${2:-40}
+shift $(( $# < 2 ? $# : 2 ))
+if [ ! -f data.bed$W ]; then
+  "$LMP" -in "$HERE/in.bed" -var W $W -var H $H -var data data.bed$W -log log.bed$W -screen none
+fi
+"$LMP" -in "$HERE/in.punch" -var data data.bed$W -var mode dem -var tag dem$W -log log.dem$W -screen none
+"$LMP" -in "$HERE/in.punch" -var data data.bed$W -var mode coupled -var tag cpl$W "$@" \
+  -log log.cpl$W -screen none
+n=$(grep -m1 -o "[0-9]* atoms in group bed" log.dem$W | cut -d' ' -f1)
+out=$(/usr/bin/python3 "$HERE/compare.py" dem$W cpl$W --plot force$W.png)
+echo "$out"
+eval "$(echo "$out" | tail -1 | sed 's/ /;/g')"
+grep "particles, .* nodes\|roles" log.cpl$W | head -3 || true
+echo "headline: dem_particles=$n force_rel_l2=$force_rel_l2 far_field_rel=$far_field_rel speedup=$speedup"
