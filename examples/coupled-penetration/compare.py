@@ -19,8 +19,9 @@ import numpy as np
 
 WINDOW = 3.0
 # far-field points relative to the punch centre on the surface, in punch widths b
-POINTS_B = [(0.0, -2.5), (0.0, -3.5), (-1.75, -1.75), (1.75, -1.75),
-            (-2.5, -0.75), (2.5, -0.75), (-3.0, -2.5), (3.0, -2.5)]
+# (all at >= 3.25 b from it, outside the particle region of the coupled runs, rp <= 3 b)
+POINTS_B = [(0.0, -3.5), (0.0, -4.25), (-3.5, -0.5), (3.5, -0.5),
+            (-3.25, -2.0), (3.25, -2.0), (-4.0, -3.0), (4.0, -3.0)]
 
 
 def force(tag):
