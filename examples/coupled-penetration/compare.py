@@ -8,7 +8,10 @@ two logs log.TAG (loop times).  Prints the punch force rel. L2 over the curve (t
 force interpolated at the DEM penetrations), the far-field displacements at 8 points
 (DEM: mean displacement of the discs whose reference position lies within a window of
 radius 3 around the point; coupled: the FE field there), their relative error
-sqrt(sum |u_c - u_d|^2 / sum |u_d|^2), and the wall-time ratio.
+sqrt(sum |u_c - u_d|^2 / sum |u_d|^2), the DEM's own left-right asymmetry, and the speedup:
+the ratio of the CPU times of the two punch runs (LAMMPS's loop time times its "% CPU use", i.e.
+the wall time each would take on a core of its own; on a shared machine the wall times
+themselves vary by 4x between identical runs), with the wall-time ratio printed too.
 """
 import glob
 import re
@@ -30,8 +33,12 @@ def force(tag):
 
 
 def loop_time(tag):
+    """wall and CPU seconds of the last run (the punch) of log.TAG; the CPU time is the wall
+    time LAMMPS reports times its "% CPU use": the wall time on a core of its own"""
     text = open("log." + tag).read()
-    return float(re.findall(r"Loop time of (\S+) on", text)[-1])
+    wall = float(re.findall(r"Loop time of (\S+) on", text)[-1])
+    cpu = float(re.findall(r"(\S+)% CPU use", text)[-1]) / 100
+    return wall, wall * cpu
 
 
 def vtu(tag):
@@ -85,13 +92,28 @@ def main(argv):
         den += np.sum(ud ** 2)
         rows.append((p, sel.sum(), ud, uc))
     e_far = np.sqrt(num / den)
-    tdem, tcpl = loop_time(dem), loop_time(cpl)
+    (wdem, tdem), (wcpl, tcpl) = loop_time(dem), loop_time(cpl)
+    # the DEM's own left-right asymmetry (mirror pairs of points), a floor for the far field
+    mir = [(k, l) for k, p in enumerate(POINTS_B) for l, q in enumerate(POINTS_B)
+           if k < l and p[0] == -q[0] and p[1] == q[1] and p[0] != 0]
+    asym = np.sqrt(sum(np.sum((rows[k][2] * [-1, 1] - rows[l][2]) ** 2) for k, l in mir)
+                   / sum(np.sum(rows[k][2] ** 2 + rows[l][2] ** 2) for k, l in mir))
     print("force: %d points to penetration %.4g, DEM max %.5g, coupled max %.5g"
           % (keep.sum(), end, fd[keep].max(), fci.max()))
     print("far field (window radius %g): point, discs, DEM u, coupled u" % WINDOW)
     for p, n, ud, uc in rows:
         print("  (%7.2f, %7.2f) %4d  (% .4e, % .4e)  (% .4e, % .4e)" % (p[0], p[1], n, ud[0], ud[1], uc[0], uc[1]))
-    print("wall time: DEM %.4g s, coupled %.4g s" % (tdem, tcpl))
+    # against the mirror-symmetrised DEM field (the continuum's problem is symmetric)
+    num_s = den_s = 0.0
+    for k, l in mir:
+        uk = 0.5 * (rows[k][2] + rows[l][2] * [-1, 1])
+        for m, um in ((k, uk), (l, uk * [-1, 1])):
+            num_s += np.sum((rows[m][3] - um) ** 2)
+            den_s += np.sum(um ** 2)
+    print("DEM left-right asymmetry of the far field (mirror pairs, relative): %.3g" % asym)
+    print("far field against the mirror-symmetrised DEM (off-axis points): %.3g" % np.sqrt(num_s / den_s))
+    print("punch run: DEM wall %.4g s (CPU %.4g s), coupled wall %.4g s (CPU %.4g s), wall ratio %.3g"
+          % (wdem, tdem, wcpl, tcpl, wdem / wcpl))
     print("force_rel_l2=%.4g far_field_rel=%.4g speedup=%.4g" % (e_force, e_far, tdem / tcpl))
     if "--plot" in argv:
         import matplotlib

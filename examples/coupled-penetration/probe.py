@@ -1,0 +1,29 @@
+"""Constrained modulus M = lambda + 2 mu + kappa of the bed, from a gravity increment.
+
+usage: probe.py TAG rho dg H
+Reads TAG.disp (in.punch -var mode dem -var g <g+dg> -var visc 0.5 with the punch held: the bed
+relaxed under the extra gravity dg), bins the vertical displacement of the discs by reference
+height, and fits the uniaxial-strain column u_y = -(rho dg / M)(H y' - y'^2/2), y' = y - 0.5
+(the floor top), H the bed depth above the floor (least squares over the bins below the
+surface layer).  Prints M, and the fit residual.
+"""
+import sys
+
+import numpy as np
+
+tag, rho, dg, H = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
+d = np.loadtxt(tag + ".disp", skiprows=9)
+y = d[:, 2] - d[:, 4] - 0.5
+uy = d[:, 4]
+edges = np.arange(0.0, H - 2.0 + 1e-9, 2.0)
+yc, ub = [], []
+for a, b in zip(edges[:-1], edges[1:]):
+    s = (y >= a) & (y < b)
+    yc.append(y[s].mean())
+    ub.append(uy[s].mean())
+yc, ub = np.array(yc), np.array(ub)
+f = -rho * dg * (H * yc - yc ** 2 / 2)
+M = np.sum(f * f) / np.sum(f * ub)
+res = np.linalg.norm(ub - f / M) / np.linalg.norm(ub)
+print("probe: %d bins, surface settlement %.4g, M = %.4g, fit residual %.3g (relative)"
+      % (len(yc), ub[-1], M, res))
