@@ -54,14 +54,15 @@ def vtu(tag):
 
 
 def interp(xy, u, p):
-    """bilinear interpolation on the structured box mesh (node order x fastest)"""
-    xs, ys = np.unique(xy[:, 0].round(10)), np.unique(xy[:, 1].round(10))
-    nx = len(xs)
-    i = min(max(np.searchsorted(xs, p[0]) - 1, 0), nx - 2)
+    """bilinear interpolation on a tensor-grid Q4 mesh (a box mesh, or mesh.py's, with or
+    without a hole): the four corner nodes of the grid cell that holds p"""
+    xs, ys = np.unique(xy[:, 0].round(9)), np.unique(xy[:, 1].round(9))
+    index = {(a, b): k for k, (a, b) in enumerate(xy.round(9))}
+    i = min(max(np.searchsorted(xs, p[0]) - 1, 0), len(xs) - 2)
     j = min(max(np.searchsorted(ys, p[1]) - 1, 0), len(ys) - 2)
     s = (p[0] - xs[i]) / (xs[i + 1] - xs[i])
     t = (p[1] - ys[j]) / (ys[j + 1] - ys[j])
-    node = lambda a, b: u[(j + b) * nx + i + a]
+    node = lambda a, b: u[index[(xs[i + a], ys[j + b])]]
     return ((1 - s) * (1 - t) * node(0, 0) + s * (1 - t) * node(1, 0)
             + (1 - s) * t * node(0, 1) + s * t * node(1, 1))
 

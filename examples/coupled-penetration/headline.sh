@@ -4,7 +4,8 @@
 # them (compare.py).  Last line:
 #   headline: dem_particles=<n> force_rel_l2=<e> far_field_rel=<f> speedup=<s>
 # Usage: bash headline.sh [W] [H] [extra in.punch -var options for the coupled run]
-# (default W = 80, H = 40: 3392 discs; about 5 min on one free core).  Run in a scratch
+# (default W = 80, H = 40: 3392 discs; about 50 s of CPU with the bed, 77 s to 5 min of wall time
+# on the shared machine).  Run in a scratch
 # directory; DEMFEM_LMP names the LAMMPS binary (default: the in-tree build).
 set -euo pipefail
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -22,5 +23,5 @@ n=$(grep -m1 -o "[0-9]* atoms in group bed" log.dem$W | cut -d' ' -f1)
 out=$(/usr/bin/python3 "$HERE/compare.py" dem$W cpl$W --plot force$W.png)
 echo "$out"
 eval "$(echo "$out" | tail -1 | sed 's/ /;/g')"
-grep "particles, .* nodes\|roles" log.cpl$W | head -3 || true
+grep -o "Q4 mesh, .*fit, [0-9]* free" log.cpl$W | head -1 || true
 echo "headline: dem_particles=$n force_rel_l2=$force_rel_l2 far_field_rel=$far_field_rel speedup=$speedup"

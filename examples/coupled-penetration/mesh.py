@@ -1,0 +1,95 @@
+"""A graded Q4 mesh of the bed for in.punch (Gmsh MSH 2.2), optionally with a hole under the punch.
+
+usage: mesh.py out.msh W ybot ytop c core hx hy growth [hole_a hole_d]
+
+Nodes on a tensor grid: along x, elements of width hx for |x - c| <= core, then growing by the
+factor growth per element out to x = 0 and x = W; along y, elements of height hy for
+y >= ytop - core, then growing down to y = ybot (the last element on each side is stretched
+so that the grid ends exactly at the boundary).  With hole_a, hole_d the elements whose centre
+lies in |x - c| < hole_a, y > ytop - hole_d are left out: the discs there are outside the mesh
+(fix demfem: free particles with w = 1, integrated as plain DEM).  Physical groups: the lines
+xlo, xhi, ylo and the surface bed.
+"""
+import sys
+
+
+def graded(length, h, growth):
+    """element sizes from h growing by growth, summing exactly to length"""
+    sizes = []
+    while sum(sizes) + h <= length * (1 + 1e-9):
+        sizes.append(h)
+        h *= growth
+    rest = length - sum(sizes)
+    if rest > 1e-9:
+        if sizes and rest < 0.5 * sizes[-1]:
+            sizes[-1] += rest
+        else:
+            sizes.append(rest)
+    return sizes
+
+
+def axis(lo, hi, c, core, h, growth, two_sided):
+    """grid coordinates: uniform h over the core [c - core, c + core] (clipped), graded outside"""
+    if two_sided:
+        n = max(1, round(core / h))
+        inner = [c + (i - n) * h for i in range(2 * n + 1)]
+    else:  # core at the top end hi only
+        n = max(1, round(core / h))
+        inner = [hi - (n - i) * h for i in range(n + 1)]
+    left = inner[0]
+    out = [left]
+    for s in graded(left - lo, h * growth, growth):
+        out.append(out[-1] - s)
+    coords = out[::-1] + inner[1:]
+    if two_sided:
+        for s in graded(hi - inner[-1], h * growth, growth):
+            coords.append(coords[-1] + s)
+    coords[0] = lo
+    coords[-1] = hi
+    return coords
+
+
+def main(a):
+    out, W, ybot, ytop, c, core, hx, hy, growth = a[1], *map(float, a[2:10])
+    hole = tuple(map(float, a[10:12])) if len(a) > 11 else None
+    xs = axis(0.0, W, c, core, hx, growth, True)
+    ys = axis(ybot, ytop, c, core, hy, growth, False)
+    nx = len(xs)
+    quads = []
+    for j in range(len(ys) - 1):
+        for i in range(nx - 1):
+            xc, yc = 0.5 * (xs[i] + xs[i + 1]), 0.5 * (ys[j] + ys[j + 1])
+            if hole and abs(xc - c) < hole[0] and yc > ytop - hole[1]:
+                continue
+            n0 = j * nx + i + 1
+            quads.append((n0, n0 + 1, n0 + 1 + nx, n0 + nx))
+    used = sorted({n for q in quads for n in q})
+    lines = {"xlo": [], "xhi": [], "ylo": []}
+    for j in range(len(ys) - 1):
+        lines["xlo"].append((j * nx + 1, (j + 1) * nx + 1))
+        lines["xhi"].append(((j + 1) * nx, (j + 2) * nx))
+    for i in range(nx - 1):
+        lines["ylo"].append((i + 1, i + 2))
+    with open(out, "w") as f:
+        f.write("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$PhysicalNames\n4\n")
+        f.write('1 1 "xlo"\n1 2 "xhi"\n1 3 "ylo"\n2 4 "bed"\n$EndPhysicalNames\n')
+        f.write("$Nodes\n%d\n" % len(used))
+        for n in used:
+            j, i = divmod(n - 1, nx)
+            f.write("%d %.15g %.15g 0\n" % (n, xs[i], ys[j]))
+        f.write("$EndNodes\n$Elements\n%d\n" % (sum(map(len, lines.values())) + len(quads)))
+        k = 0
+        for tag, name in enumerate(("xlo", "xhi", "ylo"), start=1):
+            for l in lines[name]:
+                k += 1
+                f.write("%d 1 2 %d %d %d %d\n" % (k, tag, tag, *l))
+        for q in quads:
+            k += 1
+            f.write("%d 3 2 4 4 %d %d %d %d\n" % (k, *q))
+        f.write("$EndElements\n")
+    print("mesh %s: %d nodes, %d Q4 elements (%d x %d grid%s)"
+          % (out, len(used), len(quads), nx - 1, len(ys) - 1, ", with a hole" if hole else ""))
+
+
+if __name__ == "__main__":
+    main(sys.argv)
