@@ -4,8 +4,8 @@
 # penetration of 0.35 (before the DEM bed's first slip event near 0.45), DEM and coupled
 # (particles within r < 10 of the punch).  Checks (bounds from the measurement in README.md):
 # the coupled reference balance below 1 mean contact force (fix demfem's own warning level;
-# measured 0.19 at a particle, 0.22 at a node), and the punch force rel. L2 over the curve
-# against DEM below 0.12 (measured 0.066).  Run by ctest in a scratch directory.
+# measured 0.19 at a particle, 0.21 at a node), and the punch force rel. L2 over the curve
+# against DEM below 0.12 (measured 0.068).  Run by ctest in a scratch directory.
 set -euo pipefail
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 LMP=${DEMFEM_LMP:-$HERE/../../build/intree/build/lmp}
