@@ -27,6 +27,14 @@ POINTS_B = [(0.0, -3.5), (0.0, -4.25), (-3.5, -0.5), (3.5, -0.5),
             (-3.25, -2.0), (3.25, -2.0), (-4.0, -3.0), (4.0, -3.0)]
 
 
+def last_snapshot(path):
+    """the per-atom rows of the last snapshot of a LAMMPS custom dump"""
+    text = open(path).read()
+    last = text[text.rindex("ITEM: TIMESTEP"):].split("\n")
+    start = next(k for k, l in enumerate(last) if l.startswith("ITEM: ATOMS")) + 1
+    return np.array([l.split() for l in last[start:] if l.strip()], float)
+
+
 def force(tag):
     a = np.loadtxt(tag + ".force")
     return a[:, 0], a[:, 1]
@@ -77,7 +85,7 @@ def main(argv):
     fci = np.interp(pd[keep], pc, fc)
     e_force = np.linalg.norm(fci - fd[keep]) / np.linalg.norm(fd[keep])
 
-    d = np.loadtxt(dem + ".disp", skiprows=9)
+    d = last_snapshot(dem + ".disp")
     ref = d[:, 1:3] - d[:, 3:5]
     c = 0.5 * (ref[:, 0].min() + ref[:, 0].max())
     xy, u = vtu(cpl)

@@ -11,8 +11,10 @@ import sys
 
 import numpy as np
 
+from compare import last_snapshot  # (compare.py, next to this script)
+
 tag, rho, dg, H = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
-d = np.loadtxt(tag + ".disp", skiprows=9)
+d = last_snapshot(tag + ".disp")
 y = d[:, 2] - d[:, 4] - 0.5
 uy = d[:, 4]
 edges = np.arange(0.0, H - 2.0 + 1e-9, 2.0)
