@@ -316,13 +316,10 @@ void FixDEMFEM::setup_prestress()
       if (prestress_mode == PRESTRESS_PARTICLES) {
         std::copy(s_uniform, s_uniform + 9, s);
       } else if (prestress_mode == PRESTRESS_LITHOSTATIC) {
-        // depth below the surface plane -ghat.X = s0
+        // depth below the surface plane -ghat.X = s0; above it (the top of a rough bed that
+        // the mesh covers) the material is unloaded: no stress, not even the surcharge
         const double depth = litho_s0 + ghat[0] * X[0] + ghat[1] * X[1] + ghat[2] * X[2];
-        if (depth < -1e-10 * std::max(1.0, std::fabs(litho_s0)))
-          error->all(FLERR, "Fix demfem: prestress lithostatic: quadrature point {} of element {} "
-                     "at ({}, {}, {}) lies {} above the surface s0 = {} (the mesh must lie below "
-                     "it)", q, e, X[0], X[1], X[2], -depth, litho_s0);
-        const double sv = -(litho_q + mat.rho * gmag * std::max(depth, 0.0));
+        const double sv = (depth < 0.0) ? 0.0 : -(litho_q + mat.rho * gmag * depth);
         for (int a = 0; a < 3; a++)
           for (int b = 0; b < 3; b++)
             s[3 * a + b] = sv * (litho_K0 * (a == b) + (1.0 - litho_K0) * ghat[a] * ghat[b]);
