@@ -3,7 +3,7 @@
 set -euo pipefail
 BUILD=${1:-build}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-MAIN=coupled-benchmark
+MAIN=coupled-penetration
 LMP="$ROOT/$BUILD/intree/build/lmp"
 OUT="$ROOT/$BUILD/run/$MAIN"
 mkdir -p "$OUT"
