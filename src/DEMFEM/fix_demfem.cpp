@@ -289,17 +289,23 @@ void FixDEMFEM::init() try
    error if another time-integrating fix moves atoms of the group
 ------------------------------------------------------------------------- */
 
+// the number of atoms of the group that fix `other` acts on too (all ranks)
+int FixDEMFEM::atoms_shared_with(const Fix *other) const
+{
+  const int *mask = atom->mask;
+  int nboth = 0, all;
+  for (int i = 0; i < atom->nlocal; i++)
+    if ((mask[i] & groupbit) && (mask[i] & other->groupbit)) nboth++;
+  MPI_Allreduce(&nboth, &all, 1, MPI_INT, MPI_SUM, world);
+  return all;
+}
+
 void FixDEMFEM::check_integrators()
 {
-  int *mask = atom->mask;
   for (int f = 0; f < modify->nfix; f++) {
     Fix *other = modify->fix[f];
     if (other == this || !other->time_integrate) continue;
-    int nboth = 0;
-    for (int i = 0; i < atom->nlocal; i++)
-      if ((mask[i] & groupbit) && (mask[i] & other->groupbit)) nboth++;
-    int all;
-    MPI_Allreduce(&nboth, &all, 1, MPI_INT, MPI_SUM, world);
+    const int all = atoms_shared_with(other);
     if (all)
       error->all(FLERR, "Fix demfem: fix {} ({}) also integrates {} atoms of group {}; fix demfem "
                  "is the integrator of its group (particles and nodes)", other->id, other->style,

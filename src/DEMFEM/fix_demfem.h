@@ -181,8 +181,8 @@ class FixDEMFEM : public Fix {
   double body_val[6];              // the value at this step
   int have_body;
   int prestress_mode;
-  std::string prestress_arg[6];    // components xx yy (zz) xy (xz yz): a number or v_name
-  RefFormula prestress_var[6];
+  double prestress_val[6];         // components xx yy (zz) xy (xz yz): a number, or
+  RefFormula prestress_var[6];     // the atom-style variable
   double litho_K0, litho_s0, litho_q;
   double sigma_measured[9];        // prestress particles: the measured mean stress
   int sigma_measured_set;
@@ -251,6 +251,7 @@ class FixDEMFEM : public Fix {
   int built, restart_nodal;
   double dt_crit;
   void check_integrators();
+  int atoms_shared_with(const Fix *) const;
   double particle_ke();
   double fe_ke() const;
   double pair_energy();

@@ -112,10 +112,11 @@ void FixDEMFEM::parse_prestress(int &iarg, int narg, char **arg)
                  std::min(narg - iarg - 1, nc - 1));
     for (int k = 0; k < nc; k++) {
       const char *v = arg[iarg + 1 + k];
-      prestress_arg[k] = v;
       if (strncmp(v, "v_", 2) == 0)
         prestress_var[k].var = v + 2;
-      else if (!utils::is_double(v))
+      else if (utils::is_double(v))
+        prestress_val[k] = utils::numeric(FLERR, v, false, lmp);
+      else
         error->all(FLERR, "Fix demfem: prestress component {} = {} is neither a number nor "
                    "v_name; {}", STRESS_NAMES[dim - 2][k], v, usage);
     }
@@ -152,16 +153,12 @@ void FixDEMFEM::init_body()
   }
 
   // a fix that adds forces after fix demfem's post_force is not seen by the coupling
-  int *mask = atom->mask;
   for (int f = me_index + 1; f < modify->nfix; f++) {
     Fix *other = modify->fix[f];
     if (!utils::strmatch(other->style, "^gravity") && !utils::strmatch(other->style, "^addforce") &&
         !utils::strmatch(other->style, "^aveforce"))
       continue;
-    int nboth = 0, all;
-    for (int i = 0; i < atom->nlocal; i++)
-      if ((mask[i] & groupbit) && (mask[i] & other->groupbit)) nboth++;
-    MPI_Allreduce(&nboth, &all, 1, MPI_INT, MPI_SUM, world);
+    const int all = atoms_shared_with(other);
     if (all)
       error->all(FLERR, "Fix demfem {}: fix {} ({}) acts on {} atoms of group {} but is defined "
                  "after fix demfem, so its forces would miss the coupled equations of motion; "
@@ -268,7 +265,6 @@ void FixDEMFEM::setup_prestress()
   std::vector<double> sig((size_t) ne * nq * 9, 0.0);
   const int nc = (dim == 2) ? 3 : 6;
 
-  double s_uniform[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   double ghat[3] = {0, 0, 0}, gmag = 0.0;
   if (prestress_mode == PRESTRESS_PARTICLES) {
     if (!sigma_measured_set && restart_nodal)
@@ -276,8 +272,8 @@ void FixDEMFEM::setup_prestress()
                  "prestress (it was written by a fix demfem without prestress particles), and "
                  "the packing it was measured on is no longer the current one", id);
     if (!sigma_measured_set) {
-      double vol, nc, scatter;
-      if (!packing_stress(sigma_measured, vol, nc, scatter))
+      double vol, ncontact, scatter;
+      if (!packing_stress(sigma_measured, vol, ncontact, scatter))
         error->all(FLERR, "Fix demfem: prestress particles: {}", vol == 0.0 ?
                    "no element lies wholly in the particle domain or the overlap region, where "
                    "the packing is measured" : "no contact between particles of the group in "
@@ -288,10 +284,9 @@ void FixDEMFEM::setup_prestress()
         utils::logmesg(lmp, "Fix demfem {}: prestress measured from {} contacts in the covered "
                        "elements (volume {:.6g}): sxx {:.6g} syy {:.6g} szz {:.6g} sxy {:.6g} "
                        "sxz {:.6g} syz {:.6g}; element means scatter about it by {:.3g} (rms, "
-                       "relative)\n", id, (bigint) nc, vol, m[0], m[4], m[8], m[1], m[2], m[5],
-                       scatter);
+                       "relative)\n", id, (bigint) ncontact, vol, m[0], m[4], m[8], m[1], m[2],
+                       m[5], scatter);
     }
-    std::copy(sigma_measured, sigma_measured + 9, s_uniform);
   } else if (prestress_mode == PRESTRESS_LITHOSTATIC) {
     if (!gravity_fix)
       error->all(FLERR, "Fix demfem: prestress lithostatic needs the gravity keyword (the fix "
@@ -314,7 +309,7 @@ void FixDEMFEM::setup_prestress()
       double X[3] = {xq[p * dim], xq[p * dim + 1], dim == 3 ? xq[p * dim + 2] : 0.0};
       double *s = &sig[p * 9];
       if (prestress_mode == PRESTRESS_PARTICLES) {
-        std::copy(s_uniform, s_uniform + 9, s);
+        std::copy(sigma_measured, sigma_measured + 9, s);
       } else if (prestress_mode == PRESTRESS_LITHOSTATIC) {
         // depth below the surface plane -ghat.X = s0; above it (the top of a rough bed that
         // the mesh covers) the material is unloaded: no stress, not even the surcharge
@@ -327,7 +322,7 @@ void FixDEMFEM::setup_prestress()
         for (int k = 0; k < nc; k++) {
           double v;
           if (prestress_var[k].var.empty()) {
-            v = utils::numeric(FLERR, prestress_arg[k].c_str(), false, lmp);
+            v = prestress_val[k];
           } else {
             std::string why;
             v = eval_ref_formula(prestress_var[k], X, &why);
