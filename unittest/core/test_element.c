@@ -335,7 +335,7 @@ static void test_fast_kernels(void)
     for (int i = 0; i < n; ++i) u[i] = cos(0.9 * i + 0.2);
     demfem_error err;
     CHECK(demfem_elem_force(t, &mat, elem_x(t), u, f1, &e1, &err) == DEMFEM_OK);
-    demfem_elems_force(t, &mat, 1, NULL, conn, elem_x(t), u, f2, &e2);
+    demfem_elems_force(t, &mat, NULL, 1, NULL, conn, elem_x(t), u, f2, &e2);
     for (int i = 0; i < n; ++i) fmaxv = fmax(fmaxv, fabs(f1[i]));
     double d = 0;
     for (int i = 0; i < n; ++i) d = fmax(d, fabs(f1[i] - f2[i]));

@@ -821,8 +821,8 @@ DEMFEM_INLINE void h8_fast(const demfem_material *restrict mt, const h8_tables *
 
 /* ------------------------------------------------------------ multi-element loop */
 
-static inline void force_loop(int dim, int npe, const demfem_material *mat, const rule *r,
-                              int32_t n, const int32_t *elems, const int32_t *conn,
+static inline void force_loop(int dim, int npe, const demfem_material *mats,
+                              const int32_t *elem_mat, const rule *r, int32_t n, const int32_t *elems, const int32_t *conn,
                               const double *coords, const double *U, double *F, double *energy)
 {
   h8_tables T;
@@ -833,6 +833,7 @@ static inline void force_loop(int dim, int npe, const demfem_material *mat, cons
   for (int32_t i = 0; i < n; ++i) {
     int32_t e = elems ? elems[i] : i;
     const int32_t *c = conn + (size_t)e * npe;
+    const demfem_material *mat = elem_mat ? &mats[elem_mat[e]] : mats;
     for (int a = 0; a < npe; ++a) {
       const double *xa = coords + (size_t)c[a] * dim;
       const double *ua = U + (size_t)c[a] * nd;
@@ -857,17 +858,17 @@ static inline void force_loop(int dim, int npe, const demfem_material *mat, cons
   if (energy) *energy = en;
 }
 
-void demfem_elems_force(demfem_elem_type type, const demfem_material *mat, int32_t n,
-                        const int32_t *elems, const int32_t *conn, const double *coords,
+void demfem_elems_force(demfem_elem_type type, const demfem_material *mat,
+                        const int32_t *elem_mat, int32_t n, const int32_t *elems, const int32_t *conn, const double *coords,
                         const double *U, double *F, double *energy)
 {
   rule r;
   full_rule(type, &r);
   /* literal dim/npe so that the compiler specialises each loop */
   switch (type) {
-    case DEMFEM_T3: force_loop(2, 3, mat, &r, n, elems, conn, coords, U, F, energy); break;
-    case DEMFEM_Q4: force_loop(2, 4, mat, &r, n, elems, conn, coords, U, F, energy); break;
-    case DEMFEM_T4: force_loop(3, 4, mat, &r, n, elems, conn, coords, U, F, energy); break;
-    case DEMFEM_H8: force_loop(3, 8, mat, &r, n, elems, conn, coords, U, F, energy); break;
+    case DEMFEM_T3: force_loop(2, 3, mat, elem_mat, &r, n, elems, conn, coords, U, F, energy); break;
+    case DEMFEM_Q4: force_loop(2, 4, mat, elem_mat, &r, n, elems, conn, coords, U, F, energy); break;
+    case DEMFEM_T4: force_loop(3, 4, mat, elem_mat, &r, n, elems, conn, coords, U, F, energy); break;
+    case DEMFEM_H8: force_loop(3, 8, mat, elem_mat, &r, n, elems, conn, coords, U, F, energy); break;
   }
 }

@@ -98,11 +98,12 @@ demfem_code demfem_elem_stress_at(demfem_elem_type type, const demfem_material *
 
 /* Multi-element internal force: F[node][ndof] += sum_e K_e u_e over
  * elements elems[0..n) (elems NULL: 0..n-1) of a mesh with connectivity conn
- * and coordinates coords; *energy (if not NULL) receives the strain energy of
- * those elements.  This is the hot loop of explicit dynamics; it does not
+ * and coordinates coords, element e of material mat[elem_mat[e]] (elem_mat
+ * NULL: mat[0] for every element); *energy (if not NULL) receives the strain
+ * energy of those elements.  This is the hot loop of explicit dynamics; it does not
  * check Jacobians (demfem_mesh_create did). */
-void demfem_elems_force(demfem_elem_type type, const demfem_material *mat, int32_t n,
-                        const int32_t *elems, const int32_t *conn, const double *coords,
+void demfem_elems_force(demfem_elem_type type, const demfem_material *mat,
+                        const int32_t *elem_mat, int32_t n, const int32_t *elems, const int32_t *conn, const double *coords,
                         const double *U, double *F, double *energy);
 
 #ifdef __cplusplus

@@ -9,7 +9,9 @@
 
 struct demfem_fe {
   const demfem_mesh *mesh;
-  demfem_material mat;
+  demfem_material *mats; /* [nmat]; mats[0] alone unless set_materials */
+  int32_t nmat;
+  int32_t *elem_mat;     /* [ne] index into mats, or NULL: mats[0] everywhere */
   demfem_elem_type type;
   int dim, npe, nd, nqp;
   int32_t nn, ne;
@@ -30,7 +32,13 @@ demfem_code demfem_fe_create(const demfem_mesh *mesh, const demfem_material *mat
   demfem_fe *f = calloc(1, sizeof *f);
   if (!f) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "out of memory");
   f->mesh = mesh;
-  f->mat = *mat;
+  f->mats = malloc(sizeof *f->mats);
+  if (!f->mats) {
+    free(f);
+    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "out of memory");
+  }
+  f->mats[0] = *mat;
+  f->nmat = 1;
   f->type = demfem_mesh_elem_type(mesh);
   f->dim = dim;
   f->npe = demfem_elem_num_nodes(f->type);
@@ -55,11 +63,40 @@ void demfem_fe_destroy(demfem_fe *fe)
   if (!fe) return;
   free(fe->fixed);
   free(fe->fixval);
+  free(fe->mats);
+  free(fe->elem_mat);
   free(fe);
 }
 
 const demfem_mesh *demfem_fe_mesh(const demfem_fe *fe) { return fe->mesh; }
-const demfem_material *demfem_fe_material(const demfem_fe *fe) { return &fe->mat; }
+const demfem_material *demfem_fe_elem_material(const demfem_fe *fe, int32_t e)
+{
+  return fe->elem_mat ? &fe->mats[fe->elem_mat[e]] : fe->mats;
+}
+
+demfem_code demfem_fe_set_materials(demfem_fe *fe, int32_t nmat, const demfem_material *mats,
+                                    const int32_t *elem_mat, demfem_error *err)
+{
+  if (!fe) return demfem_error_set(err, DEMFEM_ERR_ARG, "set_materials: fe is NULL");
+  demfem_material *m;
+  int32_t *em;
+  demfem_code rc = demfem_material_table_copy(nmat, mats, fe->ne, elem_mat, fe->dim, &m, &em, err);
+  if (rc) return rc;
+  free(fe->mats), free(fe->elem_mat);
+  fe->mats = m, fe->elem_mat = em, fe->nmat = nmat;
+  return DEMFEM_OK;
+}
+
+/* every material of the model, checked for dynamics (rho, j > 0) */
+static demfem_code check_mass(const demfem_fe *fe, demfem_error *err)
+{
+  for (int32_t i = 0; i < fe->nmat; ++i) {
+    demfem_code rc = demfem_material_check(&fe->mats[i], fe->dim, 1, err);
+    if (rc)
+      return fe->nmat == 1 ? rc : demfem_error_set(err, rc, "material %d: %s", (int)i, err ? err->message : "");
+  }
+  return DEMFEM_OK;
+}
 int demfem_fe_ndof_per_node(const demfem_fe *fe) { return fe->nd; }
 int64_t demfem_fe_num_dofs(const demfem_fe *fe) { return fe->ndof; }
 int demfem_fe_num_qp(const demfem_fe *fe) { return fe->nqp; }
@@ -140,7 +177,7 @@ demfem_code demfem_fe_internal_force(const demfem_fe *fe, const double *U, doubl
 {
   if (!fe || !U || !F) return demfem_error_set(err, DEMFEM_ERR_ARG, "internal_force: NULL argument");
   memset(F, 0, (size_t)fe->ndof * sizeof *F);
-  demfem_elems_force(fe->type, &fe->mat, fe->ne, NULL, demfem_mesh_connectivity(fe->mesh),
+  demfem_elems_force(fe->type, fe->mats, fe->elem_mat, fe->ne, NULL, demfem_mesh_connectivity(fe->mesh),
                      demfem_mesh_coords(fe->mesh), U, F, energy);
   return DEMFEM_OK;
 }
@@ -155,10 +192,10 @@ demfem_code demfem_fe_lumped_mass(const demfem_fe *fe, double *M, demfem_error *
     gather_x(fe, e, xe);
     demfem_code rc = demfem_elem_mass(fe->type, xe, ml, NULL, err);
     if (rc) return demfem_error_set(err, rc, "element %d: %s", (int)e, err ? err->message : "");
+    const demfem_material *mat = demfem_fe_elem_material(fe, e);
     for (int a = 0; a < fe->npe; ++a) {
       double *Ma = M + (size_t)conn[(size_t)e * fe->npe + a] * fe->nd;
-      for (int d = 0; d < fe->nd; ++d)
-        Ma[d] += ml[a] * fe->mat.rho * (d < fe->dim ? 1.0 : fe->mat.j);
+      for (int d = 0; d < fe->nd; ++d) Ma[d] += ml[a] * mat->rho * (d < fe->dim ? 1.0 : mat->j);
     }
   }
   return DEMFEM_OK;
@@ -230,7 +267,7 @@ static demfem_code stress_rule(const demfem_fe *fe, int order, const double *U, 
     gather_u(fe, e, U, ue);
     for (int q = 0; q < nq; ++q) {
       size_t k = (size_t)e * nq + q;
-      demfem_code rc = demfem_elem_stress_at(fe->type, &fe->mat, xe, ue, qx + q * fe->dim,
+      demfem_code rc = demfem_elem_stress_at(fe->type, demfem_fe_elem_material(fe, e), xe, ue, qx + q * fe->dim,
                                              sig ? sig + 9 * k : NULL, m ? m + 9 * k : NULL, err);
       if (rc) return demfem_error_set(err, rc, "element %d: %s", (int)e, err ? err->message : "");
       if (xq) demfem_elem_geometry(fe->type, xe, qx + q * fe->dim, NULL, NULL, xq + fe->dim * k, NULL, NULL);
@@ -270,7 +307,7 @@ demfem_code demfem_fe_stress_nodes(const demfem_fe *fe, const double *U, double 
     for (int q = 0; q < nq && !rc; ++q) {
       double s[9], mm[9], N[DEMFEM_MAX_NPE], det;
       rc = demfem_elem_geometry(fe->type, xe, qx + q * fe->dim, N, NULL, NULL, &det, err);
-      if (!rc) rc = demfem_elem_stress_at(fe->type, &fe->mat, xe, ue, qx + q * fe->dim, s, mm, err);
+      if (!rc) rc = demfem_elem_stress_at(fe->type, demfem_fe_elem_material(fe, e), xe, ue, qx + q * fe->dim, s, mm, err);
       if (rc) break;
       for (int a = 0; a < fe->npe; ++a) {
         int32_t node = conn[(size_t)e * fe->npe + a];
@@ -441,6 +478,7 @@ static demfem_code assemble(const demfem_fe *fe, int mass, demfem_csr **out, dem
   const int32_t *conn = demfem_mesh_connectivity(fe->mesh);
   for (int32_t e = 0; e < fe->ne && !rc; ++e) {
     gather_x(fe, e, xe);
+    const demfem_material *mat = demfem_fe_elem_material(fe, e);
     if (mass) {
       rc = demfem_elem_mass(fe->type, xe, NULL, mc, err);
       if (!rc) {
@@ -449,10 +487,10 @@ static demfem_code assemble(const demfem_fe *fe, int mass, demfem_csr **out, dem
           for (int b = 0; b < fe->npe; ++b)
             for (int d = 0; d < fe->nd; ++d)
               Ke[(size_t)(a * fe->nd + d) * nde + b * fe->nd + d] =
-                  mc[a * fe->npe + b] * fe->mat.rho * (d < fe->dim ? 1.0 : fe->mat.j);
+                  mc[a * fe->npe + b] * mat->rho * (d < fe->dim ? 1.0 : mat->j);
       }
     } else {
-      rc = demfem_elem_stiffness(fe->type, &fe->mat, xe, Ke, err);
+      rc = demfem_elem_stiffness(fe->type, mat, xe, Ke, err);
     }
     if (rc) {
       rc = demfem_error_set(err, rc, "element %d: %s", (int)e, err ? err->message : "");
@@ -634,7 +672,7 @@ demfem_code demfem_fe_critical_dt(const demfem_fe *fe, demfem_dt_method method, 
                                   demfem_error *err)
 {
   if (!fe || !dt) return demfem_error_set(err, DEMFEM_ERR_ARG, "critical_dt: NULL argument");
-  demfem_code rc = demfem_material_check(&fe->mat, fe->dim, 1, err);
+  demfem_code rc = check_mass(fe, err);
   if (rc) return rc;
   int64_t n = fe->ndof;
   double *M = malloc((size_t)n * sizeof *M);
@@ -681,7 +719,7 @@ demfem_code demfem_fe_critical_dt(const demfem_fe *fe, demfem_dt_method method, 
     memset(y, 0, (size_t)n * sizeof *y);
     for (int32_t e = 0; e < fe->ne && !rc; ++e) {
       gather_x(fe, e, xe);
-      rc = demfem_elem_stiffness(fe->type, &fe->mat, xe, Ke, err);
+      rc = demfem_elem_stiffness(fe->type, demfem_fe_elem_material(fe, e), xe, Ke, err);
       const int32_t *c = conn + (size_t)e * fe->npe;
       for (int i = 0; i < nde && !rc; ++i) {
         int64_t gi = (int64_t)c[i / fe->nd] * fe->nd + i % fe->nd;
@@ -720,7 +758,7 @@ demfem_code demfem_dyn_create(const demfem_fe *fe, double dt, double damping, de
   if (!(dt > 0) || !(damping >= 0) || !isfinite(dt) || !isfinite(damping))
     return demfem_error_set(err, DEMFEM_ERR_ARG, "dyn_create: need dt > 0 and damping >= 0 (got %g, %g)",
                             dt, damping);
-  demfem_code rc = demfem_material_check(&fe->mat, fe->dim, 1, err);
+  demfem_code rc = check_mass(fe, err);
   if (rc) return rc;
   demfem_dyn *d = calloc(1, sizeof *d);
   if (!d) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "out of memory");
@@ -778,7 +816,7 @@ static void dyn_forces(demfem_dyn *d)
   const demfem_fe *fe = d->fe;
   int64_t n = fe->ndof;
   memset(d->fint, 0, (size_t)n * sizeof(double));
-  demfem_elems_force(fe->type, &fe->mat, fe->ne, NULL, demfem_mesh_connectivity(fe->mesh),
+  demfem_elems_force(fe->type, fe->mats, fe->elem_mat, fe->ne, NULL, demfem_mesh_connectivity(fe->mesh),
                      demfem_mesh_coords(fe->mesh), d->u, d->fint, &d->strain);
   for (int64_t i = 0; i < n; ++i) d->f[i] = d->fext[i] - d->fint[i];
 }

@@ -34,13 +34,19 @@ extern "C" {
 typedef struct demfem_fe demfem_fe;
 
 /* Checks the material for the mesh's dimension (DEMFEM_ERR_MATERIAL naming
- * the failed condition).  rho and j are checked when dynamics is created. */
+ * the failed condition); it is every element's until demfem_fe_set_materials.
+ * rho and j are checked when dynamics (or the critical time step) needs them. */
 demfem_code demfem_fe_create(const demfem_mesh *mesh, const demfem_material *mat,
                              demfem_fe **fe, demfem_error *err);
 void demfem_fe_destroy(demfem_fe *fe);
 
 const demfem_mesh *demfem_fe_mesh(const demfem_fe *fe);
-const demfem_material *demfem_fe_material(const demfem_fe *fe);
+/* A layered or graded continuum: element e gets mats[elem_mat[e]] (both
+ * copied; demfem_material_check_table's checks).  Replaces the earlier
+ * materials; every stiffness, mass, stress and time step uses them. */
+demfem_code demfem_fe_set_materials(demfem_fe *fe, int32_t nmat, const demfem_material *mats,
+                                    const int32_t *elem_mat, demfem_error *err);
+const demfem_material *demfem_fe_elem_material(const demfem_fe *fe, int32_t e);
 int demfem_fe_ndof_per_node(const demfem_fe *fe);
 int64_t demfem_fe_num_dofs(const demfem_fe *fe); /* num_nodes * ndof */
 int demfem_fe_num_qp(const demfem_fe *fe);       /* full-rule points per element */

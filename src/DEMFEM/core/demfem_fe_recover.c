@@ -209,7 +209,7 @@ static demfem_code facet_samples(const demfem_fe *fe, const double *U, samples *
         if (side == 0 && a != q->f)
           for (int d = 0; d < dim; ++d) xs[d] += xe[a * dim + d] / dim;
       }
-      rc = demfem_elem_stress_at(t, demfem_fe_material(fe), xe, ue, xi, sg, mm, err);
+      rc = demfem_elem_stress_at(t, demfem_fe_elem_material(fe, q->elem), xe, ue, xi, sg, mm, err);
       for (int k = 0; k < 9 && !rc; ++k) {
         vs[k] += 0.5 * sg[k];
         vs[9 + k] += 0.5 * mm[k];

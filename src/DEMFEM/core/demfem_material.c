@@ -2,6 +2,8 @@
 #include "demfem_material.h"
 
 #include <math.h>
+#include <stdlib.h>
+#include <string.h>
 
 static demfem_code fail(demfem_error *err, const char *cond, const char *expr, double v)
 {
@@ -44,6 +46,42 @@ demfem_code demfem_material_check(const demfem_material *m, int dim, int need_ma
     if (!(m->rho > 0)) return demfem_error_set(err, DEMFEM_ERR_MATERIAL, "density rho > 0 violated (rho = %g)", m->rho);
     if (!(m->j > 0)) return demfem_error_set(err, DEMFEM_ERR_MATERIAL, "microinertia j > 0 violated (j = %g)", m->j);
   }
+  return DEMFEM_OK;
+}
+
+demfem_code demfem_material_check_table(int32_t nmat, const demfem_material *mats,
+                                        int32_t num_elems, const int32_t *elem_mat, int dim,
+                                        int need_mass, demfem_error *err)
+{
+  if (nmat < 1 || !mats || !elem_mat)
+    return demfem_error_set(err, DEMFEM_ERR_ARG, "material table: need nmat >= 1, materials and indices");
+  for (int32_t i = 0; i < nmat; ++i) {
+    demfem_code rc = demfem_material_check(&mats[i], dim, need_mass, err);
+    if (rc) return demfem_error_set(err, rc, "material %d: %s", (int)i, err ? err->message : "");
+  }
+  for (int32_t e = 0; e < num_elems; ++e)
+    if (elem_mat[e] < 0 || elem_mat[e] >= nmat)
+      return demfem_error_set(err, DEMFEM_ERR_ARG, "element %d has material %d (of %d)", (int)e,
+                              (int)elem_mat[e], (int)nmat);
+  return DEMFEM_OK;
+}
+
+demfem_code demfem_material_table_copy(int32_t nmat, const demfem_material *mats,
+                                       int32_t num_elems, const int32_t *elem_mat, int dim,
+                                       demfem_material **mats_out, int32_t **elem_out,
+                                       demfem_error *err)
+{
+  demfem_code rc = demfem_material_check_table(nmat, mats, num_elems, elem_mat, dim, 0, err);
+  if (rc) return rc;
+  demfem_material *m = malloc((size_t)nmat * sizeof *m);
+  int32_t *em = malloc((size_t)num_elems * sizeof *em + 1);
+  if (!m || !em) {
+    free(m), free(em);
+    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "material table: out of memory");
+  }
+  memcpy(m, mats, (size_t)nmat * sizeof *m);
+  memcpy(em, elem_mat, (size_t)num_elems * sizeof *em);
+  *mats_out = m, *elem_out = em;
   return DEMFEM_OK;
 }
 

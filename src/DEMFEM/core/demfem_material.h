@@ -39,6 +39,8 @@
 #ifndef DEMFEM_MATERIAL_H
 #define DEMFEM_MATERIAL_H
 
+#include <stdint.h>
+
 #include "demfem_error.h"
 
 #ifdef __cplusplus
@@ -58,6 +60,20 @@ typedef struct demfem_material {
  * required when need_mass is nonzero (dynamics). */
 demfem_code demfem_material_check(const demfem_material *mat, int dim, int need_mass,
                                   demfem_error *err);
+
+/* A material per element (a layered or graded continuum): element e has material
+ * mats[elem_mat[e]], e < num_elems.  Checks every material as demfem_material_check
+ * (the message names material i) and every index (in [0, nmat)). */
+demfem_code demfem_material_check_table(int32_t nmat, const demfem_material *mats,
+                                        int32_t num_elems, const int32_t *elem_mat, int dim,
+                                        int need_mass, demfem_error *err);
+
+/* Checked copies of such a table (what the FE objects keep): *mats_out[nmat]
+ * and *elem_out[num_elems], malloc'ed (the caller frees them). */
+demfem_code demfem_material_table_copy(int32_t nmat, const demfem_material *mats,
+                                       int32_t num_elems, const int32_t *elem_mat, int dim,
+                                       demfem_material **mats_out, int32_t **elem_out,
+                                       demfem_error *err);
 
 /* Constants from Forest's / MOOSE's Cosserat convention
  *   sig = lam_F tr(e) 1 + 2 mu_F sym(e) + 2 muc_F skw(e)

@@ -10,7 +10,9 @@
 
 struct demfem_wfe {
   const demfem_mesh *mesh;
-  demfem_material mat;
+  demfem_material *mats; /* [nmat]; mats[0] alone unless set_materials */
+  int32_t nmat;
+  int32_t *elem_mat;     /* [ne] index into mats, or NULL: mats[0] everywhere */
   demfem_elem_type type;
   int dim, npe, nd, nq;
   int32_t ne, nn;
@@ -28,6 +30,11 @@ static void gather_x(const demfem_wfe *W, int32_t e, double *xe)
   const double *X = demfem_mesh_coords(W->mesh);
   for (int a = 0; a < W->npe; ++a)
     for (int i = 0; i < W->dim; ++i) xe[a * W->dim + i] = X[(size_t)conn[a] * W->dim + i];
+}
+
+static const demfem_material *elem_material(const demfem_wfe *W, int32_t e)
+{
+  return W->elem_mat ? &W->mats[W->elem_mat[e]] : W->mats;
 }
 
 static void classify(demfem_wfe *W)
@@ -58,7 +65,13 @@ demfem_code demfem_wfe_create(const demfem_mesh *mesh, const demfem_material *ma
   demfem_wfe *W = calloc(1, sizeof *W);
   if (!W) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "wfe_create: out of memory");
   W->mesh = mesh;
-  W->mat = *mat;
+  W->mats = malloc(sizeof *W->mats);
+  if (!W->mats) {
+    free(W);
+    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "wfe_create: out of memory");
+  }
+  W->mats[0] = *mat;
+  W->nmat = 1;
   W->type = demfem_mesh_elem_type(mesh);
   W->dim = demfem_mesh_dim(mesh);
   W->npe = demfem_elem_num_nodes(W->type);
@@ -67,7 +80,7 @@ demfem_code demfem_wfe_create(const demfem_mesh *mesh, const demfem_material *ma
   W->nn = demfem_mesh_num_nodes(mesh);
   demfem_code rc = demfem_quadrature(W->type, order, &W->nq, W->xi, W->w, err);
   if (rc) {
-    free(W);
+    demfem_wfe_destroy(W);
     return rc;
   }
   size_t ne = (size_t)W->ne;
@@ -105,6 +118,8 @@ void demfem_wfe_destroy(demfem_wfe *W)
   free(W->c);
   free(W->full);
   free(W->blend);
+  free(W->mats);
+  free(W->elem_mat);
   free(W);
 }
 
@@ -164,12 +179,12 @@ static void add_BT_stress(const demfem_wfe *W, const double *N, const double *dN
 }
 
 /* f += cw * B^T (sigma, m)(ue) at xi of one element */
-static void qp_force_general(const demfem_wfe *W, const double *xe, const double *ue,
-                             const double *xi, double cw, double *f)
+static void qp_force_general(const demfem_wfe *W, const demfem_material *mat, const double *xe,
+                             const double *ue, const double *xi, double cw, double *f)
 {
   double N[DEMFEM_MAX_NPE], dN[DEMFEM_MAX_NPE * 3], det, s[9], m[9];
   demfem_elem_geometry(W->type, xe, xi, N, dN, NULL, &det, NULL);
-  demfem_elem_stress_at(W->type, &W->mat, xe, ue, xi, s, m, NULL);
+  demfem_elem_stress_at(W->type, mat, xe, ue, xi, s, m, NULL);
   add_BT_stress(W, N, dN, s, m, cw * det, f);
 }
 
@@ -179,8 +194,8 @@ void demfem_wfe_force(const demfem_wfe *W, const double *U, double *F, double *e
   memset(F, 0, ndofs * sizeof *F);
   const int32_t *conn = demfem_mesh_connectivity(W->mesh);
   if (W->n_full)
-    demfem_elems_force(W->type, &W->mat, W->n_full, W->full, conn, demfem_mesh_coords(W->mesh), U,
-                       F, NULL);
+    demfem_elems_force(W->type, W->mats, W->elem_mat, W->n_full, W->full, conn,
+                       demfem_mesh_coords(W->mesh), U, F, NULL);
   double xe[DEMFEM_MAX_NPE * 3], ue[DEMFEM_MAX_ELEM_DOF], fe[DEMFEM_MAX_ELEM_DOF];
   for (int32_t k = 0; k < W->n_blend; ++k) {
     int32_t e = W->blend[k];
@@ -191,7 +206,8 @@ void demfem_wfe_force(const demfem_wfe *W, const double *U, double *F, double *e
     memset(fe, 0, sizeof fe);
     for (int q = 0; q < W->nq; ++q) {
       double c = W->c[(size_t)e * W->nq + q];
-      if (c != 0.0) qp_force_general(W, xe, ue, W->xi + q * W->dim, c * W->w[q], fe);
+      if (c != 0.0)
+        qp_force_general(W, elem_material(W, e), xe, ue, W->xi + q * W->dim, c * W->w[q], fe);
     }
     for (int a = 0; a < W->npe; ++a)
       for (int d = 0; d < W->nd; ++d) F[(size_t)ce[a] * W->nd + d] += fe[a * W->nd + d];
@@ -203,24 +219,18 @@ void demfem_wfe_force(const demfem_wfe *W, const double *U, double *F, double *e
   }
 }
 
-/* the lumped mass is the body load of a unit acceleration on every DOF */
-void demfem_wfe_lumped_mass(const demfem_wfe *W, double *M)
+/* F += int (1 - w) N_a (b, k) dV, with b and k scaled by the element's rho and rho j when
+ * per_mass (the lumped mass: a unit acceleration of every DOF) */
+static void add_body_load(const demfem_wfe *W, const double *b, const double *k, int per_mass,
+                          double *F)
 {
-  memset(M, 0, (size_t)W->nn * W->nd * sizeof *M);
-  const double r = W->mat.rho, rj = W->mat.rho * W->mat.j;
-  const double b[3] = {r, r, r}, k[3] = {rj, rj, rj};
-  demfem_wfe_body_load(W, b, k, M, NULL);
-}
-
-demfem_code demfem_wfe_body_load(const demfem_wfe *W, const double *b, const double *k, double *F,
-                                 demfem_error *err)
-{
-  if (!W || !F) return demfem_error_set(err, DEMFEM_ERR_ARG, "wfe_body_load: NULL argument");
   const int32_t *conn = demfem_mesh_connectivity(W->mesh);
   double xe[DEMFEM_MAX_NPE * 3], N[DEMFEM_MAX_NPE];
   for (int32_t e = 0; e < W->ne; ++e) {
     gather_x(W, e, xe);
     const int32_t *ce = conn + (size_t)e * W->npe;
+    const demfem_material *mat = elem_material(W, e);
+    const double sb = per_mass ? mat->rho : 1.0, sk = per_mass ? mat->rho * mat->j : 1.0;
     for (int q = 0; q < W->nq; ++q) {
       double c = W->c[(size_t)e * W->nq + q], det;
       if (c == 0.0) continue;
@@ -229,12 +239,39 @@ demfem_code demfem_wfe_body_load(const demfem_wfe *W, const double *b, const dou
       for (int a = 0; a < W->npe; ++a) {
         double *Fa = F + (size_t)ce[a] * W->nd;
         if (b)
-          for (int i = 0; i < W->dim; ++i) Fa[i] += wd * N[a] * b[i];
+          for (int i = 0; i < W->dim; ++i) Fa[i] += wd * N[a] * b[i] * sb;
         if (k)
-          for (int i = 0; i < W->nd - W->dim; ++i) Fa[W->dim + i] += wd * N[a] * k[i];
+          for (int i = 0; i < W->nd - W->dim; ++i) Fa[W->dim + i] += wd * N[a] * k[i] * sk;
       }
     }
   }
+}
+
+void demfem_wfe_lumped_mass(const demfem_wfe *W, double *M)
+{
+  memset(M, 0, (size_t)W->nn * W->nd * sizeof *M);
+  const double one[3] = {1.0, 1.0, 1.0};
+  add_body_load(W, one, one, 1, M);
+}
+
+demfem_code demfem_wfe_body_load(const demfem_wfe *W, const double *b, const double *k, double *F,
+                                 demfem_error *err)
+{
+  if (!W || !F) return demfem_error_set(err, DEMFEM_ERR_ARG, "wfe_body_load: NULL argument");
+  add_body_load(W, b, k, 0, F);
+  return DEMFEM_OK;
+}
+
+demfem_code demfem_wfe_set_materials(demfem_wfe *W, int32_t nmat, const demfem_material *mats,
+                                     const int32_t *elem_mat, demfem_error *err)
+{
+  if (!W) return demfem_error_set(err, DEMFEM_ERR_ARG, "wfe_set_materials: NULL object");
+  demfem_material *m;
+  int32_t *em;
+  demfem_code rc = demfem_material_table_copy(nmat, mats, W->ne, elem_mat, W->dim, &m, &em, err);
+  if (rc) return rc;
+  free(W->mats), free(W->elem_mat);
+  W->mats = m, W->elem_mat = em, W->nmat = nmat;
   return DEMFEM_OK;
 }
 

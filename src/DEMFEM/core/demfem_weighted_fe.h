@@ -27,7 +27,8 @@
  * [num_nodes][ndof] (2d: ux, uy, phiz; 3d: ux, uy, uz, phix, phiy, phiz).
  * Units: those of the mesh and material (nothing is converted).
  *
- * The object borrows the mesh (it must outlive it) and copies the material.
+ * The object borrows the mesh (it must outlive it) and copies the material,
+ * which every element has until demfem_wfe_set_materials gives one per element.
  * Not thread-safe across simultaneous calls on one object only in the sense
  * that set_weights must not run concurrently with force/mass; force and mass
  * themselves do not modify the object.
@@ -52,6 +53,13 @@ typedef struct demfem_wfe demfem_wfe;
 demfem_code demfem_wfe_create(const demfem_mesh *mesh, const demfem_material *mat, int order,
                               demfem_wfe **wfe, demfem_error *err);
 void demfem_wfe_destroy(demfem_wfe *wfe);
+
+/* A layered or graded continuum: element e gets mats[elem_mat[e]] (copied;
+ * demfem_material_check_table's checks).  Stiffness, stress and mass (rho, j
+ * per element) follow; the body load b, k is a density per volume and does
+ * not (a density-proportional load is a lumped mass times an acceleration). */
+demfem_code demfem_wfe_set_materials(demfem_wfe *wfe, int32_t nmat, const demfem_material *mats,
+                                     const int32_t *elem_mat, demfem_error *err);
 
 /* Quadrature points per element of the chosen rule and their reference
  * positions xq[num_elems][nqp][dim] (owned by the object). */
