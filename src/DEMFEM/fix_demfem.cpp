@@ -88,15 +88,12 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   parse_args(narg, arg);
 
   demfem_error err;
-  if (demfem_fe_create(mesh, &mat, &fe, &err)) lib_error("FE model", err.message);
-  if (demfem_wfe_create(mesh, &mat, quad_order, &wfe, &err))
-    lib_error("weighted FE model", err.message);
   if (demfem_locator_create(mesh, &loc, &err)) lib_error("locator", err.message);
 
   nn = demfem_mesh_num_nodes(mesh);
   npe = demfem_elem_num_nodes(demfem_mesh_elem_type(mesh));
   const size_t nd = (size_t) nn * ndof;
-  for (auto *v : {&U, &V, &A, &Fint, &Fext, &Fnode, &Fx, &Mw, &bc_val}) v->assign(nd, 0.0);
+  for (auto *v : {&U, &V, &A, &Fint, &Fext, &Fnode, &Fx, &Mw, &Vw, &bc_val}) v->assign(nd, 0.0);
   node_role.assign(nn, DEMFEM_NODE_FREE);
   dof_hold.assign(nd, HOLD_NONE);
 
@@ -144,6 +141,8 @@ FixDEMFEM::~FixDEMFEM()
   std::vector<std::string> created(xyz_ids, xyz_ids + 3);
   created.push_back(wvar.eq_id);
   for (const RefFormula &rf : prestress_var) created.push_back(rf.eq_id);
+  for (const MaterialSpec &spec : materials)
+    for (const RefFormula &rf : spec.var) created.push_back(rf.eq_id);
   for (const std::string &name : created) {
     if (name.empty() || input->variable->find(name.c_str()) < 0) continue;
     std::string n = name, del = "delete";
@@ -263,6 +262,7 @@ void FixDEMFEM::init() try
   dtv = update->dt;
   dtf = 0.5 * update->dt * force->ftm2v;
 
+  if (!fe) make_models();    // the materials' formulas are evaluated at the first run
   demfem_error err;
   if (dt_crit == 0.0) {
     if (demfem_fe_critical_dt(fe, DEMFEM_DT_POWER, &dt_crit, &err))

@@ -6,7 +6,9 @@
    doc/src/fix_demfem.rst).  The numerics are in libdemfem (src/DEMFEM/core);
    the class is spread over files with one job each:
      fix_demfem.cpp           hooks, velocity Verlet, energies and outputs
-     fix_demfem_input.cpp     fix and fix_modify arguments, material files
+     fix_demfem_input.cpp     fix and fix_modify arguments
+     fix_demfem_material.cpp  materials (files, element sets, formulas of
+                              the reference position), the FE models
      fix_demfem_weight.cpp    the partition weight, weight v_name formulas
      fix_demfem_roles.cpp     roles, slots, operators, and the per-step
                               slot communication (fit, ghosts, pull-back)
@@ -106,7 +108,6 @@ class FixDEMFEM : public Fix {
   double damp;              // mass-proportional damping a [1/time]
   int mass_option;          // DEMFEM_MASS_CONSISTENT / LUMPED
   int quad_order;
-  demfem_material mat;
   std::string overlap_id, particles_id;
   struct BC {
     std::string target;
@@ -127,11 +128,9 @@ class FixDEMFEM : public Fix {
   std::string dump_file;
 
   void parse_args(int, char **);
+  static bool is_keyword(const std::string &);
   void parse_mesh(int &, int, char **);
   void parse_subsets(int &, int, char **);
-  void parse_material(int &, int, char **);
-  void read_material_file(const std::string &);
-  std::string read_material_lines(FILE *, const std::string &);
   int modify_node(int, char **);
   int modify_affine(int, char **);
 
@@ -156,6 +155,22 @@ class FixDEMFEM : public Fix {
   mutable int ref_failed;    // a formula failed at some point on this rank
   void setup_ref_formula(RefFormula &, const std::string &, const std::string &);
   double eval_ref_formula(const RefFormula &, const double *, std::string *) const;
+
+  // ---- materials (fix_demfem_material.cpp)
+  struct MaterialSpec {
+    demfem_material constants;    // NaN where a formula gives the constant
+    RefFormula var[8];            // lambda mu kappa alpha beta gamma rho j: v_name or none
+    std::string elem_set;         // the element set it is for ("": the whole mesh)
+    std::string source;           // "file F" or "constants"
+    std::string what() const;
+  };
+  std::vector<MaterialSpec> materials;    // [0]: the whole mesh, then element sets in order
+  double uniform_rho;                     // the mesh's density; NaN when it varies
+  void parse_material(int &, int, char **);
+  void check_materials();
+  void read_material_file(const std::string &, demfem_material &);
+  std::string read_material_lines(FILE *, const std::string &, demfem_material &);
+  void make_models();
 
   // ---- the partition weight (fix_demfem_weight.cpp)
   static constexpr int WEIGHT_VARIABLE = 16;    // weight v_name (the core's profiles are 0-2)
@@ -207,6 +222,7 @@ class FixDEMFEM : public Fix {
 
   // ---- nodal state [nn][ndof]
   std::vector<double> U, V, A, Fint, Fext, Fnode, Fx, Mw;
+  std::vector<double> Vw;    // int (1 - w) N_a dV, per DOF (body force densities)
   std::vector<int> node_role;    // DEMFEM_NODE_FREE / PRESCRIBED
   std::vector<int> dof_hold;     // HOLD_* per nodal DOF
   std::vector<double> bc_val;

@@ -199,10 +199,11 @@ void FixDEMFEM::update_body_loads()
       if (body_var[k] >= 0) body_val[k] = input->variable->compute_equal(body_var[k]);
     modify->addstep_compute(update->ntimestep + 1);
   }
-  double acc[6];
-  for (int d = 0; d < ndof; d++)
-    acc[d] = (d < dim) ? gvec[d] + body_val[d] / mat.rho : body_val[d] / (mat.rho * mat.j);
-  for (size_t k = 0; k < Fbody.size(); k++) Fbody[k] = Mw[k] * acc[k % ndof];
+  // M_a g + V_a b: the weighted lumped mass and nodal volume (the density may vary)
+  for (size_t k = 0; k < Fbody.size(); k++) {
+    const size_t d = k % ndof;
+    Fbody[k] = Vw[k] * body_val[d] + (d < (size_t) dim ? Mw[k] * gvec[d] : 0.0);
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -296,6 +297,10 @@ void FixDEMFEM::setup_prestress()
       error->all(FLERR, "Fix demfem: prestress lithostatic: the acceleration of fix gravity {} is "
                  "zero at the first run", gravity_id);
     for (int d = 0; d < 3; d++) ghat[d] = gvec[d] / gmag;
+    if (std::isnan(uniform_rho))
+      error->all(FLERR, "Fix demfem: prestress lithostatic needs one density rho over the mesh, "
+                 "but the materials give the elements different densities; write the "
+                 "lithostatic profile as prestress components (variables of x, y, z)");
   } else {
     for (int k = 0; k < nc; k++)
       if (!prestress_var[k].var.empty())
@@ -314,7 +319,7 @@ void FixDEMFEM::setup_prestress()
         // depth below the surface plane -ghat.X = s0; above it (the top of a rough bed that
         // the mesh covers) the material is unloaded: no stress, not even the surcharge
         const double depth = litho_s0 + ghat[0] * X[0] + ghat[1] * X[1] + ghat[2] * X[2];
-        const double sv = (depth < 0.0) ? 0.0 : -(litho_q + mat.rho * gmag * depth);
+        const double sv = (depth < 0.0) ? 0.0 : -(litho_q + uniform_rho * gmag * depth);
         for (int a = 0; a < 3; a++)
           for (int b = 0; b < 3; b++)
             s[3 * a + b] = sv * (litho_K0 * (a == b) + (1.0 - litho_K0) * ghat[a] * ghat[b]);

@@ -1,6 +1,6 @@
 /* ----------------------------------------------------------------------
    DEMFEM package for LAMMPS: fix demfem -- the fix and fix_modify
-   arguments and the material files (see doc/src/fix_demfem.rst).
+   arguments (see doc/src/fix_demfem.rst).
    Every error here is raised on all ranks alike (error->all), also for a
    file read by rank 0 only: a rank-local error->one aborts through
    MPI_Abort, which loses the buffered screen and log output of a batch run.
@@ -13,8 +13,6 @@
 #include "domain.h"
 #include "error.h"
 #include "exceptions.h"
-#include "text_file_reader.h"
-#include "tokenizer.h"
 #include "update.h"
 #include "utils.h"
 
@@ -29,27 +27,9 @@
 using namespace LAMMPS_NS;
 
 namespace {
-struct MaterialConstant {
-  const char *name;
-  double demfem_material::*field;
-};
-const MaterialConstant MATERIAL_CONSTANTS[] = {
-    {"lambda", &demfem_material::lambda}, {"mu", &demfem_material::mu},
-    {"kappa", &demfem_material::kappa},   {"alpha", &demfem_material::alpha},
-    {"beta", &demfem_material::beta},     {"gamma", &demfem_material::gamma},
-    {"rho", &demfem_material::rho},       {"j", &demfem_material::j}};
-const char *MATERIAL_NAMES = "lambda mu kappa alpha beta gamma rho j";
-
 int is_axis(const char *s)
 {
   return (strcmp(s, "x") == 0 || strcmp(s, "y") == 0 || strcmp(s, "z") == 0);
-}
-
-const MaterialConstant *material_constant(const std::string &name)
-{
-  for (const MaterialConstant &c : MATERIAL_CONSTANTS)
-    if (name == c.name) return &c;
-  return nullptr;
 }
 
 const std::set<std::string> KEYWORDS = {
@@ -57,6 +37,11 @@ const std::set<std::string> KEYWORDS = {
     "inertia", "bc", "traction", "couple", "gravity", "body", "body_couple", "prestress",
     "dump_mesh"};
 }    // namespace
+
+bool FixDEMFEM::is_keyword(const std::string &word)
+{
+  return KEYWORDS.count(word) > 0;
+}
 
 /* ---------------------------------------------------------------------- */
 
@@ -83,11 +68,9 @@ void FixDEMFEM::parse_args(int narg, char **arg)
   for (double &v : prestress_val) v = 0.0;
   for (double &v : sigma0_covered) v = 0.0;
   balance_pending = 0;
-  for (const MaterialConstant &c : MATERIAL_CONSTANTS) mat.*c.field = std::nan("");
-  mat.alpha = mat.gamma = 0.0;    // default 0 (unused in 2d)
+  materials.clear();
 
   const int nrot = (dim == 2) ? 1 : 3;
-  int have_mat = 0;
   int iarg = 3;
   std::string last;    // the previous keyword and its values, for "unexpected value" errors
   while (iarg < narg) {
@@ -99,9 +82,7 @@ void FixDEMFEM::parse_args(int narg, char **arg)
       if (!mesh) error->all(FLERR, "Fix demfem: subset needs the mesh keyword before it");
       parse_subsets(iarg, narg, arg);
     } else if (kw == "material") {
-      if (have_mat) error->all(FLERR, "Fix demfem: material given twice");
       parse_material(iarg, narg, arg);
-      have_mat = 1;
     } else if (kw == "overlap" || kw == "particles") {
       if (iarg + 2 > narg) error->all(FLERR, "Fix demfem: {} needs a region ID", kw);
       (kw == "overlap" ? overlap_id : particles_id) = arg[iarg + 1];
@@ -221,7 +202,7 @@ void FixDEMFEM::parse_args(int narg, char **arg)
     for (int k = start; k < iarg; k++) last += (k > start ? " " : "") + std::string(arg[k]);
   }
   if (!mesh) error->all(FLERR, "Fix demfem: the mesh keyword is required");
-  if (!have_mat) error->all(FLERR, "Fix demfem: the material keyword is required");
+  check_materials();
   if (overlap_id.empty()) error->all(FLERR, "Fix demfem: the overlap keyword is required");
   if (wprofile < 0) error->all(FLERR, "Fix demfem: the weight keyword is required");
   if (demfem_mesh_dim(mesh) != dim)
@@ -231,9 +212,6 @@ void FixDEMFEM::parse_args(int narg, char **arg)
     error->all(FLERR, "Fix demfem: overlap region {} does not exist", overlap_id);
   if (!particles_id.empty() && region_match(particles_id, nullptr) < 0)
     error->all(FLERR, "Fix demfem: particles region {} does not exist", particles_id);
-  demfem_error err;
-  if (demfem_material_check(&mat, dim, 1, &err))
-    error->all(FLERR, "Fix demfem: material: {}", err.message);
 }
 
 /* ----------------------------------------------------------------------
@@ -343,98 +321,6 @@ void FixDEMFEM::parse_subsets(int &iarg, int narg, char **arg)
       utils::logmesg(lmp, "Fix demfem {}: subset {} of {}: {} nodes, {} faces\n", id, name, parent,
                      nnodes, nfaces);
   }
-}
-
-/* ----------------------------------------------------------------------
-   material file | material lambda L mu M kappa K [alpha A] beta B [gamma G] rho R j J
-------------------------------------------------------------------------- */
-
-void FixDEMFEM::parse_material(int &iarg, int narg, char **arg)
-{
-  if (iarg + 2 > narg) error->all(FLERR, "Fix demfem: material needs a file or constants");
-  if (!material_constant(arg[iarg + 1])) {
-    read_material_file(arg[iarg + 1]);
-    iarg += 2;
-    return;
-  }
-  iarg++;
-  std::set<std::string> given;
-  while (iarg < narg) {
-    const std::string key = arg[iarg];
-    const MaterialConstant *c = material_constant(key);
-    if (!c) {
-      if (KEYWORDS.count(key)) break;
-      error->all(FLERR, "Fix demfem: unknown material constant {} (the constants are {})", key,
-                 MATERIAL_NAMES);
-    }
-    if (iarg + 2 > narg) error->all(FLERR, "Fix demfem: material constant {} has no value", key);
-    if (!given.insert(key).second)
-      error->all(FLERR, "Fix demfem: material constant {} given twice", key);
-    mat.*c->field = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-    iarg += 2;
-  }
-  for (const MaterialConstant &c : MATERIAL_CONSTANTS)
-    if (std::isnan(mat.*c.field))
-      error->all(FLERR, "Fix demfem: material constant {} is missing", c.name);
-}
-
-/* ----------------------------------------------------------------------
-   material file: "# comment", "name value" lines for the 8 constants, an
-   optional "units style" line.  Read by rank 0; its verdict (an error
-   message, or none) is broadcast, so that every rank raises it.
-------------------------------------------------------------------------- */
-
-void FixDEMFEM::read_material_file(const std::string &file)
-{
-  std::string problem;
-  if (comm->me == 0) {
-    FILE *fp = utils::open_potential(file, lmp, nullptr);
-    if (!fp)
-      problem = fmt::format("cannot open material file {}", file);
-    else {
-      problem = read_material_lines(fp, file);
-      fclose(fp);
-    }
-  }
-  error_at_min_tag(problem.empty() ? MAXTAGINT : 0, "Fix demfem: " + problem);
-  for (const MaterialConstant &c : MATERIAL_CONSTANTS)
-    MPI_Bcast(&(mat.*c.field), 1, MPI_DOUBLE, 0, world);
-  for (const MaterialConstant &c : MATERIAL_CONSTANTS)
-    if (std::isnan(mat.*c.field))
-      error->all(FLERR, "Fix demfem: material file {} lacks constant {}", file, c.name);
-}
-
-// the constants of an open material file into mat; returns what is wrong with it, or ""
-std::string FixDEMFEM::read_material_lines(FILE *fp, const std::string &file)
-{
-  std::set<std::string> given;
-  try {
-    TextFileReader reader(fp, "demfem material");
-    reader.ignore_comments = true;
-    char *line;
-    while ((line = reader.next_line())) {
-      ValueTokenizer vt(line);
-      if (!vt.has_next()) continue;
-      const std::string key = vt.next_string();
-      const MaterialConstant *c = material_constant(key);
-      if (!vt.has_next()) return fmt::format("material file {}: {} has no value", file, key);
-      if (key == "units") {
-        const std::string u = vt.next_string();
-        if (u != update->unit_style)
-          return fmt::format("material file {} is for units {}, the simulation uses {}", file, u,
-                             update->unit_style);
-      } else if (!c) {
-        return fmt::format("material file {}: unknown constant {} (the constants are {})", file,
-                           key, MATERIAL_NAMES);
-      } else if (!given.insert(key).second) {
-        return fmt::format("material file {}: constant {} is given twice", file, key);
-      } else
-        mat.*c->field = vt.next_double();
-    }
-  } catch (std::exception &e) {    // a malformed number (TokenizerException) or line
-    return fmt::format("material file {}: {}", file, e.what());
-  }
-  return "";
 }
 
 /* ----------------------------------------------------------------------

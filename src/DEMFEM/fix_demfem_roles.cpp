@@ -279,6 +279,9 @@ void FixDEMFEM::assign_slots()
   }
   if (demfem_wfe_set_weights(wfe, c.data(), &err)) lib_error("weights", err.message);
   demfem_wfe_lumped_mass(wfe, Mw.data());
+  const double one[3] = {1.0, 1.0, 1.0};
+  std::fill(Vw.begin(), Vw.end(), 0.0);
+  demfem_wfe_body_load(wfe, one, one, Vw.data(), &err);
   std::vector<double> nm(nn), ni(nn);
   for (int a = 0; a < nn; a++) {
     nm[a] = Mw[(size_t) a * ndof];
