@@ -41,6 +41,7 @@ LAMMPS_PAGES = {
     "compute_pair_local",
     "compute_pe_atom",
     "compute_reduce",
+    "compute_stress_atom",
     "dump",
     "fix",
     "fix_box_relax",

@@ -46,6 +46,8 @@ namespace LAMMPS_NS {
 
 class FixDEMFEM : public Fix {
  public:
+  // prestress particles: the measured stress field's values (restart record)
+  static constexpr int MEASURED_SIZE = 9 + 27 + 3;
   FixDEMFEM(class LAMMPS *, int, char **);
   ~FixDEMFEM() override;
   int setmask() override;
@@ -199,8 +201,11 @@ class FixDEMFEM : public Fix {
   double prestress_val[6];         // components xx yy (zz) xy (xz yz): a number, or
   RefFormula prestress_var[6];     // the atom-style variable
   double litho_K0, litho_s0, litho_q;
-  double sigma_measured[9];        // prestress particles: the measured mean stress
+  // prestress particles: the measured stress sigma(X) = mean + grad (X - center)
+  // (grad = 0 unless "linear"), kept in the restart file
+  double sigma_measured[MEASURED_SIZE];    // mean [9], grad [9][3] (d sigma_k / d X_d), center [3]
   int sigma_measured_set;
+  int prestress_linear;            // prestress particles linear
   double sigma0_covered[9];        // the continuum's initial stress, mean over covered elements
   int balance_pending;             // report the balance of the reference at the next setup
   std::vector<double> F0;          // int (1 - w) B^T sigma0 dV, constant
@@ -212,7 +217,10 @@ class FixDEMFEM : public Fix {
   void setup_prestress();
   std::vector<int> covered_elements() const;
   std::vector<double> element_volumes() const;
-  bool packing_stress(double *, double &, double &, double &);
+  bool packing_stress(double *, double &, double &, double &, double * = nullptr);
+  bool linear_stress_fit(const double *, const double *, const std::vector<int> &, double *) const;
+  bool equilibrate_gradient(double *, const double[3][3]) const;
+  std::string gradient_text(const double *) const;
   void update_body_loads();
   void weight_gravity();
   double gravity_share_energy();
@@ -242,6 +250,7 @@ class FixDEMFEM : public Fix {
   void setup_loads();
   int region_match(const std::string &, const double *) const;
   void reference_in_box(int, double *) const;
+  void wrap_into_box(double *) const;
   void set_pair_weights();
   void refit_positions();
   void refit_velocities();

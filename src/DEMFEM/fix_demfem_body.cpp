@@ -78,7 +78,7 @@ void FixDEMFEM::parse_body(int &iarg, int narg, char **arg)
 /* ----------------------------------------------------------------------
    prestress sxx syy sxy (2d) | sxx syy szz sxy sxz syz (3d): numbers or v_name
    prestress lithostatic K0 s0 [q]
-   prestress particles
+   prestress particles [linear]
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::parse_prestress(int &iarg, int narg, char **arg)
@@ -87,13 +87,14 @@ void FixDEMFEM::parse_prestress(int &iarg, int narg, char **arg)
   const int nc = (dim == 2) ? 3 : 6;
   const std::string usage = fmt::format(
       "prestress needs {} stress components {} (numbers or v_name of atom-style variables of x, "
-      "y, z), or lithostatic K0 s0 [q], or particles", nc,
+      "y, z), or lithostatic K0 s0 [q], or particles [linear]", nc,
       dim == 2 ? "sxx syy sxy" : "sxx syy szz sxy sxz syz");
   if (iarg + 2 > narg) error->all(FLERR, "Fix demfem: {}", usage);
   const std::string form = arg[iarg + 1];
   if (form == "particles") {
     prestress_mode = PRESTRESS_PARTICLES;
     iarg += 2;
+    if (iarg < narg && strcmp(arg[iarg], "linear") == 0) prestress_linear = 1, iarg++;
   } else if (form == "lithostatic") {
     if (iarg + 4 > narg) error->all(FLERR, "Fix demfem: prestress lithostatic needs K0 s0 [q]");
     litho_K0 = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
@@ -274,7 +275,8 @@ void FixDEMFEM::setup_prestress()
                  "the packing it was measured on is no longer the current one", id);
     if (!sigma_measured_set) {
       double vol, ncontact, scatter;
-      if (!packing_stress(sigma_measured, vol, ncontact, scatter))
+      if (!packing_stress(sigma_measured, vol, ncontact, scatter,
+                          prestress_linear ? sigma_measured + 9 : nullptr))
         error->all(FLERR, "Fix demfem: prestress particles: {}", vol == 0.0 ?
                    "no element lies wholly in the particle domain or the overlap region, where "
                    "the packing is measured" : "no contact between particles of the group in "
@@ -287,6 +289,10 @@ void FixDEMFEM::setup_prestress()
                        "sxz {:.6g} syz {:.6g}; element means scatter about it by {:.3g} (rms, "
                        "relative)\n", id, (bigint) ncontact, vol, m[0], m[4], m[8], m[1], m[2],
                        m[5], scatter);
+      if (prestress_linear && comm->me == 0)
+        utils::logmesg(lmp, "Fix demfem {}: prestress particles linear: the mean at ({:.6g}, "
+                       "{:.6g}, {:.6g}), applied gradients d/dx d/dy d/dz: {}\n", id, m[36], m[37],
+                       m[38], gradient_text(m + 9));
     }
   } else if (prestress_mode == PRESTRESS_LITHOSTATIC) {
     if (!gravity_fix)
@@ -314,7 +320,14 @@ void FixDEMFEM::setup_prestress()
       double X[3] = {xq[p * dim], xq[p * dim + 1], dim == 3 ? xq[p * dim + 2] : 0.0};
       double *s = &sig[p * 9];
       if (prestress_mode == PRESTRESS_PARTICLES) {
-        std::copy(sigma_measured, sigma_measured + 9, s);
+        // the mean, plus the gradient times the distance from the fitted region's center
+        const double *gr = sigma_measured + 9, *c = sigma_measured + 36;
+        for (int k = 0; k < 9; k++)
+          s[k] = sigma_measured[k] + gr[3 * k] * (X[0] - c[0]) + gr[3 * k + 1] * (X[1] - c[1]) +
+                 gr[3 * k + 2] * (X[2] - c[2]);
+        // an unbonded packing carries no tension: where the extrapolated field's mean stress
+        // is tensile (above the surface of a bed under gravity) the initial stress is zero
+        if (s[0] + s[4] + s[8] > 0.0) std::fill(s, s + 9, 0.0);
       } else if (prestress_mode == PRESTRESS_LITHOSTATIC) {
         // depth below the surface plane -ghat.X = s0; above it (the top of a rough bed that
         // the mesh covers) the material is unloaded: no stress, not even the surcharge
@@ -391,16 +404,24 @@ std::vector<int> FixDEMFEM::covered_elements() const
    (r = x_i - x_j, F on i), over the contacts between atoms of the group whose
    midpoint lies in a covered element, V = the covered volume; symmetrised.
    Also the rms scatter of the element means about it (relative, Frobenius)
-   and the number of contacts.  False if no element is covered or no contact
-   counted.  Collective.
+   and the number of contacts.  With grad (27 + 3 values): the linear field
+   sigma(X) = sigma + grad (X - Xc) whose first moments over the covered
+   region equal the contacts' (int X_d sigma dV = sum_c X_d,c s_c, X_c the
+   contact's reference midpoint), Xc the region's centroid, so that a depth
+   gradient (gravity) is measured with the mean.  False if no element is
+   covered or no contact counted.  Collective.
 ------------------------------------------------------------------------- */
 
-bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, double &scatter)
+bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, double &scatter,
+                               double *grad)
 {
   auto pair = dynamic_cast<PairDEMFEMGranular *>(force->pair_match("demfem/granular", 1));
   const int ne = demfem_mesh_num_elems(mesh);
   const std::vector<int> covered = covered_elements();
-  std::vector<double> S((size_t) ne * 9 + 1, 0.0), Sall((size_t) ne * 9 + 1, 0.0);
+  // per element 9 sums, the count, then the first moments sum_c X_d s_c [9][3]
+  const size_t nS = (size_t) ne * 9 + 1 + 27;
+  std::vector<double> S(nS, 0.0), Sall(nS, 0.0);
+  double *T1 = &S[(size_t) ne * 9 + 1];
   const int *mask = atom->mask;
   double **x = atom->x;
   double n = 0.0;
@@ -411,15 +432,20 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
     reference_in_box(i, M);
     for (int d = 0; d < 3; d++) M[d] -= 0.5 * del[d];
     if (dim == 2) M[2] = 0.0;
+    wrap_into_box(M);    // the midpoint of a contact through a periodic boundary
     int32_t e;
     double xi[3];
     if (demfem_locate(loc, M, &e, xi, nullptr) != DEMFEM_OK || !covered[e]) return;
     for (int a = 0; a < 3; a++)
-      for (int b = 0; b < 3; b++) S[(size_t) e * 9 + 3 * a + b] -= del[a] * F[b];
+      for (int b = 0; b < 3; b++) {
+        S[(size_t) e * 9 + 3 * a + b] -= del[a] * F[b];
+        for (int d = 0; d < 3; d++) T1[(3 * a + b) * 3 + d] -= del[a] * F[b] * M[d];
+      }
     n += 1.0;
   });
   S[(size_t) ne * 9] = n;
   MPI_Allreduce(S.data(), Sall.data(), (int) S.size(), MPI_DOUBLE, MPI_SUM, world);
+  T1 = &Sall[(size_t) ne * 9 + 1];
 
   std::vector<double> ve = element_volumes();
   vol = 0.0;
@@ -447,6 +473,159 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
       }
   }
   scatter = (norm > 0.0) ? sqrt(dev / vol / norm) : 0.0;
+  if (grad && std::isnan(uniform_rho))
+    error->all(FLERR, "Fix demfem: prestress particles linear needs one density rho over the mesh "
+               "(its gradient is made to balance rho g)");
+  if (grad && !linear_stress_fit(sum, T1, covered, grad))
+    error->all(FLERR, "Fix demfem: prestress particles linear: the covered elements do not span "
+               "the {} directions, so no gradient can be fitted", dim);
+  return true;
+}
+
+/* ----------------------------------------------------------------------
+   the gradient of the linear stress field with the contacts' first moments
+   over the covered region: J grad_k = sum_c s_c,k (X_c - Xc), with
+   Xc = int X dV / V and J = int (X - Xc)(X - Xc)^T dV (exact element
+   integrals from the consistent mass of a unit density); T0 the sums of s_c,
+   T1 their first moments.  grad [9][3] then the center [3]; symmetrised.
+------------------------------------------------------------------------- */
+
+bool FixDEMFEM::linear_stress_fit(const double *T0, const double *T1,
+                                  const std::vector<int> &covered, double *grad) const
+{
+  const int ne = demfem_mesh_num_elems(mesh);
+  const int32_t *conn = demfem_mesh_connectivity(mesh);
+  const double *Y = demfem_mesh_coords(mesh);
+  const demfem_elem_type type = demfem_mesh_elem_type(mesh);
+  double V = 0.0, m1[3] = {0, 0, 0}, m2[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  for (int e = 0; e < ne; e++) {
+    if (!covered[e]) continue;
+    double xe[DEMFEM_MAX_NPE * 3], ml[DEMFEM_MAX_NPE], mc[DEMFEM_MAX_NPE * DEMFEM_MAX_NPE];
+    for (int a = 0; a < npe; a++)
+      for (int d = 0; d < dim; d++) xe[a * dim + d] = Y[conn[(size_t) e * npe + a] * dim + d];
+    demfem_elem_mass(type, xe, ml, mc, nullptr);
+    for (int a = 0; a < npe; a++) {
+      V += ml[a];
+      for (int i = 0; i < dim; i++) {
+        m1[i] += ml[a] * xe[a * dim + i];
+        for (int b = 0; b < npe; b++)
+          for (int j = 0; j < dim; j++) m2[i][j] += mc[a * npe + b] * xe[a * dim + i] * xe[b * dim + j];
+      }
+    }
+  }
+  double c[3] = {0, 0, 0}, J[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 1}};
+  for (int i = 0; i < dim; i++) c[i] = m1[i] / V;
+  for (int i = 0; i < dim; i++)
+    for (int j = 0; j < dim; j++) J[i][j] = m2[i][j] - V * c[i] * c[j];
+  // J^-1 by cofactors (3 x 3; in 2d the third row and column are the identity)
+  const double det = J[0][0] * (J[1][1] * J[2][2] - J[1][2] * J[2][1]) -
+                     J[0][1] * (J[1][0] * J[2][2] - J[1][2] * J[2][0]) +
+                     J[0][2] * (J[1][0] * J[2][1] - J[1][1] * J[2][0]);
+  double scale = 0.0;
+  for (int i = 0; i < dim; i++) scale = std::max(scale, J[i][i]);
+  if (!(fabs(det) > 1e-12 * pow(scale, dim == 2 ? 2 : 3))) return false;
+  double Ji[3][3];
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      const int i1 = (j + 1) % 3, i2 = (j + 2) % 3, j1 = (i + 1) % 3, j2 = (i + 2) % 3;
+      Ji[i][j] = (J[i1][j1] * J[i2][j2] - J[i1][j2] * J[i2][j1]) / det;
+    }
+  double g[9][3];
+  for (int k = 0; k < 9; k++) {
+    double t[3] = {0, 0, 0};
+    for (int d = 0; d < dim; d++) t[d] = T1[3 * k + d] - c[d] * T0[k];
+    for (int i = 0; i < 3; i++) g[k][i] = (i < dim) ? Ji[i][0] * t[0] + Ji[i][1] * t[1] + Ji[i][2] * t[2] : 0.0;
+  }
+  for (int k = 0; k < 27; k++) grad[k] = 0.0;
+  for (int a = 0; a < dim; a++)
+    for (int b = 0; b < dim; b++)
+      for (int i = 0; i < dim; i++) grad[(3 * a + b) * 3 + i] = 0.5 * (g[3 * a + b][i] + g[3 * b + a][i]);
+  for (int i = 0; i < 3; i++) grad[27 + i] = c[i];
+  if (comm->me == 0) {
+    // the packing's own gradient, and its divergence against the continuum's body force
+    double div[3] = {0, 0, 0}, f[3] = {0, 0, 0};
+    for (int a = 0; a < dim; a++) {
+      for (int b = 0; b < dim; b++) div[a] += grad[(3 * a + b) * 3 + b];
+      f[a] = -(uniform_rho * gvec[a] + body_val[a]);
+    }
+    utils::logmesg(lmp, "Fix demfem {}: prestress particles linear: the packing's gradients "
+                   "d/dx d/dy d/dz: {}; div sigma ({:.6g}, {:.6g}, {:.6g}) against -(rho g + b) = "
+                   "({:.6g}, {:.6g}, {:.6g}), which the applied gradients below satisfy\n", id,
+                   gradient_text(grad), div[0], div[1], div[2], f[0], f[1], f[2]);
+  }
+  return equilibrate_gradient(grad, J);
+}
+
+// "sxx a b c, syy ..., sxy ..." of a gradient [9][3]
+std::string FixDEMFEM::gradient_text(const double *gr) const
+{
+  std::string text;
+  const int nc = (dim == 2) ? 3 : 6;
+  for (int k = 0; k < nc; k++) {
+    const int a = STRESS_IJ[dim - 2][k][0], b = STRESS_IJ[dim - 2][k][1];
+    const double *g = gr + (3 * a + b) * 3;
+    text += fmt::format("{}{} {:.6g} {:.6g} {:.6g}", k ? ", " : "", STRESS_NAMES[dim - 2][k], g[0],
+                        g[1], g[2]);
+  }
+  return text;
+}
+
+/* ----------------------------------------------------------------------
+   the fitted gradient made the nearest (in the fit's norm, J-weighted) that
+   balances the body force of the continuum, div sigma0 + rho g + b = 0 (a
+   linear field has a constant divergence): the statistical error of a
+   finite packing's gradient would otherwise leave the continuum out of
+   balance wherever w = 0.  A small KKT system: unknowns the gradients of
+   the symmetric components, dim constraints.  False if singular.
+------------------------------------------------------------------------- */
+
+bool FixDEMFEM::equilibrate_gradient(double *grad, const double J[3][3]) const
+{
+  const int nc = (dim == 2) ? 3 : 6, nu = nc * dim, n = nu + dim;
+  double f[3] = {0, 0, 0};
+  for (int d = 0; d < dim; d++) f[d] = uniform_rho * gvec[d] + body_val[d];
+  std::vector<double> K((size_t) n * n, 0.0), r(n, 0.0);
+  for (int k = 0; k < nc; k++) {
+    const int a = STRESS_IJ[dim - 2][k][0], b = STRESS_IJ[dim - 2][k][1];
+    const double wk = (a == b) ? 1.0 : 2.0;    // an off-diagonal component counts twice
+    for (int i = 0; i < dim; i++) {
+      for (int j = 0; j < dim; j++) {
+        K[(size_t) (k * dim + i) * n + k * dim + j] = wk * J[i][j];
+        r[k * dim + i] += wk * J[i][j] * grad[(3 * a + b) * 3 + j];
+      }
+    }
+    // constraint rows: row a gets d sigma_ab / d x_b, row b (if b != a) d sigma_ba / d x_a
+    K[(size_t) (nu + a) * n + k * dim + b] += 1.0;
+    if (a != b) K[(size_t) (nu + b) * n + k * dim + a] += 1.0;
+  }
+  for (int c = 0; c < dim; c++) {
+    for (int u = 0; u < nu; u++) K[(size_t) u * n + nu + c] = K[(size_t) (nu + c) * n + u];
+    r[nu + c] = -f[c];
+  }
+  // Gaussian elimination with partial pivoting
+  for (int col = 0; col < n; col++) {
+    int piv = col;
+    for (int row = col + 1; row < n; row++)
+      if (fabs(K[(size_t) row * n + col]) > fabs(K[(size_t) piv * n + col])) piv = row;
+    if (K[(size_t) piv * n + col] == 0.0) return false;
+    if (piv != col) {
+      for (int j = 0; j < n; j++) std::swap(K[(size_t) piv * n + j], K[(size_t) col * n + j]);
+      std::swap(r[piv], r[col]);
+    }
+    for (int row = col + 1; row < n; row++) {
+      const double m = K[(size_t) row * n + col] / K[(size_t) col * n + col];
+      for (int j = col; j < n; j++) K[(size_t) row * n + j] -= m * K[(size_t) col * n + j];
+      r[row] -= m * r[col];
+    }
+  }
+  for (int row = n - 1; row >= 0; row--) {
+    for (int j = row + 1; j < n; j++) r[row] -= K[(size_t) row * n + j] * r[j];
+    r[row] /= K[(size_t) row * n + row];
+  }
+  for (int k = 0; k < nc; k++) {
+    const int a = STRESS_IJ[dim - 2][k][0], b = STRESS_IJ[dim - 2][k][1];
+    for (int i = 0; i < dim; i++) grad[(3 * a + b) * 3 + i] = grad[(3 * b + a) * 3 + i] = r[k * dim + i];
+  }
   return true;
 }
 

@@ -64,6 +64,7 @@ void FixDEMFEM::parse_args(int narg, char **arg)
   prestress_mode = PRESTRESS_NONE;
   litho_K0 = litho_s0 = litho_q = 0.0;
   sigma_measured_set = 0;
+  prestress_linear = 0;
   for (double &v : sigma_measured) v = 0.0;
   for (double &v : prestress_val) v = 0.0;
   for (double &v : sigma0_covered) v = 0.0;

@@ -412,8 +412,14 @@ void FixDEMFEM::check_roles()
 
 void FixDEMFEM::reference_in_box(int i, double *X) const
 {
+  for (int d = 0; d < 3; d++) X[d] = pa[i][PA_X + d];
+  wrap_into_box(X);
+}
+
+// a point taken into the periodic box along its periodic directions
+void FixDEMFEM::wrap_into_box(double *X) const
+{
   for (int d = 0; d < 3; d++) {
-    X[d] = pa[i][PA_X + d];
     if (!domain->periodicity[d]) continue;
     const double L = domain->prd[d], lo = domain->boxlo[d];
     X[d] -= L * std::floor((X[d] - lo) / L);

@@ -12,6 +12,12 @@ No load is added.
   (bounded: 3.4e-3 to 5.5e-3 over the run) against 5.1e-2 d (3e-2 to 8e-2, oscillating),
   contacts lost 13 of 1294 against 169; the run without prestress warns about the stress
   mismatch.
+- "prestress particles linear" on a bonded hexagonal column settled under gravity (pure DEM,
+  then the settled state becomes the coupled reference, the whole column covered): the fitted
+  vertical gradients against an independent fit from LAMMPS's own per-atom virial (compute
+  stress/atom; for a linear field the contact midpoint moments equal the per-atom ones) to
+  1e-9, and their ratio d sxx/dy / d syy/dy against K0 = lambda/M of uniaxial strain
+  (measured 0.1431 against 0.1429); the applied field balances rho g exactly.
 - 2 MPI ranks, and a write_restart/read_restart split (1000 + 1000 steps, the measured
   prestress carried by the restart file), against the serial run: particle positions 7e-13
   and 6e-11 diameters.
@@ -81,6 +87,100 @@ _rest = "\n".join(l for l in _rest.splitlines() if not l.startswith("pair_"))
 PART2 = with_steps(_head + "read_restart split.restart\nvariable     c equal 0.5*lx\n" + _rest
                    + "\n" + DUMP, 1000)
 assert "read_data" not in PART2 and "pair_coeff" not in PART2
+
+
+COLUMN = """
+units        lj
+dimension    2
+atom_style   sphere
+boundary     p f p
+comm_modify  vel yes
+lattice      hex 1.1547005383792515 origin 0.0 0.1 0.0
+region       box block 0 10 -1 42 -0.5 0.5 units box
+create_box   1 box
+region       parts block INF INF 0.0 40.0 INF INF units box
+create_atoms 1 region parts
+set          group all diameter 1.0
+set          group all mass 1.0
+fix          wprop all property/atom d_wdem ghost yes
+set          group all d_wdem 1.0
+pair_style   demfem/granular bond/tol 1e-6 weight wdem
+pair_coeff   * * hooke 1000.0 0.0 tangential linear_history 500.0 0.0 0.5 &
+             bond 1000.0 500.0 100.0 10.0 0.0
+neighbor     0.3 bin
+neigh_modify delay 0 every 1 check yes
+region       floor block INF INF INF 0.5 INF INF units box
+group        floor region floor
+group        col subtract all floor
+fix          grav col gravity 0.03 vector 0 -1 0
+fix          nve col nve/sphere
+fix          visc col viscous 0.5
+fix          2d all enforce2d
+timestep     0.002
+run          20000
+compute      s all stress/atom NULL virial
+dump         s all custom 1 stress.dump id x y c_s[1] c_s[2] c_s[4]
+dump_modify  s format float %.17g
+run          0
+undump       s
+unfix        nve
+unfix        visc
+region       overlap block INF INF -1.0 24.0 INF INF units box
+fix          cpl all demfem mesh box Q4 5 10 0.0 10.0 0.0 40.0 &
+             material lambda 216.50635 mu 216.50635 kappa 866.02540 beta 50.0 rho 1.1547005 j 0.1 &
+             overlap overlap weight linear 0 -1 0 -23.0 -19.0 &
+             bc ylo disp 0 0 gravity grav prestress particles linear
+run          0
+"""
+LAM, M_COL = 216.50635, 3 * 216.50635 + 866.02540
+
+
+@unittest.skipIf(dt.intree_lmp() is None, "needs lmp")
+class MeasuredLinear(unittest.TestCase):
+    def test_settled_column(self):
+        r = dt.run_lammps(COLUMN)
+        num = r"(\S+) (\S+) (\S+)"
+        m = re.search(r"the packing's gradients d/dx d/dy d/dz: sxx %s, syy %s, sxy %s;" %
+                      (num, num, num), r.log)
+        fit = np.array([float(v) for v in m.groups()]).reshape(3, 3)
+        a = re.search(r"applied gradients d/dx d/dy d/dz: sxx %s, syy %s, sxy %s\n" %
+                      (num, num, num), r.log)
+        applied = np.array([float(v) for v in a.groups()]).reshape(3, 3)
+        # independent: moments of LAMMPS's per-atom virial over the mesh [0, 10] x [0, 40]
+        # (every contact of the column lies in it); only d/dy, since a contact through the
+        # periodic x boundary has its midpoint beside the box while its atoms sit on both
+        # sides of it
+        st = r.dump("stress.dump")
+        st = st[max(st)]
+        yc, Jyy = 20.0, 10.0 * 40.0 ** 3 / 12
+        ref = np.array([np.sum(st[k] * (st["y"] - yc)) / Jyy
+                        for k in ("c_s[1]", "c_s[2]", "c_s[4]")])
+        dev = np.max(np.abs(fit[:, 1] - ref)) / abs(ref[1])
+        k0 = fit[0, 1] / fit[1, 1]
+        # physics: the lithostatic profile sigma_yy = -rho g (H - y) on [y0, H] (y0 the floor
+        # row, H the top row + half a row spacing; no contact below y0), projected like the
+        # fit onto linear fields over [0, L]: slope and value at the centre in closed form
+        rho_g, L = 1.1547005 * 0.03, 40.0
+        y0, H = st["y"].min(), st["y"].max() + np.sqrt(3) / 4
+        U = H - y0
+        slope = -rho_g * ((H - yc) * U ** 2 / 2 - U ** 3 / 3) / (L ** 3 / 12)
+        mean = -rho_g * U ** 2 / (2 * L)
+        mm = re.search(r"prestress measured from \d+ contacts .*? syy (\S+)", r.log)
+        e_slope, e_mean = abs(fit[1, 1] / slope - 1), abs(float(mm.group(1)) / mean - 1)
+        print("\n  settled column, prestress particles linear: d/dy of sxx syy sxy %s, against "
+              "the per-atom virial's %s (%.1e); d syy/dy against the projected lithostatic "
+              "profile %.1e, mean syy %.1e; K0 %.4f (lambda/M %.4f); applied d syy/dy %.5f "
+              "(rho g %.5f)" % (fit[:, 1], ref, dev, e_slope, e_mean, k0, LAM / M_COL,
+                                applied[1, 1], rho_g))
+        self.assertLess(dev, 1e-6)    # the log prints 6 significant digits
+        # the discrete rows against the continuous profile: O((row spacing / L)^2)
+        self.assertLess(e_slope, 2e-3)
+        self.assertLess(e_mean, 2e-3)
+        self.assertLess(abs(k0 / (LAM / M_COL) - 1), 0.01)
+        # the applied field balances the continuum's weight: d sxy/dx + d syy/dy = rho g,
+        # d sxx/dx + d sxy/dy = 0
+        self.assertLess(abs(applied[2, 0] + applied[1, 1] - rho_g) / rho_g, 1e-6)
+        self.assertLess(abs(applied[0, 0] + applied[2, 1]) / rho_g, 1e-6)
 
 
 @unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
