@@ -236,6 +236,15 @@ class PrestressErrors(unittest.TestCase):
         self.expect("prestress lithostatic 0.5 40", "prestress lithostatic needs the gravity "
                     "keyword")
 
+    def test_linear_needs_one_density(self):
+        script = SCRIPT.replace("rho 0.86", "rho v_rho")
+        script = script.replace("${pre}", "prestress particles linear").replace(
+            "run          0\n", 'variable rho atom "0.86*(1+(x>20))"\nrun 0\n', 1)
+        r = dt.run_lammps(script[:script.index("variable     nc0")], files=FILES, check=False)
+        self.assertNotEqual(r.returncode, 0)
+        self.assertTrue(any("prestress particles linear needs one density rho over the mesh" in e
+                            for e in r.errors()), r.errors())
+
     def test_lithostatic_negative_K0(self):
         self.expect("prestress lithostatic -0.5 40", "K0 = -0.5 must be >= 0")
 
