@@ -4,10 +4,13 @@
 import json
 import sys
 
-KEYS = ("lambda", "G", "mu", "kappa", "beta", "alpha", "rho", "rho_without_rattlers", "j")
+KEYS = ("lambda", "G", "mu", "kappa", "beta", "beta_uniform", "beta_dispersion",
+        "alpha_plus_gamma", "alpha", "gamma", "abg_dispersion", "rho", "rho_without_rattlers",
+        "j")
 DIAG = ("iso_residual_elastic", "iso_residual_kappa", "sliding_strain", "sliding_rotation",
-        "sliding_curvature", "changed_strain", "changed_rotation", "changed_curvature",
-        "mobilised0", "rattler_fraction", "p")
+        "sliding_curvature", "sliding_moment", "max_rel_T_sum", "changed_strain",
+        "changed_rotation", "changed_curvature", "mobilised0", "near_limit0", "rattler_fraction",
+        "p")
 
 
 def main(paths):

@@ -65,8 +65,11 @@ Run standalone:  /usr/bin/python3 test_calibrate_packing.py [-v]
   (PYTHONPATH = LAMMPS python dir, LD_LIBRARY_PATH = in-tree LAMMPS build dir)
 """
 
+import contextlib
+import io
 import math
 import os
+import re
 import sys
 import tempfile
 import unittest
@@ -146,7 +149,16 @@ def hex_oracle_T(pts, box, r, d, kt, kR, k_n, f0, kvec):
 class HexLimit(unittest.TestCase):
     kn, kt, kR, delta0 = 1.0e5, 8.0e4, 2.0e4, 1.0e-3
 
+    _cache = {}
+
     def calibrate(self, normal, kR, nx=8, ny=5):
+        """The tool's full calibration of the nx x ny hex cell (computed once per law)."""
+        key = (normal, kR, nx, ny)
+        if key not in self._cache:
+            self._cache[key] = self._calibrate(normal, kR, nx, ny)
+        return self._cache[key]
+
+    def _calibrate(self, normal, kR, nx, ny):
         import demfem_calibrate_packing as cp
         r = 1.0 - self.delta0
         tmp = tempfile.mkdtemp()
@@ -169,8 +181,7 @@ class HexLimit(unittest.TestCase):
         cal = cp.Calibration(cell, amp=1e-6)
         const = cal.run()
         cell.close()
-        return const, cal, dict(r=r, k_n=k_n, f0=f0, p0=p0, pts=pts - np.array([0.0, 0.0]),
-                                box=box)
+        return const, cal, dict(r=r, k_n=k_n, f0=f0, p0=p0, pts=pts, box=box)
 
     def check_elastic(self, normal):
         const, cal, g = self.calibrate(normal, 0.0)
@@ -200,53 +211,103 @@ class HexLimit(unittest.TestCase):
         self.check_elastic("hertz")
 
     def test_curvature(self):
-        """T(k) against the numpy lattice (with and without rolling springs); the rolling part
-        against its closed form, and the fitted beta's rolling part against sqrt3/16 kR d^2."""
+        """The moment springs' beta against the hex2d closed form; their probes against the
+        6-neighbour lattice sum and the tool's contact sums; the relaxed probes against the
+        numpy lattice; the dispersion correction independent of the rolling springs."""
+        r = 1.0 - self.delta0
+        A = S3 / 2 * r * r                       # area per disc
+        nb = [r * np.array([math.cos(q * math.pi / 3), math.sin(q * math.pi / 3)])
+              for q in range(6)]
         out = {}
         for kR in (0.0, self.kR):
             const, cal, g = self.calibrate("hooke", kR)
-            out[kR] = cal.curv["transverse"]
-            r, box = g["r"], g["box"]
-            pts = g["pts"]
-            for m in ("1", "2"):
-                # the tool averages the x and y directions: so does the oracle
-                Ts = [hex_oracle_T(pts, box, r, 1.0, self.kt, kR, g["k_n"], g["f0"],
-                                   2 * math.pi * int(m) * np.eye(2)[dd] / box[dd])
-                      for dd in (0, 1)]
-                want = np.mean(Ts)
-                got = cal.curv["transverse"]["T"][m]
-                print("hex2d curvature kR %g mode %s: T tool %.10g numpy lattice %.10g rel %.2e"
-                      % (kR, m, got, want, abs(got / want - 1)))
-                self.assertLess(abs(got / want - 1), 1e-5)
-        # rolling part: closed-form lattice sum, and the two-mode beta against sqrt3/16 kR d^2
-        A = S3 / 2 * r * r
-        nb = [r * np.array([math.cos(q * math.pi / 3), math.sin(q * math.pi / 3)])
-              for q in range(6)]
-        Tr = {}
-        for m in ("1", "2"):
-            t = []
+            out[kR] = cal
+            box = g["box"]
             for dd in (0, 1):
-                kv = 2 * math.pi * int(m) * np.eye(2)[dd] / box[dd]
-                t.append(self.kR * 0.25 ** 2 * sum(1 - math.cos(kv @ l) for l in nb) / A)
-            Tr[m] = np.mean(t)
-            got = out[self.kR]["T"][m] - out[0.0]["T"][m]
-            self.assertLess(abs(got / Tr[m] - 1), 1e-6)
-        # beta: the rolling part of the two-mode fit against the same fit of the lattice sum,
-        # whose k -> 0 limit is sqrt3/16 kR d^2; sum_6 (1 - cos k.l) = 3/2 k^2 r^2 (1 - k^2 r^2
-        # / 16 + ...), so the two-mode fit is low by (k1^2 + k2^2) r^2 / 16 + O(k^4)
-        k2 = out[0.0]["k2"]
-        beta_roll = out[self.kR]["B"] - out[0.0]["B"]
-        want2 = (Tr["2"] - Tr["1"]) / (k2["2"] - k2["1"])
-        lim = S3 / 16 * self.kR
-        bias = (k2["1"] + k2["2"]) * r * r / 16
-        print("hex2d beta: rolling part of the fit %.8g, of the lattice sum %.8g (rel %.2e); "
-              "continuum sqrt3/16 kR d^2 = %.8g, fit bias %.3f (expected %.3f + O(k^4)); "
-              "without rolling springs the probe gives %.6g"
-              % (beta_roll, want2, abs(beta_roll / want2 - 1), lim, 1 - want2 / lim, bias,
-                 out[0.0]["B"]))
-        self.assertLess(abs(beta_roll / want2 - 1), 1e-5)
-        self.assertLess(abs((1 - want2 / lim) - bias), bias ** 2)
+                key = "transverse %d 0" % dd
+                for m in (1, 2):
+                    kv = 2 * math.pi * m * np.eye(2)[dd] / box[dd]
+                    # relaxed probe (full law) against the linearised lattice solved by numpy
+                    want = hex_oracle_T(g["pts"], box, r, 1.0, self.kt, kR, g["k_n"], g["f0"], kv)
+                    got = cal.curv_dispersion["transverse"]["probes"][key][str(m)]["T"]
+                    print("hex2d relaxed probe kR %g dir %d mode %d: T %.10g numpy lattice "
+                          "%.10g rel %.2e" % (kR, dd, m, got, want, abs(got / want - 1)))
+                    self.assertLess(abs(got / want - 1), 1e-5)
+                    if kR == 0.0:
+                        continue
+                    # moment springs alone, mean of the sin and cos fields, against the
+                    # lattice sum kR R_eff^2 sum_6 (1 - cos k.l) / A (R_eff = d/4)
+                    rec = cal.curv_moment["transverse"]["probes"][key][str(m)]
+                    Tm = 0.5 * (rec["sin"] + rec["cos"])
+                    lat = kR * 0.25 ** 2 * sum(1 - math.cos(kv @ l) for l in nb) / A
+                    print("hex2d moment probe dir %d mode %d: T %.15g lattice sum %.15g rel %.2e"
+                          % (dd, m, Tm, lat, abs(Tm / lat - 1)))
+                    self.assertLess(abs(Tm / lat - 1), 1e-10)
+        mom = out[self.kR].curv_moment["transverse"]
+        # the tool's contact sums: the same T per field (round-off) and the uniform-curvature
+        # modulus, which for the hex lattice is the closed form sqrt3/16 kR d^2 exactly
+        beta_c = S3 / 16 * self.kR
+        self.assertLess(mom["max_rel_T_sum"], 1e-10)
+        self.assertLess(abs(mom["B_uniform"] / beta_c - 1), 1e-13)
+        # the two-mode fit of T / k^2 = B (1 - x r^2/16 + b x^2 r^4 - c x^3 r^6 + ...), x = k^2,
+        # has the intercept B (1 - b x1 x2 r^4 + c x1 x2 (x1 + x2) r^6 - ...), with
+        # b = sum_6 cos^6 / (6! 3/2), c = sum_6 cos^8 / (8! 3/2) (cos = khat.l / r)
+        bias = []
+        for dd in (0, 1):
+            cq = np.array([l[dd] / r for l in nb])
+            x1, x2 = ((2 * math.pi * m / g["box"][dd]) ** 2 for m in (1, 2))
+            b, c = (cq ** 6).sum() / 1080.0, (cq ** 8).sum() / 60480.0
+            bias.append(b * x1 * x2 * r ** 4 - c * x1 * x2 * (x1 + x2) * r ** 6)
+        bias = float(np.mean(bias))
+        dev = 1 - mom["B"] / beta_c
+        print("hex2d beta (moment springs): probe %.10g, closed form sqrt3/16 kR d^2 = %.10g, "
+              "uniform contact sum %.10g; fit bias %.3e (series %.3e); probe vs contact sums "
+              "%.1e" % (mom["B"], beta_c, mom["B_uniform"], dev, bias, mom["max_rel_T_sum"]))
+        self.assertLess(abs(dev - bias), 0.01 * bias)
+        self.assertGreater(mom["B"], 0.0)
+        self.assertEqual(out[self.kR].const["beta"], mom["B"])
+        # the dispersion correction: the k^2 term of the tangential springs, the same with and
+        # without the rolling springs (they add their own T only), and negative
+        d0 = out[0.0].curv_dispersion["transverse"]
+        dR = out[self.kR].curv_dispersion["transverse"]
+        print("hex2d dispersion correction: %.8g without rolling springs, %.8g with (the full "
+              "probe's slope %.8g, %.8g)" % (d0["B"], dR["B"], d0["B_full"], dR["B_full"]))
+        self.assertLess(abs(dR["B"] / d0["B"] - 1), 1e-5)
+        self.assertLess(d0["B"], 0.0)
+        self.assertEqual(d0["B"], d0["B_full"])
+        self.assertEqual(out[0.0].const["beta"], 0.0)
 
+    def test_file_accepted_by_fix_demfem(self):
+        """The command line on a hex cell with rolling resistance writes a file that fix demfem
+        loads; without rolling resistance it stops with the reason and writes nothing."""
+        import demfem_calibrate_packing as cp
+        import test_fix_demfem_errors as fe
+        tmp = tempfile.mkdtemp()
+        data = os.path.join(tmp, "hex.data")
+        write_hex(data, 4, 3, 1.0 - self.delta0)
+        law = ["--kn", "1e5", "--kt", "8e4", "--mu", "0.5", "--amp", "1e-6"]
+        path = os.path.join(tmp, "hex.demfem")
+        self.assertEqual(cp.main(["--data", data, "--kr", "2e4", "--mur", "1", "--out", path]
+                                 + law), 0)
+        with open(path) as fh:
+            text = fh.read()
+        self.assertNotIn("WARNING", text)
+        beta = float(re.search(r"^beta (\S+)$", text, re.M).group(1))
+        self.assertGreater(beta, 0.0)
+        p = dict(fe.GOOD)
+        inp = fe.TEMPLATE.format(**p).replace(
+            "material lambda 1.0 mu 1.0 kappa 1.0 beta 1.0 rho 1.0 j 0.1", "material " + path)
+        msg, errors = fe.run_input(inp, tmp)
+        self.assertIsNone(msg, errors)
+        nofile = os.path.join(tmp, "none.demfem")
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            rc = cp.main(["--data", data, "--out", nofile] + law)
+        print("without rolling resistance: exit %d, %s" % (rc, err.getvalue().strip()))
+        self.assertEqual(rc, 2)
+        self.assertIn("beta cannot be calibrated", err.getvalue())
+        self.assertIn("--kr KR --mur MUR", err.getvalue())
+        self.assertFalse(os.path.exists(nofile))
 
     def test_restart_file(self):
         """The packing read back from a restart file (with its contact histories: here the
@@ -368,6 +429,61 @@ class WaveSpeeds(unittest.TestCase):
 
 
 @unittest.skipIf(_PROBLEM, _PROBLEM or "")
+class MomentSprings3d(unittest.TestCase):
+    """Spheres with rolling and twisting springs (a perturbed polydisperse cubic packing read
+    from a data file; the moment probes hold the translations, so it need not be in
+    equilibrium): the probes against the contact sums, beta and alpha + beta + gamma against
+    the uniform-curvature sums, and the file's alpha, gamma split accepted by fix demfem."""
+
+    def test_probes_and_file(self):
+        import demfem_calibrate_packing as cp
+        import test_fix_demfem_errors as fe
+        from test_fix_demfem_kinematics import SETUP_3D
+        tmp = tempfile.mkdtemp()
+        data = os.path.join(tmp, "cubic.data")
+        with open(data, "w") as fh:
+            fh.write(dt.packing_data(n=(6, 6, 6), rmin=0.5, rmax=0.6, jitter=0.08, vmax=0.0,
+                                     wmax=0.0, seed=7))
+        c = cp.Contact("hooke", 1e5, 8e4, 0.5, kr=2e4, mur=0.2, ktw=1e3, mutw=0.1)
+        cell = cp.Cell(3, c)
+        cell.read(data, "data")
+        cal = cp.Calibration(cell, amp=1e-7)
+        mom = cal.curvature_moment()
+        L = cell.box()[1][0, 0]
+        bound = (8 * math.pi ** 2 / L ** 2 * 1.2 ** 2) ** 2 / 360     # k1 k2 d_max^2
+        for name in ("transverse", "longitudinal"):
+            v = mom[name]
+            print("3d %s: B %.8g, uniform contact sum %.8g (rel %.2e, bound %.2e), probe vs "
+                  "contact sums %.1e" % (name, v["B"], v["B_uniform"],
+                                         v["B"] / v["B_uniform"] - 1, bound, v["max_rel_T_sum"]))
+            self.assertLess(v["max_rel_T_sum"], 1e-10)
+            self.assertLess(abs(v["B"] / v["B_uniform"] - 1), bound)
+        cell.close()
+        beta = mom["transverse"]["B"]
+        apg = mom["longitudinal"]["B"] - beta
+        # the split: gamma = 0 when that is positive definite, else inside the admissible
+        # interval; rolling alone (ktw = 0) in an isotropic packing gives
+        # alpha + gamma = -beta / 2, where gamma = 0 is not
+        for s_apg, s_beta in ((apg, beta), (-0.5 * beta, beta)):
+            al, ga = cp.split_alpha_gamma(s_apg, s_beta)
+            const = dict(alpha=al, beta=s_beta, gamma=ga, **{"lambda": 1e4, "mu": 1e3,
+                                                               "kappa": 1e4, "rho": 1.0, "j": 0.1})
+            print("3d split of alpha + gamma = %.6g, beta = %.6g: alpha %.6g gamma %.6g"
+                  % (s_apg, s_beta, al, ga))
+            self.assertEqual(cp.positive_definite(const, 3), "")
+            self.assertAlmostEqual(al + ga, s_apg, delta=1e-12 * abs(s_apg))
+            path = os.path.join(tmp, "cubic.demfem")
+            cp.write_material(path, const, ["units lj"])
+            inp = SETUP_3D.format(etype="H8", mass="lumped").replace(
+                "material lambda 1.0 mu 1.0 kappa 1.0 alpha 0.1 beta 1.0 gamma 0.5 rho 1.0 j 0.1",
+                "material " + path)
+            self.assertIn("material " + path, inp)
+            msg, errors = fe.run_input(inp, tmp)
+            self.assertIsNone(msg, errors)
+        self.assertEqual(cp.split_alpha_gamma(apg, beta)[1], 0.0)
+
+
+@unittest.skipIf(_PROBLEM, _PROBLEM or "")
 class SeedScatter(unittest.TestCase):
     def test_scatter_is_the_packings(self):
         import demfem_calibrate_packing as cp
@@ -380,7 +496,20 @@ class SeedScatter(unittest.TestCase):
             cal = cp.Calibration(cell, amp=1e-7)
             lam, G, _ = cal.strain()
             kap = cal.rotation()
-            vals.append((lam, G, kap))
+            mom = cal.curvature_moment()["transverse"]
+            vals.append((lam, G, kap, mom["B"]))
+            # the moment springs' beta against the contact sums of the same packing: the same T
+            # per field to round-off, and the uniform-curvature modulus to the O(k^4) remainder
+            # of the two-mode fit, at most B (k1 k2 d_max^2)^2 / 360
+            lo, h = cell.box()
+            k1, k2 = (2 * math.pi * m / h[0, 0] for m in (1, 2))
+            bound = (k1 * k2 * (2 * cell.gather("radius", 1).max()) ** 2) ** 2 / 360
+            print("seed %d: beta %.6g, uniform-curvature contact sum %.6g (rel %.2e, bound "
+                  "%.2e), probe vs contact sums %.1e, at a rolling limit %.3g"
+                  % (seed, mom["B"], mom["B_uniform"], mom["B"] / mom["B_uniform"] - 1, bound,
+                     mom["max_rel_T_sum"], cal.report["sliding_moment"]))
+            self.assertLess(mom["max_rel_T_sum"], 1e-10)
+            self.assertLess(abs(mom["B"] / mom["B_uniform"] - 1), bound)
             if seed == 1:
                 alt = []
                 for tol, amp in ((1e-5, 1e-7), (1e-3, 1e-8)):
@@ -392,6 +521,10 @@ class SeedScatter(unittest.TestCase):
             cell.close()
         vals = np.array(vals)
         spread = vals.max(axis=0) - vals.min(axis=0)
+        print("seed scatter beta (moment springs): median %.6g, min %.6g, max %.6g, spread "
+              "%.1f %%" % (np.median(vals[:, 3]), vals[:, 3].min(), vals[:, 3].max(),
+                           100 * spread[3] / np.median(vals[:, 3])))
+        self.assertTrue(np.all(vals[:, 3] > 0))
         for name, i in (("lambda", 0), ("G", 1), ("kappa", 2)):
             dev = max(abs(a[i] - vals[0, i]) for a in alt)
             print("seed scatter %s: median %.6g, spread %.3g (%.1f %%); solver (tolerance, "

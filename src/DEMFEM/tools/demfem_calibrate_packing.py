@@ -21,10 +21,15 @@ Probes (doc/src/demfem_calibrate_packing.rst has the derivations):
  * rotation: every particle is turned by a uniform +-a about axis e (omega = a e / T for one
    step, forces and torques zeroed), the box is not; the translations relax with the rotations
    held.  sum(torque) / V = -2 kappa a e.
- * curvature: phi = a e sin(k.x), k = 2 pi m / L along a cell axis, m = 1, 2; translations
-   relax, rotations held.  T(k) = -2 sum_i tau_i.e sin(k.x_i) / (a V) = T0 + B k^2 + O(k^4)
-   with B = beta for e perpendicular to k (T0 = kappa (2 mu + kappa)/(mu + kappa)) and
-   B = alpha + beta + gamma for e along k (3d, T0 = 2 kappa).  B from the two wavelengths.
+ * curvature: phi = a e f(k.x), f = sin, cos, k = 2 pi m / L along a cell axis, m = 1, 2,
+   T(k) = -2 sum_i tau_i.e f(k.x_i) / (a V).  (1) the moduli, written: the moment springs
+   alone (tangential springs removed, translations held), whose T averaged over sin and cos
+   is (2/V) sum_c w_c (1 - cos k.l_c); T / k^2 = B + C k^2 from the two wavelengths, B = beta
+   for e perpendicular to k and B = alpha + beta + gamma for e along k (3d), checked against
+   the contact sums (Cell.moment_sum_T, Cell.curvature_modulus_sum); gamma = 0 unless that is
+   not positive definite (split_alpha_gamma).  (2) the dispersion correction, reported: the
+   full contact law, translations relaxed, rotations held, f = sin, less the moment springs'
+   T: T0 + B k^2, B the k^2 term of the tangential springs (negative).
  * rho = total mass / V, j = total moment of inertia / total mass (I = m R^2 / 2 for discs,
    2/5 m R^2 for spheres: the integrator's).
 """
@@ -78,13 +83,28 @@ class Contact:
             if getattr(self, name) < 0.0:
                 raise PackingError("contact %s must be >= 0 (got %g)" % (name, getattr(self, name)))
 
-    def pair_coeff(self):
+    # the moment-spring probes: the tangential stiffness divided and the rolling and twisting
+    # friction coefficients multiplied by this factor (the pair style needs kt > 0; the
+    # tangential torques are then below round-off, and no moment spring reaches its limit)
+    MOMENT_ONLY = 1.0e20
+
+    def moment_springs(self, dim):
+        """True when the contacts have springs on the relative rotation: rolling (and, in 3d,
+        twisting), the only carriers of the curvature moduli."""
+        return self.kr > 0.0 or (dim == 3 and self.ktw > 0.0)
+
+    def pair_coeff(self, moment_only=False):
+        """The pair_coeff command; moment_only: without the tangential springs (kt / MOMENT_ONLY),
+        so that with the translations held only the moment springs respond to rotations, and
+        with their elastic tangent (mu_R, mu_tw x MOMENT_ONLY: a contact near its rolling limit
+        would slip at any finite probe amplitude; those at the limit are reported)."""
+        f = self.MOMENT_ONLY if moment_only else 1.0
         s = "pair_coeff * * %s %.17g 0.0 tangential %s %.17g 0.0 %.17g" % (
-            self.normal, self.kn, self.tangential, self.kt, self.mu)
+            self.normal, self.kn, self.tangential, self.kt / f, self.mu)
         if self.kr > 0.0:
-            s += " rolling sds %.17g 0.0 %.17g" % (self.kr, self.mur)
+            s += " rolling sds %.17g 0.0 %.17g" % (self.kr, self.mur * f)
         if self.ktw > 0.0:
-            s += " twisting sds %.17g 0.0 %.17g" % (self.ktw, self.mutw)
+            s += " twisting sds %.17g 0.0 %.17g" % (self.ktw, self.mutw * f)
         return s
 
     def stiffness(self, delta, reff):
@@ -592,6 +612,86 @@ class Cell:
         self.cmd("run 0")
         return self.gather("torque"), x, ok, (self.sliding_fraction(), self.contact_changes())
 
+    def probe_moment(self, field, a):
+        """Rotation a * field of the particles with the translations held, the tangential
+        springs removed and the moment springs' limits lifted (Contact.pair_coeff(
+        moment_only=True)): the elastic torques of the moment springs alone, whose rolling and
+        twisting displacements integrate the relative rotation only.  No relaxation: nothing
+        moves.  Returns (torques N x 3, x, the fraction of the contacts loaded past their
+        real rolling limit)."""
+        self.restore()
+        self.cmd(self.contact.pair_coeff(moment_only=True))
+        x = self.gather("x")
+        w = field(x)
+        self._impose(np.zeros_like(w), (a / self.dt) * w, 1)
+        self.cmd("run 0")
+        return self.gather("torque"), x, self.sliding_fraction()
+
+    def contact_pairs(self):
+        """The touching pairs of the current state (centre distance < R_i + R_j), by a
+        periodic cell list: (i, j) in atom-ID order, the branch vectors l = x_i - x_j
+        (minimum image), R_i, R_j."""
+        x = self.gather("x")
+        r = self.gather("radius", 1)[:, 0]
+        dim = self.dim
+        lo, h = self.box()
+        hinv = np.linalg.inv(h)
+        s = ((x - lo) @ hinv.T)[:, :dim] % 1.0
+        cut = 2.0 * r.max()
+        width = 1.0 / np.linalg.norm(hinv[:dim, :dim], axis=1)   # between opposite faces
+        if np.any(width <= 2.0 * cut):
+            raise PackingError("the cell is not wider than two largest diameters (the contact "
+                               "sums need one image per contact)")
+        nb = (width / cut).astype(int)
+        cell = np.minimum((s * nb).astype(int), nb - 1)
+        key = np.ravel_multi_index(cell.T, nb)
+        members = {}
+        for i, k in enumerate(key):
+            members.setdefault(int(k), []).append(i)
+        offsets = np.array(np.meshgrid(*[[-1, 0, 1]] * dim, indexing="ij")).reshape(dim, -1).T
+        cand = set()
+        for k, mine in members.items():
+            c0 = np.array(np.unravel_index(k, nb))
+            for o in offsets:
+                other = members.get(int(np.ravel_multi_index((c0 + o) % nb, nb)))
+                if other:
+                    cand.update((i, j) for i in mine for j in other if i < j)
+        if not cand:
+            return np.zeros((0, 2), int), np.zeros((0, 3)), np.zeros(0), np.zeros(0)
+        ij = np.array(sorted(cand))
+        ds = s[ij[:, 0]] - s[ij[:, 1]]
+        ds -= np.round(ds)
+        l = np.zeros((len(ij), 3))
+        l[:, :dim] = ds @ h[:dim, :dim].T
+        touch = np.linalg.norm(l, axis=1) < r[ij[:, 0]] + r[ij[:, 1]]
+        ij, l = ij[touch], l[touch]
+        return ij, l, r[ij[:, 0]], r[ij[:, 1]]
+
+    def moment_sum_T(self, field):
+        """T = 4 E / V of the moment springs for the held rotations `field` (N x 3 rotation
+        vectors, unit amplitude; T as the probes define it), summed over the contacts:
+        E = sum_c (kR R_eff^2 |Dth x n|^2 + ktw (Dth.n)^2) / 2, Dth = th_i - th_j, n = l / |l|."""
+        ij, l, ri, rj = self.contact_pairs()
+        th = field(self.gather("x"))
+        dth = th[ij[:, 0]] - th[ij[:, 1]]
+        n = l / np.linalg.norm(l, axis=1)[:, None]
+        reff = ri * rj / (ri + rj)
+        tw = np.einsum("ij,ij->i", dth, n)
+        roll = np.einsum("ij,ij->i", dth, dth) - tw ** 2
+        c = self.contact
+        return 2.0 * float((c.kr * reff ** 2 * roll).sum() + (c.ktw * tw ** 2).sum()) / self.volume()
+
+    def curvature_modulus_sum(self, khat, e):
+        """The modulus of the moment springs for the uniform curvature phi_k,l = e_k khat_l: (1/V) sum_c (kR R_eff^2 |e x n|^2 + ktw (e.n)^2) (khat.l)^2
+        (in 3d the twisting term; in 2d e = e_z is normal to every n)."""
+        ij, l, ri, rj = self.contact_pairs()
+        n = l / np.linalg.norm(l, axis=1)[:, None]
+        reff = ri * rj / (ri + rj)
+        en = n @ e
+        c = self.contact
+        w = c.kr * reff ** 2 * (1.0 - en ** 2) + c.ktw * en ** 2
+        return float((w * (l @ khat) ** 2).sum() / self.volume())
+
     def standing_wave(self, axis, pol, amp, c_guess, periods=3.0, samples=30, mode=1):
         """Free oscillation of a standing wave u ~ amp e sin(k.x), k = 2 pi mode / L along
         cell axis `axis`, e = unit vector pol (along k: P wave, across: S wave).  The wave is
@@ -783,53 +883,121 @@ class Calibration:
                            changed_rotation=max(x[1] for x in slide), converged_rotation=conv)
         return kappa
 
-    def curvature(self):
-        """T(k) for phi = a e sin(k x_d) along each cell axis d, modes m; e transverse (beta)
-        and, in 3d, longitudinal (alpha + beta + gamma)."""
-        c, dim, a = self.c, self.c.dim, self.curv_amp
-        V = c.volume()
-        lo, h = c.box()
-        T = {"transverse": {}, "longitudinal": {}}
-        slide, conv = [], True
-        for d in range(dim):
+    def curvature_fields(self):
+        """The probe fields phi = a e f(k.(x - lo)): (key, mode m, k, e) with k = 2 pi m times
+        the reciprocal vector of cell vector d, key = (polarisation, d, i): e transverse
+        (e_z in 2d; two in 3d) or, in 3d, longitudinal (e = k / |k|)."""
+        lo, h = self.c.box()
+        out = []
+        for d in range(self.c.dim):
             for m in self.modes:
-                # wave vector of the mode m along the reciprocal direction of cell vector d
                 kvec = 2 * math.pi * m * np.linalg.inv(h)[d, :]
-                pols = []
-                if dim == 2:
-                    pols.append(("transverse", np.array([0.0, 0.0, 1.0])))
+                if self.c.dim == 2:
+                    pols = [("transverse", np.array([0.0, 0.0, 1.0]))]
                 else:
                     khat = kvec / np.linalg.norm(kvec)
                     e1 = np.cross(khat, np.eye(3)[(d + 1) % 3])
                     e1 /= np.linalg.norm(e1)
-                    pols += [("transverse", e1), ("transverse", np.cross(khat, e1)),
-                             ("longitudinal", khat)]
-                for name, e in pols:
-                    def fld(x, e=e, kvec=kvec):
-                        return np.outer(np.sin((x - lo) @ kvec), e)
-                    tp, xp, okp, fp = c.probe_rotation(fld, a)
-                    tm, _, okm, fm = c.probe_rotation(fld, -a)
-                    s = np.sin((xp - lo) @ kvec)
-                    proj = ((tp - tm) @ e) @ s / (2 * a)
-                    Tk = -proj / (0.5 * V)
-                    T[name].setdefault(m, []).append((float(np.linalg.norm(kvec)), Tk))
-                    slide += [fp, fm]
-                    conv = conv and okp and okm
+                    pols = [("transverse", e1), ("transverse", np.cross(khat, e1)),
+                            ("longitudinal", khat)]
+                for i, (name, e) in enumerate(pols):
+                    out.append(((name, d, i), m, kvec, e))
+        return lo, out
+
+    def _probe_T(self, probe, kvec, e, f, lo):
+        """T = -2 sum_i tau_i.e f(k.x_i) / (a V) from probe(field, +-a) (half difference)."""
+        a, V = self.curv_amp, self.c.volume()
+
+        def fld(x):
+            return np.outer(f((x - lo) @ kvec), e)
+        rp, rm = probe(fld, a), probe(fld, -a)
+        proj = ((rp[0] - rm[0]) @ e) @ f((rp[1] - lo) @ kvec) / (2 * a)
+        return -proj / (0.5 * V), fld, (rp, rm)
+
+    def curvature_moment(self):
+        """The curvature moduli of the moment springs (written to the file): for every probe
+        field, T of the moment springs alone (Cell.probe_moment) for f = sin and f = cos; their
+        mean is T(k) = (2/V) sum_c w_c (1 - cos k.l_c) whatever the phases of the contacts,
+        so T / k^2 = B + C k^2 + O(k^4), B from the two modes, then averaged over the
+        directions (and the transverse polarisations); B = beta (transverse) and
+        alpha + beta + gamma (longitudinal, 3d).  Checked against the contact sums: the same T
+        (Cell.moment_sum_T, to round-off) and the uniform-curvature modulus
+        (Cell.curvature_modulus_sum, to O(k^4))."""
+        c = self.c
+        lo, fields = self.curvature_fields()
+        if not c.contact.moment_springs(c.dim):
+            out = {name: dict(B=0.0, B_contacts=0.0, B_uniform=0.0, max_rel_T_sum=0.0)
+                   for name in {f[0][0] for f in fields}}
+            self.curv_moment = out
+            self.report.update(curvature_moment=out, sliding_moment=0.0)
+            return out
+        rows, slide, worst = {}, [], 0.0
+        for key, m, kvec, e in fields:
+            row = rows.setdefault(key, {})
+            k2 = float(kvec @ kvec)
+            rec = dict(k2=k2)
+            for fname, f in (("sin", np.sin), ("cos", np.cos)):
+                T, fld, probes = self._probe_T(c.probe_moment, kvec, e, f, lo)
+                Ts = c.moment_sum_T(fld)
+                worst = max(worst, abs(T - Ts) / abs(Ts))
+                rec[fname], rec[fname + "_contacts"] = T, Ts
+                slide += [probes[0][2], probes[1][2]]
+            rec["uniform"] = c.curvature_modulus_sum(kvec / math.sqrt(k2), e)
+            row[m] = rec
+        m1, m2 = self.modes[0], self.modes[-1]
+
+        def fit(row, suffix=""):
+            y = {m: 0.5 * (row[m]["sin" + suffix] + row[m]["cos" + suffix]) / row[m]["k2"]
+                 for m in (m1, m2)}
+            x1, x2 = row[m1]["k2"], row[m2]["k2"]
+            return (y[m1] * x2 - y[m2] * x1) / (x2 - x1)
         out = {}
-        for name, rows in T.items():
-            if not rows:
-                continue
-            k2 = {m: np.mean([r[0] ** 2 for r in rows[m]]) for m in rows}
-            Tm = {m: np.mean([r[1] for r in rows[m]]) for m in rows}
-            m1, m2 = self.modes[0], self.modes[-1]
-            B = (Tm[m2] - Tm[m1]) / (k2[m2] - k2[m1])
-            T0 = Tm[m1] - B * k2[m1]
-            spread = max(np.std([r[1] for r in rows[m]]) / abs(Tm[m]) for m in rows)
-            out[name] = dict(B=float(B), T0=float(T0), T={str(m): float(Tm[m]) for m in rows},
-                             k2={str(m): float(k2[m]) for m in rows},
-                             direction_spread=float(spread))
-        self.curv = out
-        self.report.update(curvature=out, sliding_curvature=max(x[0] for x in slide),
+        for name in sorted({k[0] for k in rows}):
+            keys = [k for k in rows if k[0] == name]
+            B = [fit(rows[k]) for k in keys]
+            out[name] = dict(
+                B=float(np.mean(B)), B_contacts=float(np.mean([fit(rows[k], "_contacts")
+                                                               for k in keys])),
+                B_uniform=float(np.mean([rows[k][m1]["uniform"] for k in keys])),
+                direction_spread=float(np.std(B) / abs(np.mean(B))), max_rel_T_sum=worst,
+                probes={"%s %d %d" % k: {str(m): v for m, v in rows[k].items()} for k in keys})
+        self.curv_moment, self.curv_moment_rows = out, rows
+        self.report.update(curvature_moment=out, sliding_moment=max(slide))
+        return out
+
+    def curvature_dispersion(self):
+        """The k^2 term of the other springs: the held-rotation probes of the full contact law
+        with the translations relaxed (Cell.probe_rotation, f = sin), less the moment springs'
+        T of the same field (curvature_moment, which must have run); T0 + B k^2 from the two
+        modes, averaged as there.  Reported (the dispersion correction), not written: see the
+        doc."""
+        c = self.c
+        lo, fields = self.curvature_fields()
+        rows, slide, conv = {}, [], True
+        for key, m, kvec, e in fields:
+            T, _, probes = self._probe_T(c.probe_rotation, kvec, e, np.sin, lo)
+            mom = self.curv_moment_rows[key][m]["sin"] if hasattr(self, "curv_moment_rows") \
+                else 0.0
+            rows.setdefault(key, {})[m] = dict(k2=float(kvec @ kvec), T=T, T_moment=mom)
+            slide += [probes[0][3], probes[1][3]]
+            conv = conv and probes[0][2] and probes[1][2]
+        m1, m2 = self.modes[0], self.modes[-1]
+        out = {}
+        for name in sorted({k[0] for k in rows}):
+            keys = [k for k in rows if k[0] == name]
+            fits = []
+            for k in keys:
+                r1, r2 = rows[k][m1], rows[k][m2]
+                full = (r2["T"] - r1["T"]) / (r2["k2"] - r1["k2"])
+                mom = (r2["T_moment"] - r1["T_moment"]) / (r2["k2"] - r1["k2"])
+                fits.append((full - mom, r1["T"] - full * r1["k2"], full))
+            fits = np.array(fits)
+            out[name] = dict(B=float(fits[:, 0].mean()), T0=float(fits[:, 1].mean()),
+                             B_full=float(fits[:, 2].mean()),
+                             probes={"%s %d %d" % k: {str(m): v for m, v in rows[k].items()}
+                                     for k in keys})
+        self.curv_dispersion = out
+        self.report.update(curvature_dispersion=out, sliding_curvature=max(x[0] for x in slide),
                            changed_curvature=max(x[1] for x in slide), converged_curvature=conv)
         return out
 
@@ -837,17 +1005,21 @@ class Calibration:
         c = self.c
         lam, G, _ = self.strain()
         kappa = self.rotation()
-        curv = self.curvature()
+        mom = self.curvature_moment()
+        disp = self.curvature_dispersion()
         mu = G - 0.5 * kappa
         rho, j, rho_bb = c.inertia()
         const = {"lambda": lam, "mu": mu, "kappa": kappa, "rho": rho, "j": j}
-        if c.dim == 2:
-            const.update(alpha=0.0, beta=curv["transverse"]["B"], gamma=0.0)
-        else:
-            beta = curv["transverse"]["B"]
-            # plane rotation fields give beta and alpha + beta + gamma only; alpha + gamma is
-            # written as alpha (gamma = 0), see the doc
-            const.update(alpha=curv["longitudinal"]["B"] - beta, beta=beta, gamma=0.0)
+        beta = mom["transverse"]["B"]
+        apg = mom["longitudinal"]["B"] - beta if c.dim == 3 else 0.0
+        alpha, gamma = split_alpha_gamma(apg, beta) if c.dim == 3 else (0.0, 0.0)
+        const.update(alpha=alpha, beta=beta, gamma=gamma)
+        self.report.update(alpha_plus_gamma=apg, beta_uniform=mom["transverse"]["B_uniform"],
+                           beta_dispersion=disp["transverse"]["B"],
+                           max_rel_T_sum=max(v["max_rel_T_sum"] for v in mom.values()))
+        if c.dim == 3:
+            self.report.update(abg_uniform=mom["longitudinal"]["B_uniform"],
+                               abg_dispersion=disp["longitudinal"]["B"])
         self.const = const
         r = self.report
         r.update(constants=const, p=c.p_meas, sigma0=c.sigma0.tolist(), n=c.natoms(),
@@ -864,6 +1036,17 @@ class Calibration:
 # many packings, output
 # --------------------------------------------------------------------------------------
 
+
+def split_alpha_gamma(apg, beta):
+    """alpha and gamma from their sum (bulk fields determine alpha + gamma only, see the
+    doc): gamma = 0, unless that leaves 3 alpha + beta + gamma <= 0 (rolling without twisting
+    in 3d); then gamma is the middle of the interval where the energy is positive definite,
+    -beta < gamma < (3 (alpha + gamma) + beta) / 2, which is not empty when beta > 0 and
+    alpha + beta + gamma > 0."""
+    gamma = 0.0 if 3.0 * apg + beta > 0.0 else 0.25 * (3.0 * apg - beta)
+    return apg - gamma, gamma
+
+
 REPORTED = ("lambda", "mu", "kappa", "alpha", "beta", "gamma", "rho", "j")
 
 
@@ -874,7 +1057,9 @@ def summarise(results):
     for size in sorted(set(r[0] for r in results)):
         rows = [r[2] for r in results if r[0] == size]
         s = {}
-        for k in REPORTED + ("G",):
+        extra = ("G", "alpha_plus_gamma", "beta_uniform", "beta_dispersion") + (
+            ("abg_uniform", "abg_dispersion") if "abg_uniform" in rows[0] else ())
+        for k in REPORTED + extra:
             v = np.array([(row["constants"][k] if k in row["constants"] else row[k]) for row in rows])
             med = float(np.median(v))
             s[k] = dict(median=med, min=float(v.min()), max=float(v.max()),
@@ -882,7 +1067,8 @@ def summarise(results):
                         values=v.tolist())
         for k in ("iso_residual_elastic", "iso_residual_kappa", "sliding_strain",
                   "sliding_rotation", "sliding_curvature", "changed_strain", "changed_rotation",
-                  "changed_curvature", "mobilised0", "near_limit0", "rattler_fraction",
+                  "changed_curvature", "sliding_moment", "max_rel_T_sum", "mobilised0",
+                  "near_limit0", "rattler_fraction",
                   "rho_without_rattlers", "p", "n"):
             v = np.array([row[k] for row in rows], float)
             s[k] = dict(median=float(np.median(v)), min=float(v.min()), max=float(v.max()))
@@ -935,6 +1121,16 @@ def meta_units(meta):
         if m.startswith("units "):
             return m.split()[1]
     return "lj"
+
+
+NO_MOMENT_SPRINGS = (
+    "demfem_calibrate_packing.py: error: the contact law has no %s resistance, so beta cannot be "
+    "calibrated: the curvature moduli are the stiffness of the springs on the relative rotation "
+    "of the particles, and without them a packing resists a rotation gradient only through the "
+    "tangential springs, whose k^2 term is negative (a dispersion, not a modulus; see "
+    "doc/src/demfem_calibrate_packing.rst).  fix demfem needs beta > 0.  Calibrate with the "
+    "rolling resistance of your DEM simulation (--kr KR --mur MUR%s); a packing without it has "
+    "rolling mechanisms and is no micropolar solid.\n")
 
 
 def calibrate_cell(args, size, seed):
@@ -1002,6 +1198,10 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if not (args.data or args.restart) and args.p0 is None:
         ap.error("--p0 is needed to build a packing")
+    if not (args.kr > 0 or (args.dim == 3 and args.ktw > 0)):
+        sys.stderr.write(NO_MOMENT_SPRINGS % (("rolling", "") if args.dim == 2 else
+                                              ("rolling or twisting", ", --ktw KTW --mutw MUTW")))
+        return 2
     try:
         results = []
         sizes = [0] if (args.data or args.restart) else args.n
@@ -1018,6 +1218,9 @@ def main(argv=None):
     summ = summarise(results)
     big = summ[str(max(sizes))]
     const = {k: big[k]["median"] for k in REPORTED}
+    if args.dim == 3:     # the medians of the measured beta and alpha + gamma, then the split
+        const["alpha"], const["gamma"] = split_alpha_gamma(big["alpha_plus_gamma"]["median"],
+                                                           const["beta"])
     meta = ["command: demfem_calibrate_packing.py " + " ".join(argv if argv is not None
                                                               else sys.argv[1:]),
             "LAMMPS version %s" % results[0][2]["lammps_version"],
@@ -1033,6 +1236,14 @@ def main(argv=None):
                         (k, s[k]["median"], s[k]["min"], s[k]["max"], s[k]["rel_spread"]))
         meta.append("  G = mu + kappa/2 (classical shear modulus) median %.6g  spread %.3g" %
                     (s["G"]["median"], s["G"]["rel_spread"]))
+        meta.append("  beta: the moment springs' (written); their uniform-curvature contact sum "
+                    "median %.6g; probe against contact sum max rel. %.2g" %
+                    (s["beta_uniform"]["median"], s["max_rel_T_sum"]["max"]))
+        meta.append("  dispersion correction (k^2 term of the other springs, not written): "
+                    "transverse median %.6g  min %.6g  max %.6g%s" % (
+                        s["beta_dispersion"]["median"], s["beta_dispersion"]["min"],
+                        s["beta_dispersion"]["max"], "" if args.dim == 2 else
+                        ", longitudinal median %.6g" % s["abg_dispersion"]["median"]))
         meta.append("  isotropy residual (elastic) median %.3g%s" %
                     (s["iso_residual_elastic"]["median"], "" if args.dim == 2 else
                      ", (kappa) %.3g" % s["iso_residual_kappa"]["median"]))
@@ -1049,8 +1260,11 @@ def main(argv=None):
         meta.append("  rattlers (no contact) %.3g of the particles; rho without them %.6g" %
                     (s["rattler_fraction"]["median"], s["rho_without_rattlers"]["median"]))
     if args.dim == 3:
-        meta.append("3d: plane rotation fields give beta and alpha + gamma only; alpha + gamma "
-                    "is written as alpha, gamma = 0")
+        meta.append("3d: bulk (periodic) fields determine beta and alpha + gamma = %.6g only; "
+                    "written with gamma = %s" % (big["alpha_plus_gamma"]["median"],
+                                                 "0" if const["gamma"] == 0.0 else
+                                                 "%.6g (gamma = 0 is not positive definite)"
+                                                 % const["gamma"]))
     pd = positive_definite(const, args.dim)
     if pd:
         meta.append("WARNING: not positive definite (%s): fix demfem will refuse this material" % pd)
