@@ -667,30 +667,35 @@ class Cell:
         ij, l = ij[touch], l[touch]
         return ij, l, r[ij[:, 0]], r[ij[:, 1]]
 
+    def _moment_weights(self, pairs, e):
+        """w = kR R_eff^2 |e x n|^2 + ktw (e.n)^2 per contact of pairs (contact_pairs()), for
+        the rotation vectors e (one per contact, or one for all), n = l / |l|."""
+        _, l, ri, rj = pairs
+        n = l / np.linalg.norm(l, axis=1)[:, None]
+        reff = ri * rj / (ri + rj)
+        e = np.broadcast_to(e, n.shape)
+        ee = np.einsum("ij,ij->i", e, e)
+        en = np.einsum("ij,ij->i", e, n)
+        c = self.contact
+        return c.kr * reff ** 2 * (ee - en ** 2) + c.ktw * en ** 2
+
     def moment_sum_T(self, field):
         """T = 4 E / V of the moment springs for the held rotations `field` (N x 3 rotation
         vectors, unit amplitude; T as the probes define it), summed over the contacts:
         E = sum_c (kR R_eff^2 |Dth x n|^2 + ktw (Dth.n)^2) / 2, Dth = th_i - th_j, n = l / |l|."""
-        ij, l, ri, rj = self.contact_pairs()
+        pairs = self.contact_pairs()
+        ij = pairs[0]
         th = field(self.gather("x"))
-        dth = th[ij[:, 0]] - th[ij[:, 1]]
-        n = l / np.linalg.norm(l, axis=1)[:, None]
-        reff = ri * rj / (ri + rj)
-        tw = np.einsum("ij,ij->i", dth, n)
-        roll = np.einsum("ij,ij->i", dth, dth) - tw ** 2
-        c = self.contact
-        return 2.0 * float((c.kr * reff ** 2 * roll).sum() + (c.ktw * tw ** 2).sum()) / self.volume()
+        w = self._moment_weights(pairs, th[ij[:, 0]] - th[ij[:, 1]])
+        return 2.0 * float(w.sum()) / self.volume()
 
     def curvature_modulus_sum(self, khat, e):
-        """The modulus of the moment springs for the uniform curvature phi_k,l = e_k khat_l: (1/V) sum_c (kR R_eff^2 |e x n|^2 + ktw (e.n)^2) (khat.l)^2
-        (in 3d the twisting term; in 2d e = e_z is normal to every n)."""
-        ij, l, ri, rj = self.contact_pairs()
-        n = l / np.linalg.norm(l, axis=1)[:, None]
-        reff = ri * rj / (ri + rj)
-        en = n @ e
-        c = self.contact
-        w = c.kr * reff ** 2 * (1.0 - en ** 2) + c.ktw * en ** 2
-        return float((w * (l @ khat) ** 2).sum() / self.volume())
+        """The modulus of the moment springs for the uniform curvature phi_k,l = e_k khat_l:
+        (1/V) sum_c (kR R_eff^2 |e x n|^2 + ktw (e.n)^2) (khat.l)^2 (in 2d e = e_z is normal
+        to every n: rolling only)."""
+        pairs = self.contact_pairs()
+        w = self._moment_weights(pairs, e)
+        return float((w * (pairs[1] @ khat) ** 2).sum() / self.volume())
 
     def standing_wave(self, axis, pol, amp, c_guess, periods=3.0, samples=30, mode=1):
         """Free oscillation of a standing wave u ~ amp e sin(k.x), k = 2 pi mode / L along
@@ -837,6 +842,7 @@ class Calibration:
         self.modes = tuple(modes)
         cell.chunk, cell.max_chunks = chunk, max_chunks
         self.report = {}
+        self.curv_moment_rows = None        # curvature_moment's probes, per field
 
     def strain(self):
         c, dim, a = self.c, self.c.dim, self.amp
@@ -928,7 +934,7 @@ class Calibration:
         if not c.contact.moment_springs(c.dim):
             out = {name: dict(B=0.0, B_contacts=0.0, B_uniform=0.0, max_rel_T_sum=0.0)
                    for name in {f[0][0] for f in fields}}
-            self.curv_moment = out
+            self.curv_moment, self.curv_moment_rows = out, {}
             self.report.update(curvature_moment=out, sliding_moment=0.0)
             return out
         rows, slide, worst = {}, [], 0.0
@@ -972,12 +978,13 @@ class Calibration:
         modes, averaged as there.  Reported (the dispersion correction), not written: see the
         doc."""
         c = self.c
+        if self.curv_moment_rows is None:
+            self.curvature_moment()
         lo, fields = self.curvature_fields()
         rows, slide, conv = {}, [], True
         for key, m, kvec, e in fields:
             T, _, probes = self._probe_T(c.probe_rotation, kvec, e, np.sin, lo)
-            mom = self.curv_moment_rows[key][m]["sin"] if hasattr(self, "curv_moment_rows") \
-                else 0.0
+            mom = self.curv_moment_rows[key][m]["sin"] if self.curv_moment_rows else 0.0
             rows.setdefault(key, {})[m] = dict(k2=float(kvec @ kvec), T=T, T_moment=mom)
             slide += [probes[0][3], probes[1][3]]
             conv = conv and probes[0][2] and probes[1][2]
