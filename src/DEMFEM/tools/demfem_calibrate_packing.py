@@ -932,7 +932,7 @@ class Calibration:
         c = self.c
         lo, fields = self.curvature_fields()
         if not c.contact.moment_springs(c.dim):
-            out = {name: dict(B=0.0, B_contacts=0.0, B_uniform=0.0, max_rel_T_sum=0.0)
+            out = {name: dict(B=0.0, B_uniform=0.0, max_rel_T_sum=0.0)
                    for name in {f[0][0] for f in fields}}
             self.curv_moment, self.curv_moment_rows = out, {}
             self.report.update(curvature_moment=out, sliding_moment=0.0)
@@ -952,9 +952,8 @@ class Calibration:
             row[m] = rec
         m1, m2 = self.modes[0], self.modes[-1]
 
-        def fit(row, suffix=""):
-            y = {m: 0.5 * (row[m]["sin" + suffix] + row[m]["cos" + suffix]) / row[m]["k2"]
-                 for m in (m1, m2)}
+        def fit(row):
+            y = {m: 0.5 * (row[m]["sin"] + row[m]["cos"]) / row[m]["k2"] for m in (m1, m2)}
             x1, x2 = row[m1]["k2"], row[m2]["k2"]
             return (y[m1] * x2 - y[m2] * x1) / (x2 - x1)
         out = {}
@@ -962,8 +961,7 @@ class Calibration:
             keys = [k for k in rows if k[0] == name]
             B = [fit(rows[k]) for k in keys]
             out[name] = dict(
-                B=float(np.mean(B)), B_contacts=float(np.mean([fit(rows[k], "_contacts")
-                                                               for k in keys])),
+                B=float(np.mean(B)),
                 B_uniform=float(np.mean([rows[k][m1]["uniform"] for k in keys])),
                 direction_spread=float(np.std(B) / abs(np.mean(B))), max_rel_T_sum=worst,
                 probes={"%s %d %d" % k: {str(m): v for m, v in rows[k].items()} for k in keys})
