@@ -23,11 +23,18 @@
    * uniform rotation phi of every disc (positions fixed): xi = -2 R phi on every contact,
      no net force, torque per disc 6 (r/2) kt (-2 R phi): sum tau / V = -2 kappa phi with
         kappa = sqrt3 kt d / r   (= sqrt3 kt, the bonded value, for r = d).
-   * sinusoidal rotation phi = a sin(k.x): the relaxed T(k) from an independent numpy solve of
-     the same linearised lattice (below, hex_oracle_T), and the rolling part in closed form:
-     the rolling torque on disc i is -kR R_eff^2 sum_j (th_i - th_j), so
-        T_roll(k) = kR R_eff^2 sum_{6 neighbours} (1 - cos k.l) / A -> sqrt3/16 kR d^2 k^2,
-     the bonded beta of doc/src/demfem_calibrate.rst.
+   * sinusoidal rotation phi = a sin(k.x), full law, translations relaxed: T(k) from an
+     independent numpy solve of the same linearised lattice (below, hex_oracle_T); its k^2
+     term less the rolling springs' (the dispersion correction) the same with and without
+     them.  The moment springs alone (the tool's moment probes, mean of sin and cos): the
+     rolling torque on disc i is -kR R_eff^2 sum_j (th_i - th_j), so
+        T_roll(k) = kR R_eff^2 sum_{6 neighbours} (1 - cos k.l) / A -> sqrt3/16 kR d^2 k^2
+     (round-off), and the written beta is sqrt3/16 kR d^2, the bonded beta of
+     doc/src/demfem_calibrate.rst, less the O(k^4) remainder of the two-mode fit, which the
+     series of the lattice sum gives (to 1 % of it).  The tool's contact sums: the same T
+     (round-off), the uniform-curvature modulus sqrt3/16 kR d^2 (round-off).
+   * the command line on a 4 x 3 cell with rolling resistance writes a file that fix demfem
+     loads; without rolling resistance it exits 2 with the reason and writes nothing.
    Tolerance: the probes use amplitude a = 1e-6 and +-a (the odd orders cancel), the
    relaxation stops at 1e-3 of the probe force scale (none is needed for the strain and
    uniform-rotation probes of a Bravais lattice; for the curvature probes, whose translations
@@ -57,9 +64,18 @@
    by 5 % per decade of amplitude with no sliding and no contact change -- the
    non-affine displacements are large there), changes each constant by less than 5 % of
    the spread over the seeds.
+   The moment springs' beta of each packing: the probes against the contact sums to 1e-10
+   (the reference moments cancel in the +-a difference), beta against the uniform-curvature
+   contact sum within the bound of the fit's O(k^4) remainder, B (k1 k2 d_max^2)^2 / 360 (the
+   alternating series of 2 (1 - cos x) / x^2); the scatter over the seeds printed, beta > 0.
 4. Bad input: a missing file, a file that is not a LAMMPS data file, a packing that is not in
    equilibrium, a pressure that is not the requested p0; each a PackingError naming the cause,
    and exit code 2 from the command line.
+5. 3d moment springs (rolling and twisting) on a perturbed polydisperse cubic packing: the
+   transverse and longitudinal probes against the contact sums (round-off) and the
+   uniform-curvature sums (the same bound); the alpha, gamma split positive definite and
+   loaded by fix demfem (H8), for the measured alpha + gamma and for rolling alone
+   (alpha + gamma = -beta/2, where gamma = 0 is not positive definite).
 
 Run standalone:  /usr/bin/python3 test_calibrate_packing.py [-v]
   (PYTHONPATH = LAMMPS python dir, LD_LIBRARY_PATH = in-tree LAMMPS build dir)
