@@ -35,6 +35,7 @@ if os.path.exists(_LOCAL_MATHJAX):
 LAMMPS_MANUAL = "https://docs.lammps.org/"
 LAMMPS_PAGES = {
     "atom_style",
+    "balance",
     "comm_modify",
     "compute_displace_atom",
     "compute_pair",
@@ -44,6 +45,7 @@ LAMMPS_PAGES = {
     "compute_stress_atom",
     "dump",
     "fix",
+    "fix_balance",
     "fix_box_relax",
     "fix_freeze",
     "fix_gravity",

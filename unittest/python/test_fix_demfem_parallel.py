@@ -1,4 +1,5 @@
-"""fix demfem: 1, 2 and 4 MPI ranks, and a write_restart / read_restart split (also with the
+"""fix demfem: 1, 2, 4 and 8 MPI ranks (also with fix balance moving the subdomains during the
+run, and with the lumped effective mass), and a write_restart / read_restart split (also with the
 weight given as an atom-style variable), agree with one
 uninterrupted serial run over 1000 steps (doc/src/demfem_formulation.rst, sections 13 and 14;
 issue 4 item 7).
@@ -18,6 +19,7 @@ field's scale (measured values are printed).
 """
 
 import os
+import re
 import unittest
 
 import numpy as np
@@ -157,6 +159,33 @@ class Parallel(unittest.TestCase):
     def test_four_ranks(self):
         r = dt.run_lammps(full_script(), nprocs=4)
         self.compare(r, "4 ranks")
+
+    def test_eight_ranks(self):
+        self.compare(dt.run_lammps(full_script(), nprocs=8), "8 ranks")
+
+    def test_rebalanced(self):
+        # fix balance moves the subdomain boundaries during the run (the atoms and their
+        # per-atom fix state migrate; the mesh is replicated on every rank)
+        script = full_script().replace("run 1000\n", "fix bal all balance 100 1.0 shift x 10 1.05\n"
+                                       "run 1000\nprint \"imbalance before $(f_bal[3]) after "
+                                       "$(f_bal)\"\n")
+        r = dt.run_lammps(script, nprocs=4)
+        m = re.search(r"^imbalance before (\S+) after (\S+)", r.log, re.M)
+        before, after = float(m.group(1)), float(m.group(2))
+        print("\n  fix balance: imbalance %.3f before the last rebalance, %.3f after" % (before, after))
+        self.assertGreater(before, 1.05)    # it had something to do
+        self.assertLess(after, before)
+        self.compare(r, "4 ranks, fix balance")
+
+    def test_lumped_mass(self):
+        # the same comparison with the lumped effective mass (its own serial reference)
+        script = full_script().replace("mass consistent", "mass lumped")
+        ref, cls = dt.run_lammps(script, nprocs=1), type(self)
+        saved, cls.ref = cls.ref, ref
+        try:
+            self.compare(dt.run_lammps(script, nprocs=4), "4 ranks, mass lumped")
+        finally:
+            cls.ref = saved
 
     def test_restart_split(self):
         r1 = dt.run_lammps(part1_script(), nprocs=1)
