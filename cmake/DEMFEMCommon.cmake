@@ -6,6 +6,9 @@ find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
 find_path(FFTW3_INCLUDE_DIR fftw3.h REQUIRED)
 find_library(FFTW3_LIBRARY fftw3 REQUIRED)
+# OpenMP's runtime API only (libdemfem has no parallel regions): CHOLMOD's threads are limited
+# around its calls (core/demfem_threads.h); without OpenMP that guard compiles to nothing.
+find_package(OpenMP COMPONENTS C)
 
 # LAMMPS defines no numeric version macro; derive YYYYMMDD from version.h
 # ("29 Sep 2021" -> 20210929) for guards where a version is the right test (API

@@ -82,7 +82,8 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   e_strain = e_ext = dissipated = ke_prev = 0.0;
   built = restart_nodal = 0;
   restart_found_elsewhere = 0;
-  dt_crit = 0.0;
+  dt_crit = dt_crit_resid = dt_crit_cost = 0.0;
+  dt_lanczos_iter = 0;
   for (double &r : resid) r = 0.0;
 
   parse_args(narg, arg);
@@ -263,16 +264,6 @@ void FixDEMFEM::init() try
   dtv = update->dt;
   dtf = 0.5 * update->dt * force->ftm2v;
 
-  demfem_error err;
-  if (dt_crit == 0.0) {
-    if (demfem_fe_critical_dt(fe, DEMFEM_DT_POWER, &dt_crit, &err))
-      lib_error("critical time step", err.message);
-  }
-  if (update->whichflag != 2 && update->dt > dt_crit)
-    error->all(FLERR, "Fix demfem: timestep {} exceeds the critical time step {:.6g} of the FE "
-               "mesh (central differences, lumped mass); reduce the timestep or coarsen the mesh",
-               update->dt, dt_crit);
-
   if (!built) build();
   check_roles();
   set_pair_weights();
@@ -319,6 +310,7 @@ void FixDEMFEM::setup(int vflag) try
 {
   check_ghost_weights();
   setup_reference();
+  check_critical_dt();
   post_force(vflag);
   refresh_local_array();
   if (balance_pending) report_balance();

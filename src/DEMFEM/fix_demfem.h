@@ -15,6 +15,7 @@
                               balance of the reference state
      fix_demfem_output.cpp    dump_mesh, the local array, restart, per-atom
                               state
+     fix_demfem_dt.cpp        the critical time step of the coupled system
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -255,6 +256,22 @@ class FixDEMFEM : public Fix {
   double particle_ke();
   double fe_ke() const;
   double pair_energy();
+
+  // ---- the critical time step of the coupled system (fix_demfem_dt.cpp)
+  struct DtState {
+    std::vector<double> x;    // the atoms' positions [nlocal][3] that the differences perturb
+    double rmin;              // the smallest radius of the group's particles
+  };
+  double dt_crit_resid, dt_crit_cost;    // residual bound / estimate, seconds it took
+  int dt_lanczos_iter;
+  std::vector<double> dt_work_u, dt_work_f;
+  void check_critical_dt();
+  void estimate_critical_dt();
+  size_t dt_offset_fit() const;
+  size_t dt_offset_node() const;
+  double dt_dot(const std::vector<double> &, const std::vector<double> &);
+  void dt_mass_solve(const std::vector<double> &, std::vector<double> &);
+  void dt_stiffness(const std::vector<double> &, std::vector<double> &, const DtState &);
 
   // ---- output (fix_demfem_output.cpp)
   // the local array: the global array's rows, one block on rank 0 (a numpy view from

@@ -72,12 +72,12 @@ void FixDEMFEM::build()
     demfem_wfe_counts(wfe, &nfull, &nbl, &nemp);
     utils::logmesg(lmp, "Fix demfem {}: {} mesh, {} nodes ({} prescribed, {} free), {} elements "
                    "({} continuum, {} blended, {} particle-only); particles: {} ghost, {} fit, {} "
-                   "free; M_eff {} ({}); critical FE time step {:.6g}\n",
+                   "free; M_eff {} ({})\n",
                    id, demfem_elem_name(demfem_mesh_elem_type(mesh)), nn, nprescribed,
                    nn - nprescribed, demfem_mesh_num_elems(mesh), nfull, nbl, nemp, nghost, nfit,
                    nfree,
                    demfem_coupling_mass_is_diagonal(cpl) == 1 ? "diagonal" : "non-diagonal",
-                   mass_option == DEMFEM_MASS_CONSISTENT ? "consistent" : "lumped", dt_crit);
+                   mass_option == DEMFEM_MASS_CONSISTENT ? "consistent" : "lumped");
   }
   built = 1;
 }

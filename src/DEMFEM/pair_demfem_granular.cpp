@@ -1178,7 +1178,7 @@ void PairDEMFEMGranular::reset_dt()
 ------------------------------------------------------------------------- */
 
 bool PairDEMFEMGranular::evaluate_contact(int i, int j, int itype, int jtype, double rsq, double *h,
-                                          demfem_contact &c)
+                                          demfem_contact &c, bool elastic)
 {
   double *radius = atom->radius;
   const double radsum = radius[i] + radius[j];
@@ -1207,11 +1207,17 @@ bool PairDEMFEMGranular::evaluate_contact(int i, int j, int itype, int jtype, do
   if (atom->mask[i] & freeze_group_bit) c.meff = mj;
   if (atom->mask[j] & freeze_group_bit) c.meff = mi;
   c.dt = dt;
-  c.update = 0;
+  c.update = elastic ? 1 : 0;
   c.first = 0;
   c.maxgap = bond_maxgap;
   c.track = 0;
   const demfem_contact_params *p = &P(itype, jtype);
+  demfem_contact_params springs;
+  if (elastic) {    // the springs alone: every dashpot off
+    springs = *p;
+    springs.damp_n = springs.damp_t = springs.damp_r = springs.damp_tw = springs.bdamp = 0.0;
+    p = &springs;
+  }
   c.del[0] = delx;
   c.del[1] = dely;
   c.del[2] = delz;
@@ -1231,9 +1237,51 @@ bool PairDEMFEMGranular::evaluate_contact(int i, int j, int itype, int jtype, do
 
 void PairDEMFEMGranular::for_each_contact(const std::function<void(int, int, const double *)> &fn)
 {
-  if (!list) return;
   const int nlocal = atom->nlocal;
   const tagint *tag = atom->tag;
+  visit_contacts(false, [&](int i, int j, const demfem_contact &c) {
+    if (j >= nlocal && !force->newton_pair && tag[j] < tag[i]) return;
+    fn(i, j, c.f);
+  });
+}
+
+/* ----------------------------------------------------------------------
+   the weighted elastic forces and torques of every contact, added to f and
+   t as compute() adds them (j's share on ghosts too with newton_pair), at
+   the current positions, with the history springs advanced by v dt as a
+   step advances them, but on copies, and with the dashpots off.  Two calls
+   with the atoms displaced by +-e d and v = +-e d / dt give the contact
+   stiffness applied to d (tangential, rolling and twisting springs
+   included) by central differences.
+------------------------------------------------------------------------- */
+
+void PairDEMFEMGranular::elastic_step_forces(double **f, double **t)
+{
+  const int nlocal = atom->nlocal;
+  const double *weight = (weight_index >= 0) ? atom->dvector[weight_index] : nullptr;
+  visit_contacts(true, [&](int i, int j, const demfem_contact &c) {
+    const double w = contact_weight(weight, i, j);
+    for (int d = 0; d < 3; d++) {
+      const double ti = c.ttw[d] + c.troll[d];    // 0 for the models that are off
+      f[i][d] += w * c.f[d];
+      t[i][d] += w * (ti - c.dist_i * c.tor[d]);
+      if (force->newton_pair || j < nlocal) {
+        f[j][d] -= w * c.f[d];
+        t[j][d] -= w * (ti + c.dist_j * c.tor[d]);
+      }
+    }
+  });
+}
+
+/* ----------------------------------------------------------------------
+   every pair of the neighbor list in contact, evaluated at the current state
+   on a copy of its history (see evaluate_contact for `elastic`): fn(i, j, c)
+------------------------------------------------------------------------- */
+
+void PairDEMFEMGranular::visit_contacts(
+    bool elastic, const std::function<void(int, int, const demfem_contact &)> &fn)
+{
+  if (!list) return;
   double **x = atom->x;
   const int *type = atom->type;
   for (int ii = 0; ii < list->inum; ii++) {
@@ -1242,15 +1290,14 @@ void PairDEMFEMGranular::for_each_contact(const std::function<void(int, int, con
     const int jnum = list->numneigh[i];
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
-      if (j >= nlocal && !force->newton_pair && tag[j] < tag[i]) continue;
       double h[DEMFEM_CONTACT_HIST_MAX] = {0.0};
       if (use_history && fix_history && fix_history->firstvalue)
         for (int k = 0; k < size_history; k++)
           h[k] = fix_history->firstvalue[i][size_history * jj + k];
       const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
       demfem_contact c;
-      if (evaluate_contact(i, j, type[i], type[j], dx * dx + dy * dy + dz * dz, h, c))
-        fn(i, j, c.f);
+      if (evaluate_contact(i, j, type[i], type[j], dx * dx + dy * dy + dz * dz, h, c, elastic))
+        fn(i, j, c);
     }
   }
 }

@@ -51,6 +51,11 @@ class PairDEMFEMGranular : public Pair {
   const std::string &weight_vector_name() const { return weight_name; }
   // every contact once, unweighted, history not advanced: fn(i, j, force on i from j)
   void for_each_contact(const std::function<void(int, int, const double *)> &fn);
+  // the weighted elastic forces and torques of every contact at the current positions, added
+  // to f and t [nall][3] as compute() adds them, with the history springs advanced by v dt on
+  // copies (the history is left unchanged) and the dashpots off: differenced by fix demfem for
+  // the contact stiffness of its critical time step
+  void elastic_step_forces(double **f, double **t);
   // the signature of Pair::transfer_history changed in 2023 (a feature test on pair.h,
   // cmake/LAMMPSFeatures.cmake, says which one this LAMMPS has)
 #ifdef DEMFEM_HAVE_TRANSFER_HISTORY_IJ
@@ -103,7 +108,9 @@ class PairDEMFEMGranular : public Pair {
   double nbroken_local;    // bonds broken on this rank (cumulative)
 
   void allocate();
-  bool evaluate_contact(int, int, int, int, double, double *, demfem_contact &);
+  // elastic: the history springs advanced by v dt (on the caller's copy h), the dashpots off
+  bool evaluate_contact(int, int, int, int, double, double *, demfem_contact &, bool elastic = false);
+  void visit_contacts(bool elastic, const std::function<void(int, int, const demfem_contact &)> &fn);
   template <int NORMAL, int TANG, int ROLL, int TWIST, int DISS> void eval(int eflag);
   template <int D, int NORMAL, int TANG, int ROLL> void dispatch_twist(int eflag);
   template <int D, int NORMAL, int TANG> void dispatch_roll(int eflag);

@@ -135,9 +135,6 @@ class Errors(unittest.TestCase):
         self.expect([r"prescribed node \d+", r"touched by \d+ fit particle"],
                     mesh="box Q4 40 28 4.0 14.0 -0.5 6.5")
 
-    def test_timestep_above_critical(self):
-        self.expect([r"timestep 1 exceeds the critical time step"], dt=1.0)
-
     def test_mesh_file_missing(self):
         self.expect([r"cannot use mesh file .*no_such\.msh"], mesh="gmsh no_such.msh")
 

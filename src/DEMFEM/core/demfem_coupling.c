@@ -12,6 +12,7 @@
  *   p = G^-1 K x,      g = gF d + gP p.
  */
 #include "demfem_coupling.h"
+#include "demfem_threads.h"
 
 #include <cholmod.h>
 #include <math.h>
@@ -111,7 +112,12 @@ static int solver_solve(cholmod_common *cm, solver_t *s, double *b)
   B.z = NULL;
   B.xtype = CHOLMOD_REAL;
   B.dtype = CHOLMOD_DOUBLE;
-  if (!cholmod_solve2(CHOLMOD_A, s->L, &B, NULL, &s->X, NULL, &s->Y, &s->E, cm)) return 0;
+  {
+    demfem_threads_guard g = demfem_threads_serial_begin();
+    int ok = cholmod_solve2(CHOLMOD_A, s->L, &B, NULL, &s->X, NULL, &s->Y, &s->E, cm);
+    demfem_threads_serial_end(g);
+    if (!ok) return 0;
+  }
   memcpy(b, s->X->x, (size_t)s->n * sizeof(double));
   return 1;
 }
@@ -130,7 +136,12 @@ static int solver_solve_n(cholmod_common *cm, solver_t *s, double *b, int ncol)
   B.z = NULL;
   B.xtype = CHOLMOD_REAL;
   B.dtype = CHOLMOD_DOUBLE;
-  if (!cholmod_solve2(CHOLMOD_A, s->L, &B, NULL, &s->Xn, NULL, &s->Yn, &s->En, cm)) return 0;
+  {
+    demfem_threads_guard g = demfem_threads_serial_begin();
+    int ok = cholmod_solve2(CHOLMOD_A, s->L, &B, NULL, &s->Xn, NULL, &s->Yn, &s->En, cm);
+    demfem_threads_serial_end(g);
+    if (!ok) return 0;
+  }
   memcpy(b, s->Xn->x, (size_t)s->n * (size_t)ncol * sizeof(double));
   return 1;
 }
@@ -159,13 +170,17 @@ static demfem_code factor_spd(cholmod_common *cm, cholmod_triplet *T, solver_t *
       for (int e = Sp[j]; e < Sp[j + 1]; ++e)
         if (Si[e] == j) diag[j] += Sx[e];
   }
-  s->L = cholmod_analyze(S, cm);
+  {
+    demfem_threads_guard g = demfem_threads_serial_begin();
+    s->L = cholmod_analyze(S, cm);
+    if (s->L) cholmod_factorize(S, s->L, cm);
+    demfem_threads_serial_end(g);
+  }
   if (!s->L) {
     free(diag);
     cholmod_free_sparse(&S, cm);
     return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "CHOLMOD: analyze failed (status %d)", cm->status);
   }
-  cholmod_factorize(S, s->L, cm);
   cholmod_free_sparse(&S, cm);
   if (cm->status < CHOLMOD_OK) {
     free(diag);

@@ -1,5 +1,6 @@
 /* libdemfem: FE model, assembly, static and explicit solvers (see demfem_fe.h). */
 #include "demfem_fe.h"
+#include "demfem_threads.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -498,6 +499,7 @@ demfem_code demfem_fe_solve_static(const demfem_fe *fe, const double *F_ext, dou
   demfem_csr *K = NULL;
   demfem_code rc = demfem_fe_assemble_stiffness(fe, &K, err);
   if (rc) return rc;
+  demfem_threads_guard threads = demfem_threads_serial_begin();
   int64_t n = fe->ndof, nf = 0;
   int32_t *map = malloc((size_t)n * sizeof *map);
   double *b = NULL, *scale = NULL, *up = malloc((size_t)n * sizeof *up);
@@ -625,6 +627,7 @@ done:
   free(b);
   free(scale);
   free(up);
+  demfem_threads_serial_end(threads);
   return rc;
 }
 
