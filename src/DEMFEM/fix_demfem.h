@@ -266,11 +266,11 @@ class FixDEMFEM : public Fix {
   int dt_lanczos_iter;
   std::vector<double> dt_work_u, dt_work_f;
   void check_critical_dt();
-  void estimate_critical_dt();
+  std::string estimate_critical_dt();
   size_t dt_offset_fit() const;
   size_t dt_offset_node() const;
   double dt_dot(const std::vector<double> &, const std::vector<double> &);
-  void dt_mass_solve(const std::vector<double> &, std::vector<double> &);
+  bool dt_mass_solve(const std::vector<double> &, std::vector<double> &, std::string &);
   void dt_stiffness(const std::vector<double> &, std::vector<double> &, const DtState &);
 
   // ---- output (fix_demfem_output.cpp)

@@ -139,8 +139,10 @@ double FixDEMFEM::dt_dot(const std::vector<double> &a, const std::vector<double>
   return all + rest;
 }
 
-// a = M^-1 r: w m and w I of the free particles, the (held) mass solve of the coupling
-void FixDEMFEM::dt_mass_solve(const std::vector<double> &r, std::vector<double> &a)
+// a = M^-1 r: w m and w I of the free particles, the (held) mass solve of the coupling;
+// false, with the reason in why, if that solve fails
+bool FixDEMFEM::dt_mass_solve(const std::vector<double> &r, std::vector<double> &a,
+                              std::string &why)
 {
   const double *rmass = atom->rmass, *radius = atom->radius;
   for (int i = 0; i < atom->nlocal; i++) {
@@ -154,8 +156,11 @@ void FixDEMFEM::dt_mass_solve(const std::vector<double> &r, std::vector<double> 
   }
   demfem_error err;
   if (demfem_held_mass_solve(held, r.data() + dt_offset_fit(), r.data() + dt_offset_node(),
-                             a.data() + dt_offset_fit(), a.data() + dt_offset_node(), &err))
-    lib_error("critical time step: mass solve", err.message);
+                             a.data() + dt_offset_fit(), a.data() + dt_offset_node(), &err)) {
+    why = err.message;
+    return false;
+  }
+  return true;
 }
 
 /* ----------------------------------------------------------------------
@@ -264,7 +269,7 @@ void FixDEMFEM::dt_stiffness(const std::vector<double> &xvec, std::vector<double
    estimated as theta + rho, dt_crit = 2 / sqrt(lambda ftm2v)
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::estimate_critical_dt()
+std::string FixDEMFEM::estimate_critical_dt()
 {
   const double start = MPI_Wtime();
   const int nlocal = atom->nlocal;
@@ -304,8 +309,9 @@ void FixDEMFEM::estimate_critical_dt()
   for (size_t k = 0; k < U.size(); k++)
     if (node_role[k / ndof] != DEMFEM_NODE_PRESCRIBED && dof_hold[k] == HOLD_NONE)
       vk[dt_offset_node() + k] = start_value(-1.0 - (double) k);
-  dt_mass_solve(vk, pk);
-  double nrm = std::sqrt(dt_dot(vk, pk));
+  std::string why;
+  bool ok = dt_mass_solve(vk, pk, why);
+  double nrm = ok ? std::sqrt(dt_dot(vk, pk)) : 0.0;
 
   std::vector<double> alpha, beta, thetas;
   double theta = 0.0, rho = 0.0, beta_k = 0.0;
@@ -316,7 +322,7 @@ void FixDEMFEM::estimate_critical_dt()
     dt_stiffness(pk, wk, s0);
     const double a = dt_dot(pk, wk);
     for (size_t k = 0; k < n; k++) wk[k] -= a * vk[k] + beta_k * vprev[k];
-    dt_mass_solve(wk, qk);
+    if (!(ok = dt_mass_solve(wk, qk, why))) break;
     beta_k = std::sqrt(std::max(dt_dot(wk, qk), 0.0));
     alpha.push_back(a);
     theta = tridiag_max_eig(alpha, beta);
@@ -345,9 +351,10 @@ void FixDEMFEM::estimate_critical_dt()
   dt_work_f.clear();
 
   const double lam = (theta + rho) * force->ftm2v;
-  dt_crit = (lam > 0.0) ? 2.0 / std::sqrt(lam) : INFINITY;
+  dt_crit = (ok && lam > 0.0) ? 2.0 / std::sqrt(lam) : INFINITY;
   dt_crit_resid = (theta > 0.0) ? rho / theta : 0.0;
   dt_crit_cost = MPI_Wtime() - start;
+  return ok ? std::string() : why;
 }
 
 /* ----------------------------------------------------------------------
@@ -358,7 +365,15 @@ void FixDEMFEM::check_critical_dt()
 {
   if (update->whichflag == 2) return;
   if (dt_crit == 0.0) {
-    estimate_critical_dt();
+    const std::string why = estimate_critical_dt();
+    if (!why.empty()) {
+      // the estimate is advice: a mass solve that fails on its vectors (a consistent M_eff
+      // whose conjugate gradients stall just above their 1e-14 target) must not stop the run
+      if (comm->me == 0)
+        error->warning(FLERR, "Fix demfem {}: the critical time step of the coupled system "
+                       "could not be estimated, the timestep is not checked: {}", id, why);
+      return;
+    }
     if (comm->me == 0)
       utils::logmesg(lmp, "Fix demfem {}: coupled critical time step {:.6g} (mass {}; Lanczos on "
                      "M_eff^-1 K, {} iterations, residual {:.1e}; {:.3g} s)\n", id, dt_crit,
