@@ -134,10 +134,29 @@ def weight(profile, s, s0, s1):
     return 1.0 - t if profile == "linear" else (1.0 - t) ** 2 * (1.0 + 2.0 * t)
 
 
-def predicted_free_forces(dim, tag, G, t, profile, s0, s1, periods):
+def antiderivative(profile, s, s0, s1):
+    """P(s) = int_0^s w: the closed forms of the three profiles."""
+    W = s1 - s0
+    if s <= s0:
+        return s
+    if profile == "step":
+        return s0
+    t = min((s - s0) / W, 1.0)
+    return s0 + W * ((t - 0.5 * t * t) if profile == "linear" else (t - t ** 3 + 0.5 * t ** 4))
+
+
+def segment_mean(profile, sa, sb, s0, s1):
+    """The mean of w over [sa, sb] (the segment weight of demfem_formulation.rst, section 4.1)."""
+    if abs(sb - sa) < 1e-12:
+        return float(weight(profile, np.array(sa), s0, s1))
+    return (antiderivative(profile, sb, s0, s1) - antiderivative(profile, sa, s0, s1)) / (sb - sa)
+
+
+def predicted_free_forces(dim, tag, G, t, profile, s0, s1, periods, rule="mean"):
     """Force on every free and fit particle predicted from the bond law alone: sum over its bonds of
     w_c [kbn d (n.eps.n) n + kbt d (eps n - (n.eps.n) n)], w_c = (w_i + w_j)/2 (the contact weight
-    of demfem_formulation.rst, section 4; frame particles outside the fix group have weight 1), eps = sym(G), linear
+    of demfem_formulation.rst, section 4; frame particles outside the fix group have weight 1) or,
+    with rule "segment", the mean of w along the bond when both are in the group, eps = sym(G), linear
     kinematics.  Reference positions from the dumped ones, X = (I + G)^-1 (x - t).  periods: the
     periodic lengths of y (and z).  Returns (measured [n][dim], predicted [n][dim])."""
     G = np.asarray(G, float).reshape(dim, dim)
@@ -159,7 +178,82 @@ def predicted_free_forces(dim, tag, G, t, profile, s0, s1, periods):
             n = dX[j] / r[j]
             en = eps @ n
             f = KBN * D * (n @ en) * n + KBT * D * (en - (n @ en) * n)
-            pred[k] += 0.5 * (w[i] + w[j]) * f
+            if rule == "segment" and role[i] >= 0 and role[j] >= 0:
+                wc = segment_mean(profile, X[i, 0], X[i, 0] + dX[j, 0], s0, s1)
+            else:
+                wc = 0.5 * (w[i] + w[j])
+            pred[k] += wc * f
     # measured: the generalized force B^T f_y (per-atom columns 10-12 of the fix)
     meas = np.column_stack([a["f_cpl[%d]" % (10 + k)] for k in range(dim)])[free]
     return meas, pred
+
+
+def predicted_node_residual(profile, s0, s1, rule, xo0=8.25, xpe=None, nrow=16, hx=2.0, ny=8):
+    """The 2d nodal residual predicted from the lattice, the bond law (linear kinematics), the
+    weights and the Q4 mesh of in.patch2d alone (not from a run): on free node a,
+    R_a = sum_ghosts N_a(X_g) f_g - int (1 - w) grad N_a . sigma dA, with f_g = sum_j w_gj F_gj
+    the weighted bond forces on ghost g (w_gj by `rule`: mean or segment) and sigma the lattice's
+    stress (1/V_cell) sum_n n (x) F_n, the continuum integral exact (pieces between the band
+    ends, 10 x 4 Gauss).  The lattice is periodic in y; the nodes of the first and last mesh rows
+    and of the far x face are left out, as in residual().  Returns max |R_a| / F_bar."""
+    r3 = np.sqrt(3.0)
+    G = REF_G[2]
+    eps = 0.5 * (G + G.T)
+    xpe = s1 + 1.6 if xpe is None else xpe
+    nx = int(np.ceil((xpe + 6.0 - xo0) / hx))
+    ylo, Ly = -0.25 * r3, nrow * r3 / 2
+    hy = Ly / ny
+    fam = families(2)
+
+    def bond_force(n):
+        en = eps @ n
+        return KBN * D * (n @ en) * n + KBT * D * (en - (n @ en) * n)
+
+    sites = {}
+    for m in range(nrow):
+        for k in range(-2, int(xpe) + 3):
+            x = k + 0.5 * (m % 2)
+            if -0.1 <= x <= xpe:
+                sites[(round(2 * x), m)] = x
+    R = np.zeros((nx + 1, ny + 1, 2))
+    for (k2, m), x in sites.items():
+        if x < xo0:
+            continue
+        X = np.array([x, m * r3 / 2])
+        f = np.zeros(2)
+        for n in fam:
+            for sg in (1, -1):
+                j = (k2 + round(2 * sg * n[0]), (m + round(sg * n[1] / (r3 / 2))) % nrow)
+                if j not in sites:
+                    continue
+                xj = x + sg * n[0]
+                if rule == "segment":
+                    wc = segment_mean(profile, x, xj, s0, s1)
+                else:
+                    wc = 0.5 * float(weight(profile, np.array(x), s0, s1) +
+                                     weight(profile, np.array(sites[j]), s0, s1))
+                f += wc * bond_force(sg * n)
+        ex = min(int((x - xo0) // hx), nx - 1)
+        ey = int((X[1] - ylo) // hy)
+        xi, eta = (x - xo0) / hx - ex, (X[1] - ylo) / hy - ey
+        for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):
+            N = (xi if dx else 1 - xi) * (eta if dy else 1 - eta)
+            R[ex + dx, ey + dy] += N * f
+    sig = sum(np.outer(n, bond_force(n)) for n in fam) / (r3 / 2)
+    gx, gwx = np.polynomial.legendre.leggauss(10)
+    gy, gwy = np.polynomial.legendre.leggauss(4)
+    for ex in range(nx):
+        xa = xo0 + ex * hx
+        cuts = [xa] + [c for c in (s0, s1) if xa < c < xa + hx] + [xa + hx]
+        for p, q in zip(cuts[:-1], cuts[1:]):
+            xs = 0.5 * (p + q) + 0.5 * (q - p) * gx
+            wx = 0.5 * (q - p) * gwx * (1.0 - weight(profile, xs, s0, s1))
+            xi = (xs - xa) / hx
+            eta, wy = 0.5 + 0.5 * gy, 0.5 * hy * gwy
+            for ey in range(ny):
+                for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):
+                    fx, fy = (xi if dx else 1 - xi), (eta if dy else 1 - eta)
+                    g0 = np.sum(wx * (1 if dx else -1) / hx) * np.sum(wy * fy)
+                    g1 = np.sum(wx * fx) * np.sum(wy * (1 if dy else -1) / hy)
+                    R[ex + dx, ey + dy] -= g0 * sig[0] + g1 * sig[1]
+    return float(np.abs(R[:nx, 1:ny]).max() / mean_bond_force(G))

@@ -3,7 +3,8 @@
 
 Usage: patch_test.py [--lmp PATH] [--short] [--no-check]
 --short: the cases test.sh needs (2d: all weights at W = 8 and 16, translation, rotation at two
-amplitudes; 3d: linear at two widths, step, translation).
+amplitudes; segment weights on the box Q4 mesh and on the lattice T3 mesh; 3d: linear at two
+widths, step, translation).
 """
 import argparse
 import os
@@ -16,18 +17,20 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
-from patch_residual import residual, predicted_free_forces, REF_G  # noqa: E402
+from patch_residual import residual, predicted_free_forces, predicted_node_residual, REF_G  # noqa: E402
 
 A = 1e-4    # strain amplitude
 
 
-def run(lmp, dim, tag, wprof, W, G, t, off, under=0):
+def run(lmp, dim, tag, wprof, W, G, t, off, under=0, cw="mean", quad=2, msh=None):
     inp = os.path.join(HERE, "in.patch%dd" % dim)
     mat = os.path.join(ROOT, "potentials", "hex2d_example.demfem" if dim == 2 else
                        "fcc_example.demfem")
     args = [lmp, "-in", inp, "-log", "log.%s" % tag, "-screen", "none", "-var", "wprof", wprof,
             "-var", "W", str(W), "-var", "tag", tag, "-var", "mat", mat, "-var", "off", str(off),
-            "-var", "under", str(under)]
+            "-var", "under", str(under), "-var", "cw", cw, "-var", "quad", str(quad)]
+    if msh:
+        args += ["-var", "gmsh", "1", "-var", "msh", msh]
     names = ["G%d%d" % (i + 1, j + 1) for i in range(dim) for j in range(dim)]
     for n, v in zip(names, np.ravel(G)):
         args += ["-var", n, "%.17g" % v]
@@ -41,6 +44,10 @@ def run(lmp, dim, tag, wprof, W, G, t, off, under=0):
 
 
 OFF = 1.5    # ramp start inside the overlap by more than the bond length (1 d)
+OFF_EDGE = 2.0    # ... and on an element edge (2d: h = 2), with s1 = s0 + W on one too
+# contact weight rule and quadrature order of a case, if not mean and 2 (the segment cases:
+# demfem_formulation.rst, sections 4.1-4.3)
+OPTS = {}
 
 
 def cases(short):
@@ -69,6 +76,32 @@ def cases(short):
     c.append(("2d_linear_W8_under", 2, "linear", 8, G2, (0, 0), None, 0))
     c.append(("2d_cubic_W8_off_under", 2, "cubic", 8, G2, (0, 0), None, OFF))
     c.append(("3d_linear_W6_under", 3, "linear", 6, G3, (0, 0, 0), None, 0))
+    # segment weights (quad 3: exact for the cubic's integrands, and the rule the fitted cut
+    # elements need), against the mean rule at the same placement; _cut: band ends inside
+    # elements (off 1.5), integrated exactly by the fitted rule
+    seg = [("linear", 8), ("linear", 16), ("cubic", 8), ("cubic", 16), ("step", 8)]
+    if not short:
+        seg = [(w, W) for w in ("step", "linear", "cubic") for W in (8, 16, 32)]
+    for w, W in seg:
+        for cw in ("segment", "mean"):
+            if short and cw == "mean" and (w, W) != ("linear", 16):
+                continue
+            tag = "2d_%s_W%d_%s" % (w, W, "seg" if cw == "segment" else "mean2")
+            c.append((tag, 2, w, W, G2, (0, 0), None, OFF_EDGE))
+            OPTS[tag] = (cw, 3)
+    for w in ("linear", "cubic") if not short else ("linear",):
+        tag = "2d_%s_W16_seg_cut" % w
+        c.append((tag, 2, w, 16, G2, (0, 0), None, OFF))
+        OPTS[tag] = ("segment", 3)
+    # free particles next to the ramp (off 0): their forces are the segment rule's
+    c.append(("2d_linear_W8_seg_off0", 2, "linear", 8, G2, (0, 0), None, 0))
+    OPTS["2d_linear_W8_seg_off0"] = ("segment", 3)
+    # the T3 mesh of lattice_mesh.py (vertices on sites, edges on lattice lines)
+    for w in ("linear", "cubic") if not short else ("linear",):
+        for cw in ("segment", "mean"):
+            tag = "2d_%s_W16_%s_T3" % (w, "seg" if cw == "segment" else "mean2")
+            c.append((tag, 2, w, 16, G2, (0, 0), None, OFF_EDGE))
+            OPTS[tag] = (cw, 3)
     if not short:
         S = A * np.array([[0, 1.0, 0], [1.0, 0, 0], [0, 0, 0]])
         c.append(("3d_shear_linear_W6", 3, "linear", 6, S, (0, 0, 0), None, 0))
@@ -88,19 +121,41 @@ def main():
         "case", "ghosts", "free", "fit", "nodes", "F_bar", "part |f|", "part |t|", "node |f|",
         "node |m|", "x(node)", "|f-pred|"))
     for tag, dim, wprof, W, G, t, ref, off in cases(args.short):
-        run(args.lmp, dim, tag, wprof, W, G, t, off, 2 if tag.endswith("_under") else 0)
+        cw, quad = OPTS.get(tag, ("mean", 2))
+        msh = None
+        if tag.endswith("_T3"):
+            # from x = 9 (the particles at 8.5 stay free: no prescribed node) past the lattice
+            msh = "lattice_T3.msh"
+            subprocess.run([sys.executable, os.path.join(HERE, "lattice_mesh.py"), "9",
+                            str(2 * int((8.25 + off + W + 1.6 + 6.0) / 2) + 1), msh], check=True)
+        run(args.lmp, dim, tag, wprof, W, G, t, off, 2 if tag.endswith("_under") else 0, cw, quad,
+            msh)
         r = residual(dim, tag, G, ref)
         # the free particles' residual predicted from the bond law and the weights alone
         xo0 = 8.25 if dim == 2 else 4.3
         per = (8 * np.sqrt(3.0),) if dim == 2 else (3 * np.sqrt(2.0),) * 2
-        meas, pred = predicted_free_forces(dim, tag, G, t, wprof, xo0 + off, xo0 + off + W, per)
+        meas, pred = predicted_free_forces(dim, tag, G, t, wprof, xo0 + off, xo0 + off + W, per,
+                                           cw)
         r["pred_err"] = np.abs(meas - pred).max() / r["fbar"]
+        if tag in OPTS and not tag.endswith("_T3"):    # ... and the nodes' (2d Q4 box mesh)
+            r["node_pred"] = predicted_node_residual(wprof, xo0 + off, xo0 + off + W, cw)
         res[tag] = r
         print("%-26s %6d %6d %4d %5d %8.4g %10.3e %10.3e %10.3e %10.3e %8.2f %10.2e" % (
             tag, r["nghost"], r["nfree"], r["nfit"], r["nnodes"], r["fbar"], r["part_f"],
             r["part_t"], r["node_f"], r["node_t"], r["node_f_x"], r["pred_err"]))
     print("(residuals relative to the mean bond force F_bar of the strain of amplitude %g; "
           "torques to F_bar d/2; %.1f s)" % (A, time.time() - t0))
+    print("segment weights against the mean rule, ramp from an element edge 2 d inside the "
+          "overlap (quad 3); node |f| measured and predicted (patch_residual."
+          "predicted_node_residual, linear kinematics, exact continuum integral):")
+    for tag in OPTS:
+        if tag in res:
+            r = res[tag]
+            pred = ("%.3e" % r["node_pred"]) if "node_pred" in r else "      -  "
+            print("  %-26s node |f| %.3e  predicted %s  part |f| %.2e" % (
+                tag, r["node_f"], pred, r["part_f"]))
+    if "2d_linear_W16_seg" in res:
+        print("patch residual segment hex2d: %.3e" % mx_f(res["2d_linear_W16_seg"]))
     if args.no_check:
         return 0
     return checks(res)
@@ -108,6 +163,11 @@ def main():
 
 def mx(r):
     return max(r["part_f"], r["part_t"], r["node_f"], r["node_t"])
+
+
+def mx_f(r):
+    """the largest residual force (free particles and free nodes)"""
+    return max(r["part_f"], r["node_f"])
 
 
 def checks(res):
@@ -184,6 +244,25 @@ def checks(res):
         ok = res[a]["nfit"] > 0 and abs(mx(res[a]) - mx(res[b])) < 1e-9
         check(ok, "%s (%d fit particles): max residual %.6e = that of %s (%.6e)" % (
             a, res[a]["nfit"], mx(res[a]), b, mx(res[b])))
+    # segment weights: the measured nodal residual is the one predicted from the lattice, the
+    # bond law and the mesh alone (linear kinematics, exact continuum integral), up to the O(A)
+    # geometric nonlinearity (relative 10 A), with the band ends on element edges and, fitted,
+    # inside elements (_cut); the mean rule at the same placement too
+    for tag in [k for k in res if "node_pred" in res[k]]:
+        r = res[tag]
+        e = abs(r["node_f"] - r["node_pred"]) / r["node_pred"]
+        check(e < 10 * A, "%s: node residual %.4e = prediction %.4e (relative %.1e < 10 A)" % (
+            tag, r["node_f"], r["node_pred"], e))
+    # the segment rule halves the mean rule's nodal residual of the linear ramp (prediction:
+    # exactly 1/2 in linear kinematics), and it falls as d / W
+    q = res["2d_linear_W16_seg"]["node_f"] / res["2d_linear_W16_mean2"]["node_f"]
+    check(0.45 < q < 0.55, "2d linear W=16: segment / mean = %.3f (theory 1/2)" % q)
+    q = res["2d_linear_W16_seg"]["node_f"] / res["2d_linear_W8_seg"]["node_f"]
+    check(0.4 < q < 0.6, "2d linear segment: residual(W=16)/residual(W=8) = %.3f (d / W: 1/2)" % q)
+    # on the lattice T3 mesh the shape functions are affine along every bond: the segment rule
+    # removes the product term and leaves 1/19 of the mean rule's residual (the band ends)
+    q = res["2d_linear_W16_seg_T3"]["node_f"] / res["2d_linear_W16_mean2_T3"]["node_f"]
+    check(q < 0.1, "2d linear W=16, lattice T3 mesh: segment / mean = %.3f < 0.1" % q)
     print("patch test checks: %d failed" % len(failed))
     return 1 if failed else 0
 

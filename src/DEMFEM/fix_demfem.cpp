@@ -84,6 +84,10 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   restart_found_elsewhere = 0;
   dt_crit = 0.0;
   for (double &r : resid) r = 0.0;
+  comm_mode = COMM_WEIGHT;
+  // the box the reference positions are unwrapped in (set_arrays below; restart() replaces it)
+  for (int k = 0; k < 6; k++) h_ref[k] = domain->h[k];
+  for (int d = 0; d < 3; d++) boxlo_ref[d] = domain->boxlo[d];
 
   parse_args(narg, arg);
 
@@ -150,6 +154,10 @@ FixDEMFEM::~FixDEMFEM()
     char *args[2] = {&n[0], &del[0]};
     input->variable->set(2, args);
   }
+  // (at the end of LAMMPS, force is deleted before the fixes)
+  auto *pair = force ? dynamic_cast<PairDEMFEMGranular *>(force->pair_match("demfem/granular", 1))
+                     : nullptr;
+  if (pair) pair->forget_segment_weights(this);
   atom->delete_callback(id, Atom::GROW);
   atom->delete_callback(id, Atom::RESTART);
   memory->destroy(pa);
@@ -170,6 +178,7 @@ int FixDEMFEM::setmask()
   int mask = 0;
   mask |= INITIAL_INTEGRATE;
   mask |= POST_FORCE;
+  mask |= PRE_FORCE;
   mask |= FINAL_INTEGRATE;
   mask |= MIN_PRE_FORCE;
   mask |= MIN_POST_FORCE;
@@ -246,6 +255,7 @@ void FixDEMFEM::init() try
   if (weight_index < 0 || flag != 1 || cols != 0)
     error->all(FLERR, "Fix demfem: pair weight {} is not a per-atom double vector (fix "
                "property/atom d_{} ghost yes)", wname, wname);
+  pair->use_segment_weights(contact_segment ? this : nullptr);
 
   if (restart_found_elsewhere && !restart_nodal)
     error->all(FLERR, "Fix demfem {}: the restart file holds the state of a fix demfem with "

@@ -30,7 +30,9 @@ FixStyle(demfem,FixDEMFEM);
 
 #include "demfem_material.h"
 
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 struct demfem_mesh;
@@ -87,6 +89,12 @@ class FixDEMFEM : public Fix {
   int pack_forward_comm(int, int *, double *, int, int *) override;
   void unpack_forward_comm(int, int, double *) override;
   double memory_usage() override;
+  void pre_force(int) override;
+
+  // the weight of the contact of atoms i and j (owned or ghost) for pair demfem/granular with
+  // contact_weight segment: the mean of w over their reference segment when both are in the
+  // group, else the mean of their weights (fix_demfem_weight.cpp)
+  double segment_weight(int i, int j) const;
 
   // per-atom output array (f_ID[1] ... f_ID[15]); the role and slot columns mirror the
   // integer arrays `role` and `slot`, which are the state
@@ -170,6 +178,17 @@ class FixDEMFEM : public Fix {
                                    const std::string &) const;
   void check_ghost_weights();
   std::vector<double> ghost_w;    // the owners' pair weights, sent to the ghosts
+
+  // ---- segment contact weights (fix_demfem_weight.cpp)
+  int contact_segment;              // contact_weight segment (1) or mean (0)
+  double h_ref[6], boxlo_ref[3];    // the box of the reference positions (domain->h layout)
+  std::vector<double> seg_X;        // [nall][3] reference positions in the current images
+  int comm_mode;                    // what pack_forward_comm sends: COMM_WEIGHT, COMM_REFERENCE
+  enum { COMM_WEIGHT, COMM_REFERENCE };
+  // weight v_name: beta by tag pair (lower tag first), computed once per pair
+  mutable std::map<std::pair<tagint, tagint>, double> seg_cache;
+  void refresh_segment_reference();
+  void ref_box_wrap(double *) const;
 
   // ---- body forces and initial stress (fix_demfem_body.cpp)
   enum { PRESTRESS_NONE, PRESTRESS_COMPONENTS, PRESTRESS_LITHOSTATIC, PRESTRESS_PARTICLES };

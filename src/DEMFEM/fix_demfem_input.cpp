@@ -55,7 +55,7 @@ const MaterialConstant *material_constant(const std::string &name)
 const std::set<std::string> KEYWORDS = {
     "mesh", "subset", "material", "overlap", "particles", "weight", "mass", "damp", "quad",
     "inertia", "bc", "traction", "couple", "gravity", "body", "body_couple", "prestress",
-    "dump_mesh"};
+    "dump_mesh", "contact_weight"};
 }    // namespace
 
 /* ---------------------------------------------------------------------- */
@@ -67,6 +67,7 @@ void FixDEMFEM::parse_args(int narg, char **arg)
   mass_option = DEMFEM_MASS_CONSISTENT;
   quad_order = 2;
   wprofile = -1;
+  contact_segment = 0;
   for (int &k : xyz_index) k = -1;
   ref_failed = 0;
   wdir[0] = 1.0, wdir[1] = wdir[2] = 0.0;
@@ -134,6 +135,12 @@ void FixDEMFEM::parse_args(int narg, char **arg)
         if (!(ws0 < ws1)) error->all(FLERR, "Fix demfem: weight needs s0 < s1");
         iarg += 7;
       }
+    } else if (kw == "contact_weight") {
+      if (iarg + 2 > narg || (strcmp(arg[iarg + 1], "mean") && strcmp(arg[iarg + 1], "segment")))
+        error->all(FLERR, "Fix demfem: contact_weight must be mean or segment{}",
+                   iarg + 1 < narg ? fmt::format(", not {}", arg[iarg + 1]) : "");
+      contact_segment = (strcmp(arg[iarg + 1], "segment") == 0);
+      iarg += 2;
     } else if (kw == "mass") {
       if (iarg + 2 > narg) error->all(FLERR, "Fix demfem: mass needs consistent or lumped");
       if (strcmp(arg[iarg + 1], "consistent") == 0)

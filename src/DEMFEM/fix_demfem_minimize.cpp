@@ -119,7 +119,10 @@ int FixDEMFEM::min_dof()
 // Min::setup calls the min_pre_force fixes' setup_pre_force (only in minimize)
 void FixDEMFEM::setup_pre_force(int vflag)
 {
-  if (update->whichflag == 2) min_pre_force(vflag);
+  if (update->whichflag == 2)
+    min_pre_force(vflag);
+  else if (contact_segment)
+    refresh_segment_reference();
 }
 
 void FixDEMFEM::min_setup(int vflag) try
@@ -138,6 +141,7 @@ void FixDEMFEM::min_pre_force(int /*vflag*/)
 {
   refit_positions();
   comm->forward_comm();
+  if (contact_segment && (neighbor->ago == 0 || update->setupflag)) refresh_segment_reference();
 }
 
 void FixDEMFEM::min_post_force(int /*vflag*/)

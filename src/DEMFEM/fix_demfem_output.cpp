@@ -28,10 +28,11 @@ using namespace LAMMPS_NS;
 namespace {
 // first value of the global restart record, and of each atom's per-atom record: tells a
 // DEMFEM restart record from another fix's (bumped when the layout changes)
-constexpr int RESTART_MAGIC = 0x0DE3FE32;
+constexpr int RESTART_MAGIC = 0x0DE3FE33;
 // values before the nodal state: magic, nn, ndof, checksum (2), dissipated, measured prestress
-// (set flag and 9 components: the packing it was measured on is gone after a restart)
-constexpr int RESTART_HEADER = 16;
+// (set flag and 9 components: the packing it was measured on is gone after a restart), the
+// box of the reference positions (h and boxlo: segment weights need the reference periods)
+constexpr int RESTART_HEADER = 25;
 }    // namespace
 
 /* ----------------------------------------------------------------------
@@ -159,6 +160,8 @@ void FixDEMFEM::write_restart(FILE *fp)
                              (double) (h >> 32), (double) (h & 0xffffffffULL), dissipated,
                              (double) sigma_measured_set};
   buf.insert(buf.end(), sigma_measured, sigma_measured + 9);
+  buf.insert(buf.end(), h_ref, h_ref + 6);
+  buf.insert(buf.end(), boxlo_ref, boxlo_ref + 3);
   buf.insert(buf.end(), U.begin(), U.end());
   buf.insert(buf.end(), V.begin(), V.end());
   int size = (int) (buf.size() * sizeof(double));
@@ -181,6 +184,8 @@ void FixDEMFEM::restart(char *buf)
   dissipated = d[5];
   sigma_measured_set = (int) d[6];
   std::copy(d + 7, d + 16, sigma_measured);
+  std::copy(d + 16, d + 22, h_ref);
+  std::copy(d + 22, d + 25, boxlo_ref);
   const size_t nd = U.size();
   std::copy(d + RESTART_HEADER, d + RESTART_HEADER + nd, U.begin());
   std::copy(d + RESTART_HEADER + nd, d + RESTART_HEADER + 2 * nd, V.begin());

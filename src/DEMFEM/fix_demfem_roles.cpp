@@ -277,6 +277,27 @@ void FixDEMFEM::assign_slots()
                             why));
     c[k] = 1.0 - w;
   }
+  // contact_weight segment: the elements that a band end crosses integrated exactly
+  // (demfem_formulation.rst, section 4.2)
+  if (contact_segment && wprofile != WEIGHT_VARIABLE) {
+    int ncut[3] = {0, 0, 0};
+    for (int32_t e = 0; e < ne; e++) {
+      int status;
+      if (demfem_wfe_cut_weights(mesh, e, quad_order, (demfem_weight_profile) wprofile, wdir, ws0,
+                                 ws1, &c[(size_t) e * nq], &status, &err))
+        lib_error("cut elements", err.message);
+      ncut[status]++;
+    }
+    if (comm->me == 0 && ncut[DEMFEM_CUT_FITTED] + ncut[DEMFEM_CUT_POINTWISE])
+      utils::logmesg(lmp, "Fix demfem {}: {} elements crossed by a band end: {} integrated "
+                     "exactly, {} point by point\n", id,
+                     ncut[DEMFEM_CUT_FITTED] + ncut[DEMFEM_CUT_POINTWISE],
+                     ncut[DEMFEM_CUT_FITTED], ncut[DEMFEM_CUT_POINTWISE]);
+    if (comm->me == 0 && ncut[DEMFEM_CUT_POINTWISE] && dim == 2)
+      error->warning(FLERR, "Fix demfem {}: {} elements crossed by a band end are integrated "
+                     "point by point, not exactly: 'quad 3' integrates affine ones exactly",
+                     id, ncut[DEMFEM_CUT_POINTWISE]);
+  }
   if (demfem_wfe_set_weights(wfe, c.data(), &err)) lib_error("weights", err.message);
   demfem_wfe_lumped_mass(wfe, Mw.data());
   std::vector<double> nm(nn), ni(nn);

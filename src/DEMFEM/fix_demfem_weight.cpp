@@ -10,15 +10,19 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "domain.h"
 #include "error.h"
 #include "exceptions.h"
 #include "input.h"
+#include "neighbor.h"
 #include "utils.h"
 #include "variable.h"
 
+#include "demfem_contact_types.h"
 #include "demfem_coupling.h"
 
 #include <cctype>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <set>
@@ -271,14 +275,147 @@ void FixDEMFEM::check_ghost_weights()
                "property/atom d_name ghost yes'", first_all);
 }
 
-int FixDEMFEM::pack_forward_comm(int n, int *list, double *buf, int /*pbc_flag*/, int * /*pbc*/)
+int FixDEMFEM::pack_forward_comm(int n, int *list, double *buf, int pbc_flag, int *pbc)
 {
-  const double *w = atom->dvector[weight_index];
-  for (int k = 0; k < n; k++) buf[k] = w[list[k]];
-  return n;
+  if (comm_mode == COMM_WEIGHT) {
+    const double *w = atom->dvector[weight_index];
+    for (int k = 0; k < n; k++) buf[k] = w[list[k]];
+    return n;
+  }
+  // a periodic image's reference position: shifted by the reference box's periods, as LAMMPS
+  // shifts x by the current ones (AtomVec::pack_comm)
+  double sh[3] = {0.0, 0.0, 0.0};
+  if (pbc_flag) {
+    sh[0] = pbc[0] * h_ref[0] + pbc[5] * h_ref[5] + pbc[4] * h_ref[4];
+    sh[1] = pbc[1] * h_ref[1] + pbc[3] * h_ref[3];
+    sh[2] = pbc[2] * h_ref[2];
+  }
+  int m = 0;
+  for (int k = 0; k < n; k++)
+    for (int d = 0; d < 3; d++) buf[m++] = seg_X[3 * (size_t) list[k] + d] + sh[d];
+  return m;
 }
 
 void FixDEMFEM::unpack_forward_comm(int n, int first, double *buf)
 {
-  for (int k = 0; k < n; k++) ghost_w[first + k] = buf[k];
+  if (comm_mode == COMM_WEIGHT) {
+    for (int k = 0; k < n; k++) ghost_w[first + k] = buf[k];
+    return;
+  }
+  int m = 0;
+  for (int k = 0; k < n; k++)
+    for (int d = 0; d < 3; d++) seg_X[3 * (size_t) (first + k) + d] = buf[m++];
+}
+
+/* ----------------------------------------------------------------------
+   segment contact weights (demfem_formulation.rst, section 4.1).  The pair
+   style asks for beta_ij of every contact, with j owned or a ghost, so the
+   fix keeps the reference positions of owned and ghost atoms, seg_X, in the
+   images the atoms have now: X - image h_ref for an owned atom (X is the
+   unwrapped reference position, h_ref the box it was unwrapped in), sent to
+   the ghosts with the reference box's periods.  Then X_j - X_i is the
+   reference bond vector of the pair the neighbor list holds, whatever the
+   box has become since.  Refreshed whenever the ghosts change (neighbor list
+   builds); X is per-atom state that migrates and is in restart files, h_ref
+   is in the global restart record.
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::refresh_segment_reference()
+{
+  const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
+  seg_X.resize(3 * (size_t) nall + 3);
+  const imageint *image = atom->image;
+  for (int i = 0; i < nlocal; i++) {
+    const int ix = (image[i] & IMGMASK) - IMGMAX;
+    const int iy = (image[i] >> IMGBITS & IMGMASK) - IMGMAX;
+    const int iz = (image[i] >> IMG2BITS) - IMGMAX;
+    double *X = &seg_X[3 * (size_t) i];
+    X[0] = pa[i][PA_X] - (ix * h_ref[0] + iy * h_ref[5] + iz * h_ref[4]);
+    X[1] = pa[i][PA_X + 1] - (iy * h_ref[1] + iz * h_ref[3]);
+    X[2] = pa[i][PA_X + 2] - iz * h_ref[2];
+  }
+  comm_mode = COMM_REFERENCE;
+  comm_forward = 3;
+#ifdef DEMFEM_HAVE_FORWARD_COMM_FIX
+  comm->forward_comm_fix(this);
+#else
+  comm->forward_comm(this);
+#endif
+  comm_mode = COMM_WEIGHT;
+  comm_forward = 1;
+}
+
+void FixDEMFEM::pre_force(int /*vflag*/)
+{
+  if (contact_segment && neighbor->ago == 0) refresh_segment_reference();
+}
+
+// X into the reference box along its periodic dimensions (as reference_in_box)
+void FixDEMFEM::ref_box_wrap(double *X) const
+{
+  for (int d = 0; d < 3; d++) {
+    if (!domain->periodicity[d]) continue;
+    const double L = h_ref[d], lo = boxlo_ref[d];
+    X[d] -= L * std::floor((X[d] - lo) / L);
+    if (X[d] >= lo + L) X[d] -= L;
+  }
+}
+
+namespace {
+// adaptive quadrature of weight v_name along a segment: the absolute tolerance on beta
+constexpr double SEGMENT_TOL = 1e-10;
+}    // namespace
+
+double FixDEMFEM::segment_weight(int i, int j) const
+{
+  const double *w = atom->dvector[weight_index];
+  const int *mask = atom->mask;
+  if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return demfem_contact_weight(w[i], w[j]);
+  // from the atom with the smaller ID, its end put into the reference box: the same beta on
+  // every rank and for every image of the pair
+  const tagint *tag = atom->tag;
+  const int a = (tag[i] < tag[j]) ? i : j, b = (a == i) ? j : i;
+  double Xa[3], Xb[3];
+  for (int d = 0; d < 3; d++) Xa[d] = seg_X[3 * (size_t) a + d];
+  ref_box_wrap(Xa);
+  for (int d = 0; d < 3; d++) Xb[d] = Xa[d] + (seg_X[3 * (size_t) b + d] - seg_X[3 * (size_t) a + d]);
+
+  if (wprofile != WEIGHT_VARIABLE) {
+    double len = 0.0, sa = 0.0, sb = 0.0;
+    for (int d = 0; d < dim; d++) {
+      len += wdir[d] * wdir[d];
+      sa += Xa[d] * wdir[d];
+      sb += Xb[d] * wdir[d];
+    }
+    len = std::sqrt(len);
+    return demfem_segment_weight_profile((demfem_weight_profile) wprofile, sa / len, sb / len, ws0,
+                                         ws1);
+  }
+
+  const auto key = std::make_pair(tag[a], tag[b]);
+  const auto found = seg_cache.find(key);
+  if (found != seg_cache.end()) return found->second;
+  struct Ctx {
+    const FixDEMFEM *fix;
+    std::string problem;
+  } ctx = {this, ""};
+  auto fn = [](const double *X, void *c) {
+    auto *cx = static_cast<Ctx *>(c);
+    double Xw[3] = {X[0], X[1], X[2]};
+    cx->fix->ref_box_wrap(Xw);
+    return cx->fix->eval_ref_formula(cx->fix->wvar, Xw, &cx->problem);
+  };
+  double beta;
+  demfem_error err;
+  if (demfem_segment_weight_adaptive(dim, Xa, Xb, fn, &ctx, SEGMENT_TOL, &beta, nullptr, &err))
+    error->one(FLERR, "Fix demfem: weight variable {} along the reference segment of atoms {} "
+               "and {}: {}{}", wvar.var, tag[a], tag[b], err.message,
+               ctx.problem.empty() ? "" : " (" + ctx.problem + ")");
+  if (!(beta >= -SEGMENT_TOL && beta <= 1.0 + SEGMENT_TOL))
+    error->one(FLERR, "Fix demfem: weight variable {} has the mean {} along the reference "
+               "segment of atoms {} and {}; a weight must lie in [0, 1]", wvar.var, beta, tag[a],
+               tag[b]);
+  beta = std::min(1.0, std::max(0.0, beta));
+  seg_cache[key] = beta;
+  return beta;
 }

@@ -10,6 +10,8 @@
 
 #include "pair_demfem_granular.h"
 
+#include "fix_demfem.h"
+
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
@@ -35,10 +37,11 @@ using namespace LAMMPS_NS;
 #define DEMFEM_STATE_ID "DEMFEM_GRANULAR_STATE"
 #define DEMFEM_STATE_STYLE "DEMFEM/GRANULAR/STATE"
 
-// weight of the contact i-j: the core's contact weight of the two atoms' weights, 1 without
-// a weight vector
-static inline double contact_weight(const double *weight, int i, int j)
+// weight of the contact i-j: fix demfem's segment weight, or the core's contact weight of the
+// two atoms' weights, 1 without a weight vector
+inline double PairDEMFEMGranular::contact_weight(const double *weight, int i, int j) const
 {
+  if (segment_fix) return segment_fix->segment_weight(i, j);
   return weight ? demfem_contact_weight(weight[i], weight[j]) : 1.0;
 }
 
@@ -127,6 +130,7 @@ PairDEMFEMGranular::PairDEMFEMGranular(LAMMPS *lmp) : Pair(lmp)
   uniform = 0;
 
   weight_index = -1;
+  segment_fix = nullptr;
   bond_enabled = 0;
   bond_tol = 0.0;
   bond_step = -1;
@@ -877,8 +881,9 @@ void PairDEMFEMGranular::init_style()
     error->all(FLERR, "Pair demfem/granular requires ghost atoms store velocity: use "
                "'comm_modify vel yes'");
 
-  // weight
+  // weight (fix demfem's init, which follows, sets segment_fix again)
   weight_index = -1;
+  segment_fix = nullptr;
   if (!weight_name.empty()) {
     int flag = -1, cols = -1;
     weight_index = atom->find_custom(weight_name.c_str(), flag, cols);

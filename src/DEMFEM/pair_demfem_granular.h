@@ -49,6 +49,13 @@ class PairDEMFEMGranular : public Pair {
   void *extract(const char *, int &) override;
   // name of the per-atom weight vector (without "d_"), empty without the weight keyword
   const std::string &weight_vector_name() const { return weight_name; }
+  // contact weights from fix demfem (contact_weight segment) instead of the mean of the two
+  // atoms' weights: set by the fix at its init (nullptr: the mean), cleared at init_style
+  void use_segment_weights(class FixDEMFEM *f) { segment_fix = f; }
+  void forget_segment_weights(const class FixDEMFEM *f)
+  {
+    if (segment_fix == f) segment_fix = nullptr;
+  }
   // every contact once, unweighted, history not advanced: fn(i, j, force on i from j)
   void for_each_contact(const std::function<void(int, int, const double *)> &fn);
   // the signature of Pair::transfer_history changed in 2023 (a feature test on pair.h,
@@ -89,6 +96,8 @@ class PairDEMFEMGranular : public Pair {
   // weight
   std::string weight_name;
   int weight_index;
+  class FixDEMFEM *segment_fix;
+  double contact_weight(const double *, int, int) const;
 
   // bonding
   int bond_enabled;        // any pair_coeff with "bond"

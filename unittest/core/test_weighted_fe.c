@@ -7,7 +7,7 @@
  *  - a linear weight: total weighted mass = rho int (1 - w) dV in closed form
  *    (the full rule integrates it exactly on affine elements);
  *  - energy = 1/2 U.F >= 0, rigid translations give no force;
- *  - out-of-range weights are rejected;
+ * *  - non-finite weights are rejected;
  *  - body load: c = 1 equals demfem_fe_body_load; a linear c gives the
  *    resultant b int c dV and the first moment b int c x dV in closed form;
  *  - initial stress: c = 1 and a uniform sigma0 give the boundary tractions
@@ -137,7 +137,7 @@ static void run_type(demfem_elem_type type)
   CHECK_NEAR(mr, mat.rho * mat.j * 0.5 * vol, 1e-12 * mat.rho * mat.j * vol);
 
   /* bad weights */
-  c[0] = 1.5;
+  c[0] = NAN;
   CHECK(demfem_wfe_set_weights(W, c, &err) == DEMFEM_ERR_ARG);
   CHECK(strstr(err.message, "element 0 point 0") != NULL);
   printf("  %s: %d elements x %d points; |F(1/2) - F/2|/|F| = %.2e, |F(c)+F(1-c)-F|/|F| = %.2e\n",

@@ -209,7 +209,7 @@ demfem_code demfem_coupling_mass_apply(demfem_coupling *cpl, const double *fit_x
  * Contact weight (the pair style scales each contact's force, torque, energy
  * and virial by it): the mean of the two particles' weights,
  * w_c = (w_i + w_j) / 2 -- the trapezoidal rule of w along the contact
- * segment, exact when w is linear along it. */
+ * segment, exact when w is linear along it -- or the segment weight below. */
 typedef enum demfem_weight_profile {
   DEMFEM_WEIGHT_STEP = 0,
   DEMFEM_WEIGHT_LINEAR = 1,
@@ -226,6 +226,37 @@ double demfem_weight_profile_eval(demfem_weight_profile profile, double s, doubl
 demfem_code demfem_weight_at(demfem_weight_profile profile, int dim, const double *X,
                              const double *dir, double s0, double s1, double *w_particle,
                              double *w_continuum, demfem_error *err);
+
+/* Segment (bond-integral) contact weight (demfem_formulation.rst, section 4.1): the mean of w
+ * over the reference segment from Xa to Xb,
+ *   beta = int_0^1 w(Xa + t (Xb - Xa)) dt,
+ * computed from sa = Xa . dir/|dir| and sb = Xb . dir/|dir| as the mean of the profile over
+ * [sa, sb] (either order), exactly: the interval is split at s0 and s1, and on each piece,
+ * where w is a polynomial of degree <= 3, 2-point Gauss-Legendre is exact.  sa == sb (a
+ * segment normal to dir, or of zero length) gives w(sa).  No checks (s0 < s1), as
+ * demfem_weight_profile_eval: the pair style calls it for every contact. */
+double demfem_segment_weight_profile(demfem_weight_profile profile, double sa, double sb, double s0,
+                                     double s1);
+
+/* The same from the end points Xa[dim], Xb[dim], with the checks of demfem_weight_at. */
+demfem_code demfem_segment_weight(demfem_weight_profile profile, int dim, const double *Xa,
+                                  const double *Xb, const double *dir, double s0, double s1,
+                                  double *beta, demfem_error *err);
+
+/* A weight given as a function: w = fn(X[3], ctx) (X[dim..2] = 0).  NaN is a failure. */
+typedef double (*demfem_weight_fn)(const double *X, void *ctx);
+
+/* beta of a segment for a weight function, by adaptive Simpson quadrature in t: an interval
+ * is accepted when its two halves change the estimate by at most 15 tol_i (tol_i = tol on
+ * the whole segment, halved at each split), and the accepted values carry the Richardson
+ * term, so the error of beta is about tol or less where w is smooth on the scale of the
+ * segment; an interval 2^-40 of the segment long is accepted as it is (a jump of w costs at
+ * most 2^-40 of it).  *nevals (if not NULL) counts the calls of fn.  DEMFEM_ERR_ARG for
+ * dim not in 1..3, tol <= 0, NULL arguments, or fn returning a value that is not finite
+ * (the message gives the point). */
+demfem_code demfem_segment_weight_adaptive(int dim, const double *Xa, const double *Xb,
+                                           demfem_weight_fn fn, void *ctx, double tol,
+                                           double *beta, int *nevals, demfem_error *err);
 
 /* The contact weight (wi + wj) / 2 is demfem_contact_weight() of demfem_contact_types.h,
  * inline because the pair style's force loop calls it for every contact. */

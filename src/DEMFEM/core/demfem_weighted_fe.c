@@ -117,10 +117,10 @@ demfem_code demfem_wfe_set_weights(demfem_wfe *W, const double *c, demfem_error 
   for (int32_t e = 0; e < W->ne; ++e)
     for (int q = 0; q < W->nq; ++q) {
       double v = c[(size_t)e * W->nq + q];
-      if (!(v >= 0.0 && v <= 1.0))
+      if (!isfinite(v))
         return demfem_error_set(err, DEMFEM_ERR_ARG,
                                 "wfe_set_weights: continuum weight %g at element %d point %d "
-                                "is not in [0, 1]",
+                                "is not finite",
                                 v, (int)e, q);
     }
   memcpy(W->c, c, (size_t)W->ne * W->nq * sizeof *c);

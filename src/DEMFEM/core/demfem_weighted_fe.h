@@ -37,6 +37,7 @@
 
 #include <stdint.h>
 
+#include "demfem_coupling.h"
 #include "demfem_error.h"
 #include "demfem_material.h"
 #include "demfem_mesh.h"
@@ -58,8 +59,9 @@ void demfem_wfe_destroy(demfem_wfe *wfe);
 int demfem_wfe_num_qp(const demfem_wfe *wfe);
 const double *demfem_wfe_qp_coords(const demfem_wfe *wfe);
 
-/* c[num_elems][nqp]: the continuum share 1 - w at each point, each in [0, 1]
- * (DEMFEM_ERR_ARG naming element and point otherwise).  Copied. */
+/* c[num_elems][nqp]: the continuum share 1 - w at each point, finite (DEMFEM_ERR_ARG naming
+ * element and point otherwise); in [0, 1] except the moment-fitted values of
+ * demfem_wfe_cut_weights.  Copied. */
 demfem_code demfem_wfe_set_weights(demfem_wfe *wfe, const double *c, demfem_error *err);
 
 /* Element counts by class after set_weights: full (c = 1), blended, empty (c = 0). */
@@ -90,6 +92,31 @@ demfem_code demfem_wfe_body_load(const demfem_wfe *wfe, const double *b, const d
  * naming it. */
 demfem_code demfem_wfe_prestress_force(const demfem_wfe *wfe, const double *sig0, double *F,
                                        demfem_error *err);
+
+/* Elements that a band end crosses (demfem_formulation.rst, section 4.2).  The continuum
+ * share 1 - w of a built-in profile (demfem_coupling.h, section 5) has a kink (a jump for the
+ * step) at s = s0 and s = s1, and no Gauss rule integrates it exactly across one.  For element
+ * e, demfem_wfe_cut_weights sets *status to
+ *   DEMFEM_CUT_NONE       neither s0 nor s1 lies strictly inside the element's s range: c
+ *                         untouched;
+ *   DEMFEM_CUT_FITTED     c[nqp] (the points of demfem_quadrature(type, order)) such that
+ *                         sum_q c_q wq_q p(xi_q) = int (1 - w) p dxi for every p of the space of
+ *                         the element's integrands (Q4: degree <= 2 in each of xi, eta; T3:
+ *                         total degree <= 2), which makes the weighted force, stiffness, mass
+ *                         and body loads of the element exact (for a uniform initial stress the
+ *                         prestress force too); the right-hand sides are integrated exactly
+ *                         over the pieces of the element between the band ends (clipped in the
+ *                         reference plane, where s is affine), and c is the solution closest to
+ *                         the pointwise values 1 - w(x_q).  Fitted values may lie outside
+ *                         [0, 1]: they are quadrature weights, not shares;
+ *   DEMFEM_CUT_POINTWISE  crossed, but not fitted: a 3d or a non-affine element (Q4 that is not
+ *                         a parallelogram, where the integrands are not polynomials), or a rule
+ *                         with too few points (Q4 needs order >= 3, T3 order >= 3): c untouched.
+ * DEMFEM_ERR_ARG for a bad element, direction or band. */
+enum { DEMFEM_CUT_NONE = 0, DEMFEM_CUT_FITTED = 1, DEMFEM_CUT_POINTWISE = 2 };
+demfem_code demfem_wfe_cut_weights(const demfem_mesh *mesh, int32_t e, int order,
+                                   demfem_weight_profile profile, const double *dir, double s0,
+                                   double s1, double *c, int *status, demfem_error *err);
 
 #ifdef __cplusplus
 }
