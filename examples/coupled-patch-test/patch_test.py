@@ -27,7 +27,7 @@ def run(lmp, dim, tag, wprof, W, G, t, off, under=0, cw="mean", quad=2, msh=None
     mat = os.path.join(ROOT, "potentials", "hex2d_example.demfem" if dim == 2 else
                        "fcc_example.demfem")
     args = [lmp, "-in", inp, "-log", "log.%s" % tag, "-screen", "none", "-var", "wprof", wprof,
-            "-var", "W", str(W), "-var", "tag", tag, "-var", "mat", mat, "-var", "off", str(off),
+            "-var", "W", "%.17g" % W, "-var", "tag", tag, "-var", "mat", mat, "-var", "off", "%.17g" % off,
             "-var", "under", str(under), "-var", "cw", cw, "-var", "quad", str(quad)]
     if msh:
         args += ["-var", "gmsh", "1", "-var", "msh", msh]
@@ -93,6 +93,14 @@ def cases(short):
         tag = "2d_%s_W16_seg_cut" % w
         c.append((tag, 2, w, 16, G2, (0, 0), None, OFF))
         OPTS[tag] = ("segment", 3)
+    # 3d (full set only): FCC on H8 (h = a = sqrt 2), band ends on element faces
+    if not short:
+        for w in ("linear", "cubic"):
+            for n in (4, 8):
+                for cw in ("segment", "mean"):
+                    tag = "3d_%s_W%da_%s" % (w, n, "seg" if cw == "segment" else "mean2")
+                    c.append((tag, 3, w, n * np.sqrt(2.0), G3, (0, 0, 0), None, np.sqrt(2.0)))
+                    OPTS[tag] = (cw, 3)
     # free particles next to the ramp (off 0): their forces are the segment rule's
     c.append(("2d_linear_W8_seg_off0", 2, "linear", 8, G2, (0, 0), None, 0))
     OPTS["2d_linear_W8_seg_off0"] = ("segment", 3)
@@ -137,7 +145,7 @@ def main():
         meas, pred = predicted_free_forces(dim, tag, G, t, wprof, xo0 + off, xo0 + off + W, per,
                                            cw)
         r["pred_err"] = np.abs(meas - pred).max() / r["fbar"]
-        if tag in OPTS and not tag.endswith("_T3"):    # ... and the nodes' (2d Q4 box mesh)
+        if tag in OPTS and dim == 2 and not tag.endswith("_T3"):    # the nodes (2d box Q4)
             r["node_pred"] = predicted_node_residual(wprof, xo0 + off, xo0 + off + W, cw)
         res[tag] = r
         print("%-26s %6d %6d %4d %5d %8.4g %10.3e %10.3e %10.3e %10.3e %8.2f %10.2e" % (

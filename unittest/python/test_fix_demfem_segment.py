@@ -1,0 +1,136 @@
+"""fix demfem contact_weight segment (doc/src/demfem_formulation.rst, sections 4.1-4.2): on the
+drifting bonded strip of test_fix_demfem_parallel.py (every particle moves ~4 diameters and
+crosses subdomain boundaries; the ramp is the overlap band, so contacts of free particles and
+ghosts straddle both band ends), with segment weights
+
+- 2 ranks and a restart split (written on 2 ranks, continued on 1) agree with the serial run to
+  round-off (the ghost atoms' reference positions are communicated, the reference box is in
+  the restart file);
+- weight v_name (the same linear ramp as a formula: adaptive quadrature, tolerance 1e-10 on
+  each contact weight) follows the built-in profile's run to the tolerance;
+- the run differs from the mean rule's (the option is on), and the log reports the elements
+  crossed by a band end (integrated exactly only with quad >= 3: a warning with quad 2);
+- errors: an unknown contact_weight value; with weight v_name, a formula whose mean along a
+  contact's segment leaves [0, 1] (a narrow peak between two particles that no particle,
+  node or quadrature point sees), naming the two atoms.
+"""
+
+import unittest
+
+import numpy as np
+
+import demfem_testing as dt
+import test_fix_demfem_parallel as par
+
+
+def seg(text):
+    out = text.replace("mass consistent &", "mass consistent contact_weight segment quad 3 &")
+    assert out != text
+    return out
+
+
+FIX = seg(par.FIX)
+FIX_V = par.WVAR + FIX.replace("weight linear 1 0 0 18.75 30.25", "weight v_w")
+
+
+def full_script(fix=FIX):
+    return par.HEAD + par.BUILD + fix + par.START + "run 1000\n"
+
+
+def part1_script():
+    return (par.HEAD + par.BUILD + FIX + par.START
+            + "run 500\nrun 0 post no\nwrite_restart split.restart\n")
+
+
+def part2_script():
+    return (par.HEAD + "read_restart split.restart\n"
+            + "region overlap block 18.75 30.25 INF INF INF INF units box\n" + FIX + "run 500\n")
+
+
+class Runs(par.Parallel):
+    """compare() and state() of the parallel test, against the serial segment-weight run"""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.ref = dt.run_lammps(full_script(), nprocs=1)
+
+    # the parallel test's own cases are not repeated here
+    test_two_ranks = test_four_ranks = test_restart_split = None
+    test_restart_split_1_to_2_ranks = test_restart_split_weight_variable = None
+    test_restart_written_in_parallel = None
+
+    def test_segment_two_ranks(self):
+        self.compare(dt.run_lammps(full_script(), nprocs=2), "segment, 2 ranks")
+
+    def test_segment_restart_2_to_1(self):
+        r1 = dt.run_lammps(part1_script(), nprocs=2)
+        r2 = dt.run_lammps(part2_script(), nprocs=1, workdir=r1.workdir)
+        self.compare(r2, "segment, restart split 2 -> 1 ranks")
+
+    def test_segment_log(self):
+        self.assertIn("elements crossed by a band end", self.ref.log)
+        self.assertIn("integrated exactly, 0 point by point", self.ref.log)
+        r = dt.run_lammps(full_script(FIX.replace("quad 3", "quad 2")).replace("run 1000", "run 0"))
+        self.assertIn("'quad 3' integrates affine ones exactly", r.log)
+
+    def test_differs_from_mean(self):
+        # the mean rule's run is the parallel test's reference; the two rules differ where a
+        # contact straddles a band end (x = 18.75, 30.25): forces change by O(d/W), positions
+        # after 1000 steps by far more than round-off
+        a, _, _ = self.state(self.ref)
+        b, _, _ = self.state(dt.run_lammps(par.full_script(), nprocs=1))
+        dx = max(float(np.max(np.abs(a[k] - b[k]))) for k in ("x", "y"))
+        print("  segment vs mean rule: max |dx| = %.2e" % dx)
+        self.assertGreater(dx, 1e-6)
+
+    def test_variable_weight(self):
+        # the linear ramp as a formula: each contact weight to 1e-10 (adaptive quadrature), so
+        # the run follows the built-in one to ~1e-10 of the forces, not bitwise.  With quad 2
+        # both integrate the crossed elements point by point (a formula has no known band
+        # ends to fit them at), at the same points with the same weights
+        r = dt.run_lammps(full_script(FIX_V.replace("quad 3", "quad 2")), nprocs=2)
+        r0 = dt.run_lammps(full_script(FIX.replace("quad 3", "quad 2")), nprocs=1)
+        a, d, _ = self.state(r)
+        a0, d0, _ = self.state(r0)
+        dx = max(float(np.max(np.abs(a[k] - a0[k]))) for k in ("x", "y"))
+        drift = float(np.max(np.abs(d0[0::3])))
+        print("  weight v_w, segment, 2 ranks vs built-in linear, 1 rank: max |dx| = %.2e "
+              "(drift %.3g)" % (dx, drift))
+        self.assertLess(dx, 1e-8 * drift)
+
+
+BAD = par.HEAD + par.BUILD + """
+neighbor     0.3 bin
+fix          wprop all property/atom d_wdem ghost yes
+fix          cpl all demfem mesh box Q4 22 4 16.0 60.0 -0.5 6.5 &
+             material lambda 216.50635 mu 216.50635 kappa 866.02540 beta 50.0 rho 1.1547005 j 0.1 &
+             overlap overlap weight %s mass consistent contact_weight %s
+fix          2d all enforce2d
+timestep     0.002
+run          0
+"""
+
+
+class Errors(unittest.TestCase):
+    def test_unknown_value(self):
+        r = dt.run_lammps(BAD % ("linear 1 0 0 18.75 30.25", "trapezoid"), check=False)
+        self.assertIn("contact_weight must be mean or segment, not trapezoid", r.log + r.stdout)
+
+    def test_segment_mean_out_of_range(self):
+        # the linear ramp plus a peak of height 20 and width 0.02 at the midpoint of the
+        # 60-degree bond from the site (20, 0) to (20.5, 0.866): 0.25 or more away from every
+        # particle, node and Gauss point of the mesh (h = 2, x = 16 + 2k), so that its tail
+        # there is below exp(-156); along the bond its mean is 20 * 0.02 sqrt(pi) / 1 ~ 0.7,
+        # which takes the bond's mean of w (0.86 without the peak) past 1
+        var = par.WVAR.replace('"(x<=18.75)', '"20*exp(-((x-20.25)^2 + (y-0.4330127018922193)^2)'
+                               '/0.0004) + (x<=18.75)')
+        assert var != par.WVAR
+        r = dt.run_lammps(var + BAD % ("v_w", "segment"), check=False)
+        print("  " + next(l for l in (r.log + r.stdout).splitlines() if "ERROR" in l))
+        out = r.log + r.stdout
+        self.assertIn("along the reference segment of atoms", out)
+        self.assertIn("a weight must lie in [0, 1]", out)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
