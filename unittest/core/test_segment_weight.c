@@ -8,6 +8,8 @@
 
 #include <math.h>
 
+static const double PI = 3.14159265358979323846;
+
 static const double S0 = 1.25, S1 = 3.75;
 
 /* antiderivative P(s) = int_0^s w of each profile (s0 = S0, s1 = S1) */
@@ -134,11 +136,11 @@ int main(void)
     double beta;
     int nev;
     CHECK(demfem_segment_weight_adaptive(2, Xa, Xb, gauss_fn, NULL, tol, &beta, &nev, &err) == DEMFEM_OK);
-    printf("exp(-x^2): beta - sqrt(pi)/2 erf(1) = %.2e with %d evaluations\n", beta - 0.5 * sqrt(M_PI) * erf(1.0), nev);
-    CHECK_NEAR(beta, 0.5 * sqrt(M_PI) * erf(1.0), 1e-12);
+    printf("exp(-x^2): beta - sqrt(pi)/2 erf(1) = %.2e with %d evaluations\n", beta - 0.5 * sqrt(PI) * erf(1.0), nev);
+    CHECK_NEAR(beta, 0.5 * sqrt(PI) * erf(1.0), 1e-12);
     CHECK(demfem_segment_weight_adaptive(2, Xa, Xb, gauss_fn, NULL, 1e-10, &beta, &nev, &err) == DEMFEM_OK);
-    printf("exp(-x^2), tol 1e-10 (fix demfem's): error %.2e with %d evaluations\n", beta - 0.5 * sqrt(M_PI) * erf(1.0), nev);
-    CHECK_NEAR(beta, 0.5 * sqrt(M_PI) * erf(1.0), 1e-10);
+    printf("exp(-x^2), tol 1e-10 (fix demfem's): error %.2e with %d evaluations\n", beta - 0.5 * sqrt(PI) * erf(1.0), nev);
+    CHECK_NEAR(beta, 0.5 * sqrt(PI) * erf(1.0), 1e-10);
     CHECK(demfem_segment_weight_adaptive(2, Xa, Xb, nan_fn, NULL, tol, &beta, &nev, &err) == DEMFEM_ERR_ARG);
     printf("NaN: %s\n", err.message);
     CHECK(demfem_segment_weight_adaptive(2, Xa, Xb, gauss_fn, NULL, 0.0, &beta, NULL, &err) == DEMFEM_ERR_ARG);

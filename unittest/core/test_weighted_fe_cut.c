@@ -12,6 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+static const double PI = 3.14159265358979323846;
+
 #include "demfem_element.h"
 #include "demfem_test.h"
 #include "demfem_weighted_fe.h"
@@ -27,7 +29,7 @@ static double ref_1d(demfem_weight_profile p, double x0, double hx, int a)
   static int init = 0;
   if (!init) { /* Gauss-Legendre by Newton on P_10 */
     for (int i = 0; i < 10; ++i) {
-      double x = cos(M_PI * (i + 0.75) / 10.5), dp = 0;
+      double x = cos(PI * (i + 0.75) / 10.5), dp = 0;
       for (int it = 0; it < 100; ++it) {
         double p0 = 1, p1 = x;
         for (int k = 2; k <= 10; ++k) {
