@@ -257,3 +257,97 @@ def predicted_node_residual(profile, s0, s1, rule, xo0=8.25, xpe=None, nrow=16, 
                     g1 = np.sum(wx * fx) * np.sum(wy * (1 if dy else -1) / hy)
                     R[ex + dx, ey + dy] -= g0 * sig[0] + g1 * sig[1]
     return float(np.abs(R[:nx, 1:ny]).max() / mean_bond_force(G))
+
+
+def line_node_residual(profile, s0, s1, xo0=8.25, nrow=16, hx=2.0, ny=8):
+    """Term (a) of demfem_formulation.rst, section 4.3, on the mesh of predicted_node_residual:
+    the nodal residual if every bond of the blend saw the continuum field along its segment,
+    R_a = sum_c F_c int_0^1 w d_s N_a ds - int w grad N_a . sigma dA (the ghost kinematics that
+    section describes, not implemented in the code).  Bonds with an end outside the mesh have
+    w = 1 along them (the ramp starts inside the overlap) and keep the form of
+    predicted_node_residual.  Returns max |R_a| / F_bar over the same nodes."""
+    r3 = np.sqrt(3.0)
+    G = REF_G[2]
+    eps = 0.5 * (G + G.T)
+    xpe = s1 + 1.6
+    nx = int(np.ceil((xpe + 6.0 - xo0) / hx))
+    ylo, Ly = -0.25 * r3, nrow * r3 / 2
+    hy = Ly / ny
+    fam = families(2)
+    gx, gwx = np.polynomial.legendre.leggauss(10)
+
+    def bond_force(n):
+        en = eps @ n
+        return KBN * D * (n @ en) * n + KBT * D * (en - (n @ en) * n)
+
+    def scatter(X, v, R):
+        """R[a] += N_a(X) v and the element's nodes"""
+        ex = min(int((X[0] - xo0) // hx), nx - 1)
+        ey = int((X[1] - ylo) // hy) % ny
+        xi, eta = (X[0] - xo0) / hx - ex, ((X[1] - ylo) / hy) % ny - ey
+        for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):
+            R[ex + dx, ey + dy] += (xi if dx else 1 - xi) * (eta if dy else 1 - eta) * v
+
+    def grad_scatter(X, n, v, R):
+        """R[a] += (grad N_a(X) . n) v"""
+        ex = min(int((X[0] - xo0) // hx), nx - 1)
+        ey = int((X[1] - ylo) // hy) % ny
+        xi, eta = (X[0] - xo0) / hx - ex, ((X[1] - ylo) / hy) % ny - ey
+        for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):
+            gxN = (1 if dx else -1) / hx * (eta if dy else 1 - eta)
+            gyN = (xi if dx else 1 - xi) * (1 if dy else -1) / hy
+            R[ex + dx, ey + dy] += (gxN * n[0] + gyN * n[1]) * v
+
+    R = np.zeros((nx + 1, ny + 1, 2))
+    for m in range(nrow):
+        for k in range(-2, int(xpe) + 3):
+            Xi = np.array([k + 0.5 * (m % 2), m * r3 / 2])
+            if not -0.1 <= Xi[0] <= xpe:
+                continue
+            for n in fam:    # each bond once, from i along +n
+                Xj = Xi + n
+                if not -0.1 <= Xj[0] <= xpe or (Xi[0] < xo0 and Xj[0] < xo0):
+                    continue
+                F = bond_force(n)    # the force on i from j (tension along +n)
+                if Xi[0] < xo0 or Xj[0] < xo0:
+                    # w = 1 on it: the ghost end carries its force, the free end has no N_a
+                    if Xi[0] >= xo0:
+                        scatter(Xi, F, R)
+                    else:
+                        scatter(Xj, -F, R)
+                    continue
+                # the force on i is -d/d(u_i) of U(r): d/d(d_a) of the energy is F . (N_a(j) -
+                # N_a(i)) with the sign of F; along the segment: -F int w d_s N_a ds
+                ts = {0.0, 1.0}
+                for c in list(xo0 + hx * np.arange(nx + 1)) + [s0, s1]:
+                    t = (c - Xi[0]) / n[0] if n[0] != 0 else -1.0
+                    if 0 < t < 1:
+                        ts.add(t)
+                for c in ylo + hy * np.arange(-1, 2 * ny + 2):
+                    t = (c - Xi[1]) / n[1] if n[1] != 0 else -1.0
+                    if 0 < t < 1:
+                        ts.add(t)
+                ts = sorted(ts)
+                for p, q in zip(ts[:-1], ts[1:]):
+                    for g, wg in zip(gx, gwx):
+                        t = 0.5 * (p + q) + 0.5 * (q - p) * g
+                        X = Xi + t * n
+                        wv = float(weight(profile, np.array(X[0]), s0, s1))
+                        grad_scatter(X, n, -0.5 * (q - p) * wg * wv * F, R)
+    sig = sum(np.outer(n, bond_force(n)) for n in fam) / (r3 / 2)
+    gy, gwy = np.polynomial.legendre.leggauss(4)
+    for ex in range(nx):
+        xa = xo0 + ex * hx
+        cuts = [xa] + [c for c in (s0, s1) if xa < c < xa + hx] + [xa + hx]
+        for p, q in zip(cuts[:-1], cuts[1:]):
+            xs = 0.5 * (p + q) + 0.5 * (q - p) * gx
+            wx = 0.5 * (q - p) * gwx * (1.0 - weight(profile, xs, s0, s1))
+            xi = (xs - xa) / hx
+            eta, wy = 0.5 + 0.5 * gy, 0.5 * hy * gwy
+            for ey in range(ny):
+                for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):
+                    fx, fy = (xi if dx else 1 - xi), (eta if dy else 1 - eta)
+                    g0 = np.sum(wx * (1 if dx else -1) / hx) * np.sum(wy * fy)
+                    g1 = np.sum(wx * fx) * np.sum(wy * (1 if dy else -1) / hy)
+                    R[ex + dx, ey + dy] -= g0 * sig[0] + g1 * sig[1]
+    return float(np.abs(R[:nx, 1:ny]).max() / mean_bond_force(G))

@@ -17,7 +17,8 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
-from patch_residual import residual, predicted_free_forces, predicted_node_residual, REF_G  # noqa: E402
+from patch_residual import (residual, predicted_free_forces, predicted_node_residual,  # noqa: E402
+                            line_node_residual, REF_G)
 
 A = 1e-4    # strain amplitude
 
@@ -271,6 +272,12 @@ def checks(res):
     # removes the product term and leaves 1/19 of the mean rule's residual (the band ends)
     q = res["2d_linear_W16_seg_T3"]["node_f"] / res["2d_linear_W16_mean2_T3"]["node_f"]
     check(q < 0.1, "2d linear W=16, lattice T3 mesh: segment / mean = %.3f < 0.1" % q)
+    # what section 4.3 says would make it exact on this Q4 mesh: bonds that see the field along
+    # their segment (term (a) alone, computed from the lattice, bond law and mesh): round-off
+    for w in ("linear", "cubic"):
+        a = line_node_residual(w, 8.25 + OFF_EDGE, 8.25 + OFF_EDGE + 16)
+        check(a < 1e-12, "2d %s W=16, Q4, bonds integrated along their segment (not "
+              "implemented; computed): node residual %.1e < 1e-12" % (w, a))
     print("patch test checks: %d failed" % len(failed))
     return 1 if failed else 0
 

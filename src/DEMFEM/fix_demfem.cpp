@@ -124,7 +124,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   size_peratom_cols = PA_NCOL;
   peratom_freq = 1;
   dynamic_group_allow = 0;
-  comm_forward = 1;
+  comm_forward = contact_segment ? 3 : 1;    // the weights, or the reference positions
   init_local_array();
 
   // per-atom state: X = the unwrapped position now, theta = 0 (every atom: one that joins

@@ -299,5 +299,6 @@ double FixDEMFEM::memory_usage()
   bytes += 9.0 * U.size() * sizeof(double);
   bytes += (double) local_block.size() * sizeof(double) + local_rows.size() * sizeof(double *);
   bytes += (double) (nfit + nghost) * ndof * 10 * sizeof(double);
+  bytes += (double) seg_X.size() * sizeof(double) + (double) seg_cache.size() * 48.0;
   return bytes;
 }

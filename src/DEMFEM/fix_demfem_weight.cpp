@@ -334,15 +334,13 @@ void FixDEMFEM::refresh_segment_reference()
     X[1] = pa[i][PA_X + 1] - (iy * h_ref[1] + iz * h_ref[3]);
     X[2] = pa[i][PA_X + 2] - iz * h_ref[2];
   }
-  comm_mode = COMM_REFERENCE;
-  comm_forward = 3;
+  comm_mode = COMM_REFERENCE;    // comm_forward is 3 with segment weights (constructor)
 #ifdef DEMFEM_HAVE_FORWARD_COMM_FIX
   comm->forward_comm_fix(this);
 #else
   comm->forward_comm(this);
 #endif
   comm_mode = COMM_WEIGHT;
-  comm_forward = 1;
 }
 
 void FixDEMFEM::pre_force(int /*vflag*/)
