@@ -7,7 +7,8 @@
    the class is spread over files with one job each:
      fix_demfem.cpp           hooks, velocity Verlet, energies and outputs
      fix_demfem_input.cpp     fix and fix_modify arguments, material files
-     fix_demfem_weight.cpp    the partition weight, weight v_name formulas
+     fix_demfem_weight.cpp    the partition weight, weight v_name formulas, the
+                              segment contact weights
      fix_demfem_roles.cpp     roles, slots, operators, and the per-step
                               slot communication (fit, ghosts, pull-back)
      fix_demfem_minimize.cpp  minimize: the free nodal DOFs as extra DOFs

@@ -2,8 +2,9 @@
    DEMFEM package for LAMMPS: fix demfem -- the energy-partition weight w(X)
    at reference points (particles, nodes, quadrature points): the built-in
    profiles of libdemfem, or an atom-style variable of x, y, z (weight
-   v_name); and the check that the pair style sees the weights of ghost
-   atoms.  doc/src/demfem_formulation.rst, section 4.
+   v_name); the check that the pair style sees the weights of ghost atoms;
+   and the segment contact weights (contact_weight segment) that the pair
+   style asks for.  doc/src/demfem_formulation.rst, sections 4 and 4.1.
 ------------------------------------------------------------------------- */
 
 #include "fix_demfem.h"

@@ -10,11 +10,14 @@ ghosts straddle both band ends), with segment weights
   each contact weight) follows the built-in profile's run to the tolerance;
 - the run differs from the mean rule's (the option is on), and the log reports the elements
   crossed by a band end (integrated exactly only with quad >= 3: a warning with quad 2);
+- the patch test's periodic, sheared box on 2 ranks gives the serial generalized forces (the
+  periodic images' reference positions);
 - errors: an unknown contact_weight value; with weight v_name, a formula whose mean along a
   contact's segment leaves [0, 1] (a narrow peak between two particles that no particle,
   node or quadrature point sees), naming the two atoms.
 """
 
+import os
 import unittest
 
 import numpy as np
@@ -97,6 +100,30 @@ class Runs(par.Parallel):
         print("  weight v_w, segment, 2 ranks vs built-in linear, 1 rank: max |dx| = %.2e "
               "(drift %.3g)" % (dx, drift))
         self.assertLess(dx, 1e-8 * drift)
+
+
+class PeriodicImages(unittest.TestCase):
+    """the patch test's periodic, sheared box (examples/coupled-patch-test/in.patch2d): the
+    ghost images across y get their reference positions shifted by the reference period, not
+    the deformed one; 2 ranks (the images then come from the other rank too) against 1"""
+
+    def run_patch(self, nprocs):
+        root = dt.ROOT
+        script = open(os.path.join(root, "examples", "coupled-patch-test", "in.patch2d")).read()
+        args = ["-var", "wprof", "linear", "-var", "W", "8", "-var", "off", "0", "-var", "cw",
+                "segment", "-var", "quad", "3", "-var", "tag", "p", "-var", "mat",
+                os.path.join(root, "potentials", "hex2d_example.demfem")]
+        r = dt.run_lammps(script, nprocs=nprocs, args=args)
+        atoms = dt.read_dump(r.path("atoms.p.txt"))[1]
+        key = np.lexsort((atoms["y"], atoms["x"]))
+        return np.column_stack([atoms["f_cpl[%d]" % k][key] for k in (10, 11, 15)])
+
+    def test_two_ranks(self):
+        a, b = self.run_patch(1), self.run_patch(2)
+        d = float(np.max(np.abs(a - b)))
+        print("  patch test, segment weights, 2 ranks vs 1: generalized forces %.1e (of %.3g)"
+              % (d, float(np.max(np.abs(a)))))
+        self.assertLess(d, 1e-12 * float(np.max(np.abs(a))))
 
 
 BAD = par.HEAD + par.BUILD + """
