@@ -109,7 +109,8 @@ class PeriodicImages(unittest.TestCase):
 
     def run_patch(self, nprocs):
         root = dt.ROOT
-        script = open(os.path.join(root, "examples", "coupled-patch-test", "in.patch2d")).read()
+        with open(os.path.join(root, "examples", "coupled-patch-test", "in.patch2d")) as fh:
+            script = fh.read()
         args = ["-var", "wprof", "linear", "-var", "W", "8", "-var", "off", "0", "-var", "cw",
                 "segment", "-var", "quad", "3", "-var", "tag", "p", "-var", "mat",
                 os.path.join(root, "potentials", "hex2d_example.demfem")]
