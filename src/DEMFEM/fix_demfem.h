@@ -190,6 +190,8 @@ class FixDEMFEM : public Fix {
   mutable std::map<std::pair<tagint, tagint>, double> seg_cache;
   void refresh_segment_reference();
   void ref_box_wrap(double *) const;
+  void segment_ends(int, int, double *, double *) const;
+  double variable_segment_weight(int, int, std::string *) const;
 
   // ---- body forces and initial stress (fix_demfem_body.cpp)
   enum { PRESTRESS_NONE, PRESTRESS_COMPONENTS, PRESTRESS_LITHOSTATIC, PRESTRESS_PARTICLES };

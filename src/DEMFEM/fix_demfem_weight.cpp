@@ -14,8 +14,11 @@
 #include "domain.h"
 #include "error.h"
 #include "exceptions.h"
+#include "force.h"
 #include "input.h"
+#include "neigh_list.h"
 #include "neighbor.h"
+#include "pair.h"
 #include "utils.h"
 #include "variable.h"
 
@@ -342,6 +345,29 @@ void FixDEMFEM::refresh_segment_reference()
   comm->forward_comm(this);
 #endif
   comm_mode = COMM_WEIGHT;
+
+  // weight v_name: the weights of the new pairs of the neighbor list, here, where every rank
+  // is, so that a formula that fails along a segment is an error on all ranks (an error on
+  // one rank inside the pair style's loop would abort and, with LAMMPS 29Sep2021, lose the
+  // message)
+  if (wprofile != WEIGHT_VARIABLE || !force->pair || !force->pair->list) return;
+  const NeighList *list = force->pair->list;
+  const int *mask = atom->mask;
+  const tagint *tag = atom->tag;
+  tagint bad = MAXTAGINT;
+  std::string bad_msg;
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    if (!(mask[i] & groupbit)) continue;
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
+      const int j = list->firstneigh[i][jj] & NEIGHMASK;
+      if (!(mask[j] & groupbit)) continue;
+      std::string why;
+      variable_segment_weight(i, j, &why);
+      if (!why.empty() && std::min(tag[i], tag[j]) < bad) bad = std::min(tag[i], tag[j]), bad_msg = why;
+    }
+  }
+  error_at_min_tag(bad, bad_msg);
 }
 
 void FixDEMFEM::pre_force(int /*vflag*/)
@@ -365,35 +391,50 @@ namespace {
 constexpr double SEGMENT_TOL = 1e-10;
 }    // namespace
 
+// the reference segment of atoms i and j from the one with the smaller ID, its end put into the
+// reference box: the same beta on every rank and for every image of the pair
+void FixDEMFEM::segment_ends(int i, int j, double *Xa, double *Xb) const
+{
+  const tagint *tag = atom->tag;
+  const int a = (tag[i] < tag[j]) ? i : j, b = (a == i) ? j : i;
+  for (int d = 0; d < 3; d++) Xa[d] = seg_X[3 * (size_t) a + d];
+  ref_box_wrap(Xa);
+  for (int d = 0; d < 3; d++) Xb[d] = Xa[d] + (seg_X[3 * (size_t) b + d] - seg_X[3 * (size_t) a + d]);
+}
+
 double FixDEMFEM::segment_weight(int i, int j) const
 {
   const double *w = atom->dvector[weight_index];
   const int *mask = atom->mask;
   if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return demfem_contact_weight(w[i], w[j]);
-  // from the atom with the smaller ID, its end put into the reference box: the same beta on
-  // every rank and for every image of the pair
-  const tagint *tag = atom->tag;
-  const int a = (tag[i] < tag[j]) ? i : j, b = (a == i) ? j : i;
-  double Xa[3], Xb[3];
-  for (int d = 0; d < 3; d++) Xa[d] = seg_X[3 * (size_t) a + d];
-  ref_box_wrap(Xa);
-  for (int d = 0; d < 3; d++) Xb[d] = Xa[d] + (seg_X[3 * (size_t) b + d] - seg_X[3 * (size_t) a + d]);
-
-  if (wprofile != WEIGHT_VARIABLE) {
-    double len = 0.0, sa = 0.0, sb = 0.0;
-    for (int d = 0; d < dim; d++) {
-      len += wdir[d] * wdir[d];
-      sa += Xa[d] * wdir[d];
-      sb += Xb[d] * wdir[d];
-    }
-    len = std::sqrt(len);
-    return demfem_segment_weight_profile((demfem_weight_profile) wprofile, sa / len, sb / len, ws0,
-                                         ws1);
+  if (wprofile == WEIGHT_VARIABLE) {
+    std::string why;
+    const double beta = variable_segment_weight(i, j, &why);
+    if (!why.empty()) error->one(FLERR, why);    // not met: refresh_segment_reference() saw it
+    return beta;
   }
+  double Xa[3], Xb[3], len = 0.0, sa = 0.0, sb = 0.0;
+  segment_ends(i, j, Xa, Xb);
+  for (int d = 0; d < dim; d++) {
+    len += wdir[d] * wdir[d];
+    sa += Xa[d] * wdir[d];
+    sb += Xb[d] * wdir[d];
+  }
+  len = std::sqrt(len);
+  return demfem_segment_weight_profile((demfem_weight_profile) wprofile, sa / len, sb / len, ws0,
+                                       ws1);
+}
 
-  const auto key = std::make_pair(tag[a], tag[b]);
+// weight v_name: beta of atoms i and j (in the group) from the cache, or by adaptive quadrature
+// (then cached); a failure is returned in *why, with NaN
+double FixDEMFEM::variable_segment_weight(int i, int j, std::string *why) const
+{
+  const tagint *tag = atom->tag;
+  const auto key = std::make_pair(std::min(tag[i], tag[j]), std::max(tag[i], tag[j]));
   const auto found = seg_cache.find(key);
   if (found != seg_cache.end()) return found->second;
+  double Xa[3], Xb[3];
+  segment_ends(i, j, Xa, Xb);
   struct Ctx {
     const FixDEMFEM *fix;
     std::string problem;
@@ -406,14 +447,18 @@ double FixDEMFEM::segment_weight(int i, int j) const
   };
   double beta;
   demfem_error err;
-  if (demfem_segment_weight_adaptive(dim, Xa, Xb, fn, &ctx, SEGMENT_TOL, &beta, nullptr, &err))
-    error->one(FLERR, "Fix demfem: weight variable {} along the reference segment of atoms {} "
-               "and {}: {}{}", wvar.var, tag[a], tag[b], err.message,
-               ctx.problem.empty() ? "" : " (" + ctx.problem + ")");
-  if (!(beta >= -SEGMENT_TOL && beta <= 1.0 + SEGMENT_TOL))
-    error->one(FLERR, "Fix demfem: weight variable {} has the mean {} along the reference "
-               "segment of atoms {} and {}; a weight must lie in [0, 1]", wvar.var, beta, tag[a],
-               tag[b]);
+  if (demfem_segment_weight_adaptive(dim, Xa, Xb, fn, &ctx, SEGMENT_TOL, &beta, nullptr, &err)) {
+    *why = fmt::format("Fix demfem: weight variable {} along the reference segment of atoms {} "
+                       "and {}: {}{}", wvar.var, key.first, key.second, err.message,
+                       ctx.problem.empty() ? "" : " (" + ctx.problem + ")");
+    return std::nan("");
+  }
+  if (!(beta >= -SEGMENT_TOL && beta <= 1.0 + SEGMENT_TOL)) {
+    *why = fmt::format("Fix demfem: weight variable {} has the mean {} along the reference "
+                       "segment of atoms {} and {}; a weight must lie in [0, 1]", wvar.var, beta,
+                       key.first, key.second);
+    return std::nan("");
+  }
   beta = std::min(1.0, std::max(0.0, beta));
   seg_cache[key] = beta;
   return beta;
