@@ -28,10 +28,13 @@ using namespace LAMMPS_NS;
 namespace {
 // first value of the global restart record, and of each atom's per-atom record: tells a
 // DEMFEM restart record from another fix's (bumped when the layout changes)
-constexpr int RESTART_MAGIC = 0x0DE3FE33;
+constexpr int RESTART_MAGIC = 0x0DE3FE34;
 // values before the nodal state: magic, nn, ndof, checksum (2), dissipated, measured prestress
-// (set flag, mean, gradient and center: the packing it was measured on is gone after a restart)
-constexpr int RESTART_HEADER = 7 + FixDEMFEM::MEASURED_SIZE;
+// (set flag, mean, gradient and center: the packing it was measured on is gone after a restart),
+// the box of the reference positions (h and boxlo: segment weights need the reference periods)
+constexpr int RESTART_MEASURED = 7;
+constexpr int RESTART_BOX = RESTART_MEASURED + FixDEMFEM::MEASURED_SIZE;
+constexpr int RESTART_HEADER = RESTART_BOX + 9;
 }    // namespace
 
 /* ----------------------------------------------------------------------
@@ -159,6 +162,8 @@ void FixDEMFEM::write_restart(FILE *fp)
                              (double) (h >> 32), (double) (h & 0xffffffffULL), dissipated,
                              (double) sigma_measured_set};
   buf.insert(buf.end(), sigma_measured, sigma_measured + MEASURED_SIZE);
+  buf.insert(buf.end(), h_ref, h_ref + 6);
+  buf.insert(buf.end(), boxlo_ref, boxlo_ref + 3);
   buf.insert(buf.end(), U.begin(), U.end());
   buf.insert(buf.end(), V.begin(), V.end());
   int size = (int) (buf.size() * sizeof(double));
@@ -180,7 +185,9 @@ void FixDEMFEM::restart(char *buf)
                (int) d[2], h, nn, ndof, mesh_checksum());
   dissipated = d[5];
   sigma_measured_set = (int) d[6];
-  std::copy(d + 7, d + RESTART_HEADER, sigma_measured);
+  std::copy(d + RESTART_MEASURED, d + RESTART_BOX, sigma_measured);
+  std::copy(d + RESTART_BOX, d + RESTART_BOX + 6, h_ref);
+  std::copy(d + RESTART_BOX + 6, d + RESTART_HEADER, boxlo_ref);
   const size_t nd = U.size();
   std::copy(d + RESTART_HEADER, d + RESTART_HEADER + nd, U.begin());
   std::copy(d + RESTART_HEADER + nd, d + RESTART_HEADER + 2 * nd, V.begin());
@@ -294,5 +301,6 @@ double FixDEMFEM::memory_usage()
   bytes += 9.0 * U.size() * sizeof(double);
   bytes += (double) local_block.size() * sizeof(double) + local_rows.size() * sizeof(double *);
   bytes += (double) (nfit + nghost) * ndof * 10 * sizeof(double);
+  bytes += (double) seg_X.size() * sizeof(double) + (double) seg_cache.size() * 48.0;
   return bytes;
 }
