@@ -111,11 +111,8 @@ def part2_variable_script():
             + "run 500\n")
 
 
-@unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
-class Parallel(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.ref = dt.run_lammps(full_script(), nprocs=1)
+class Compare(unittest.TestCase):
+    """state() and compare() against cls.ref, the serial run (no tests: other files reuse it)"""
 
     def state(self, r):
         atoms = r.dump("atoms.dump")[1000]
@@ -152,6 +149,13 @@ class Parallel(unittest.TestCase):
         self.assertLess(dw, 1e-8 * wscale)
         self.assertLess(dth, 1e-8 * tscale)
         return a
+
+
+@unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
+class Parallel(Compare):
+    @classmethod
+    def setUpClass(cls):
+        cls.ref = dt.run_lammps(full_script(), nprocs=1)
 
     def test_two_ranks(self):
         self.compare(dt.run_lammps(full_script(), nprocs=2), "2 ranks")

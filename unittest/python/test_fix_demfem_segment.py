@@ -50,17 +50,13 @@ def part2_script():
             + "region overlap block 18.75 30.25 INF INF INF INF units box\n" + FIX + "run 500\n")
 
 
-class Runs(par.Parallel):
+@unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
+class Runs(par.Compare):
     """compare() and state() of the parallel test, against the serial segment-weight run"""
 
     @classmethod
     def setUpClass(cls):
         cls.ref = dt.run_lammps(full_script(), nprocs=1)
-
-    # the parallel test's own cases are not repeated here
-    test_two_ranks = test_four_ranks = test_restart_split = None
-    test_restart_split_1_to_2_ranks = test_restart_split_weight_variable = None
-    test_restart_written_in_parallel = None
 
     def test_segment_two_ranks(self):
         self.compare(dt.run_lammps(full_script(), nprocs=2), "segment, 2 ranks")
