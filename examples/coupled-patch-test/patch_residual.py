@@ -188,6 +188,28 @@ def predicted_free_forces(dim, tag, G, t, profile, s0, s1, periods, rule="mean")
     return meas, pred
 
 
+def subtract_continuum_share(R, sig, profile, s0, s1, xo0, hx, nx, hy, ny):
+    """R[a] -= int (1 - w) grad N_a . sigma dA over the Q4 box mesh (x from xo0, nx x ny
+    elements of hx x hy): w depends on x only, so each element is split at the ramp ends and
+    integrated by 10 x 4 Gauss points, exactly for the linear and cubic profiles"""
+    gx, gwx = np.polynomial.legendre.leggauss(10)
+    gy, gwy = np.polynomial.legendre.leggauss(4)
+    for ex in range(nx):
+        xa = xo0 + ex * hx
+        cuts = [xa] + [c for c in (s0, s1) if xa < c < xa + hx] + [xa + hx]
+        for p, q in zip(cuts[:-1], cuts[1:]):
+            xs = 0.5 * (p + q) + 0.5 * (q - p) * gx
+            wx = 0.5 * (q - p) * gwx * (1.0 - weight(profile, xs, s0, s1))
+            xi = (xs - xa) / hx
+            eta, wy = 0.5 + 0.5 * gy, 0.5 * hy * gwy
+            for ey in range(ny):
+                for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):
+                    fx, fy = (xi if dx else 1 - xi), (eta if dy else 1 - eta)
+                    g0 = np.sum(wx * (1 if dx else -1) / hx) * np.sum(wy * fy)
+                    g1 = np.sum(wx * fx) * np.sum(wy * (1 if dy else -1) / hy)
+                    R[ex + dx, ey + dy] -= g0 * sig[0] + g1 * sig[1]
+
+
 def predicted_node_residual(profile, s0, s1, rule, xo0=8.25, xpe=None, nrow=16, hx=2.0, ny=8):
     """The 2d nodal residual predicted from the lattice, the bond law (linear kinematics), the
     weights and the Q4 mesh of in.patch2d alone (not from a run): on free node a,
@@ -240,22 +262,7 @@ def predicted_node_residual(profile, s0, s1, rule, xo0=8.25, xpe=None, nrow=16, 
             N = (xi if dx else 1 - xi) * (eta if dy else 1 - eta)
             R[ex + dx, ey + dy] += N * f
     sig = sum(np.outer(n, bond_force(n)) for n in fam) / (r3 / 2)
-    gx, gwx = np.polynomial.legendre.leggauss(10)
-    gy, gwy = np.polynomial.legendre.leggauss(4)
-    for ex in range(nx):
-        xa = xo0 + ex * hx
-        cuts = [xa] + [c for c in (s0, s1) if xa < c < xa + hx] + [xa + hx]
-        for p, q in zip(cuts[:-1], cuts[1:]):
-            xs = 0.5 * (p + q) + 0.5 * (q - p) * gx
-            wx = 0.5 * (q - p) * gwx * (1.0 - weight(profile, xs, s0, s1))
-            xi = (xs - xa) / hx
-            eta, wy = 0.5 + 0.5 * gy, 0.5 * hy * gwy
-            for ey in range(ny):
-                for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):
-                    fx, fy = (xi if dx else 1 - xi), (eta if dy else 1 - eta)
-                    g0 = np.sum(wx * (1 if dx else -1) / hx) * np.sum(wy * fy)
-                    g1 = np.sum(wx * fx) * np.sum(wy * (1 if dy else -1) / hy)
-                    R[ex + dx, ey + dy] -= g0 * sig[0] + g1 * sig[1]
+    subtract_continuum_share(R, sig, profile, s0, s1, xo0, hx, nx, hy, ny)
     return float(np.abs(R[:nx, 1:ny]).max() / mean_bond_force(G))
 
 
@@ -335,19 +342,5 @@ def line_node_residual(profile, s0, s1, xo0=8.25, nrow=16, hx=2.0, ny=8):
                         wv = float(weight(profile, np.array(X[0]), s0, s1))
                         grad_scatter(X, n, -0.5 * (q - p) * wg * wv * F, R)
     sig = sum(np.outer(n, bond_force(n)) for n in fam) / (r3 / 2)
-    gy, gwy = np.polynomial.legendre.leggauss(4)
-    for ex in range(nx):
-        xa = xo0 + ex * hx
-        cuts = [xa] + [c for c in (s0, s1) if xa < c < xa + hx] + [xa + hx]
-        for p, q in zip(cuts[:-1], cuts[1:]):
-            xs = 0.5 * (p + q) + 0.5 * (q - p) * gx
-            wx = 0.5 * (q - p) * gwx * (1.0 - weight(profile, xs, s0, s1))
-            xi = (xs - xa) / hx
-            eta, wy = 0.5 + 0.5 * gy, 0.5 * hy * gwy
-            for ey in range(ny):
-                for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):
-                    fx, fy = (xi if dx else 1 - xi), (eta if dy else 1 - eta)
-                    g0 = np.sum(wx * (1 if dx else -1) / hx) * np.sum(wy * fy)
-                    g1 = np.sum(wx * fx) * np.sum(wy * (1 if dy else -1) / hy)
-                    R[ex + dx, ey + dy] -= g0 * sig[0] + g1 * sig[1]
+    subtract_continuum_share(R, sig, profile, s0, s1, xo0, hx, nx, hy, ny)
     return float(np.abs(R[:nx, 1:ny]).max() / mean_bond_force(G))
