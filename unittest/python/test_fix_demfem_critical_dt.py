@@ -10,11 +10,12 @@ bisection on dt: a run is unstable when its kinetic energy grows by more than GR
 NSTEPS steps of undamped NVE from a random start (instability beyond 2 / omega_max is
 exponential; a stable run keeps its energy).  Nothing of the estimate enters the bisection.
 
-Setup (that of test_fix_demfem_energy.py): a bonded hexagonal strip (d = 1, 7 rows, bonds kbn
-1e5 kbt 4e4 kbr 2e4 and hooke 1e5, calibrated constants potentials/hex2d_example.demfem),
-particles 0 <= X <= 24 clamped for X < 0.6; a Q4 mesh 12.25 .. 40.25 with prescribed nodes under
-the free particles (fit particles, a non-diagonal M_eff); overlap 16.25 .. 25 with a linear
-weight over 16.25 .. 22.25; random particle velocities (translation and rotation).
+Setup: the bonded hexagonal strip of test_fix_demfem_energy.py (d = 1, 7 rows, bonds kbn 1e5
+kbt 4e4 kbr 2e4 and hooke 1e5, particles 0 <= X <= 24 clamped for X < 0.6) with the lattice's
+constants and a microinertia j = 1; a Q4 mesh of 7 x 2 elements over 12.25 .. 40.25 with
+prescribed nodes under the free particles (fit particles, a non-diagonal M_eff); overlap
+19.25 .. 25 with a linear weight over 12.25 .. 24.25; random particle velocities (translation
+and rotation).
 
 Checked, for 'mass consistent' and 'mass lumped':
   * the estimate is not above the bisected bracket [lo, hi) of the limit and not below
@@ -33,31 +34,11 @@ import unittest
 import numpy as np
 
 import demfem_testing as dt
+import test_fix_demfem_energy as energy
 
-SCRIPT = """
-units        lj
-dimension    2
-atom_style   sphere
-atom_modify  map array
-boundary     f f p
-comm_modify  vel yes
-newton       off
-lattice      hex 1.1547005383792515 origin 0.0 0.0 0.0
-region       box block -1 42 -2 7.5 -0.5 0.5 units box
-create_box   1 box
-region       parts block -0.1 24.1 -0.1 5.3 INF INF units box
-create_atoms 1 region parts
-set          group all diameter 1.0
-set          group all density/disc 1.0
-fix          wprop all property/atom d_wdem ghost yes
-pair_style   demfem/granular bond/tol 1e-6 weight wdem
-pair_coeff   * * hooke 1e5 0.0 tangential linear_history 1e5 0.0 0.0 bond 1e5 4e4 2e4 0.0 0.0
-neighbor     0.3 bin
-neigh_modify delay 0 every 1 check yes
-region       clamp block INF 0.6 INF INF INF INF units box
-group        clamp region clamp
-group        mobile subtract all clamp
-region       overlap block 19.25 25.0 INF INF INF INF units box
+# the strip of test_fix_demfem_energy.py, up to its overlap
+STRIP = energy.SCRIPT[:energy.SCRIPT.index("region       overlap")]
+SCRIPT = STRIP + """region       overlap block 19.25 25.0 INF INF INF INF units box
 fix          cpl mobile demfem mesh box Q4 7 2 12.25 40.25 -0.4330127 5.6291651 &
              material lambda 25980.762114370929 mu 25980.762114673584 &
              kappa 69282.032300427047 beta 2165.0635094610948 rho 0.90689968211710892 j 1.0 &
