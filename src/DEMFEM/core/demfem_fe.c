@@ -10,9 +10,7 @@
 
 struct demfem_fe {
   const demfem_mesh *mesh;
-  demfem_material *mats; /* [nmat]; mats[0] alone unless set_materials */
-  int32_t nmat;
-  int32_t *elem_mat;     /* [ne] index into mats, or NULL: mats[0] everywhere */
+  demfem_material_table mat;
   demfem_elem_type type;
   int dim, npe, nd, nqp;
   int32_t nn, ne;
@@ -33,13 +31,10 @@ demfem_code demfem_fe_create(const demfem_mesh *mesh, const demfem_material *mat
   demfem_fe *f = calloc(1, sizeof *f);
   if (!f) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "out of memory");
   f->mesh = mesh;
-  f->mats = malloc(sizeof *f->mats);
-  if (!f->mats) {
+  if (demfem_material_table_init(&f->mat, mat, err)) {
     free(f);
-    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "out of memory");
+    return DEMFEM_ERR_ALLOC;
   }
-  f->mats[0] = *mat;
-  f->nmat = 1;
   f->type = demfem_mesh_elem_type(mesh);
   f->dim = dim;
   f->npe = demfem_elem_num_nodes(f->type);
@@ -64,37 +59,30 @@ void demfem_fe_destroy(demfem_fe *fe)
   if (!fe) return;
   free(fe->fixed);
   free(fe->fixval);
-  free(fe->mats);
-  free(fe->elem_mat);
+  demfem_material_table_free(&fe->mat);
   free(fe);
 }
 
 const demfem_mesh *demfem_fe_mesh(const demfem_fe *fe) { return fe->mesh; }
 const demfem_material *demfem_fe_elem_material(const demfem_fe *fe, int32_t e)
 {
-  return fe->elem_mat ? &fe->mats[fe->elem_mat[e]] : fe->mats;
+  return demfem_material_of(&fe->mat, e);
 }
 
 demfem_code demfem_fe_set_materials(demfem_fe *fe, int32_t nmat, const demfem_material *mats,
                                     const int32_t *elem_mat, demfem_error *err)
 {
   if (!fe) return demfem_error_set(err, DEMFEM_ERR_ARG, "set_materials: fe is NULL");
-  demfem_material *m;
-  int32_t *em;
-  demfem_code rc = demfem_material_table_copy(nmat, mats, fe->ne, elem_mat, fe->dim, &m, &em, err);
-  if (rc) return rc;
-  free(fe->mats), free(fe->elem_mat);
-  fe->mats = m, fe->elem_mat = em, fe->nmat = nmat;
-  return DEMFEM_OK;
+  return demfem_material_table_set(&fe->mat, nmat, mats, fe->ne, elem_mat, fe->dim, err);
 }
 
 /* every material of the model, checked for dynamics (rho, j > 0) */
 static demfem_code check_mass(const demfem_fe *fe, demfem_error *err)
 {
-  for (int32_t i = 0; i < fe->nmat; ++i) {
-    demfem_code rc = demfem_material_check(&fe->mats[i], fe->dim, 1, err);
+  for (int32_t i = 0; i < fe->mat.nmat; ++i) {
+    demfem_code rc = demfem_material_check(&fe->mat.mats[i], fe->dim, 1, err);
     if (rc)
-      return fe->nmat == 1 ? rc : demfem_error_set(err, rc, "material %d: %s", (int)i, err ? err->message : "");
+      return fe->mat.nmat == 1 ? rc : demfem_error_set(err, rc, "material %d: %s", (int)i, err ? err->message : "");
   }
   return DEMFEM_OK;
 }
@@ -178,7 +166,7 @@ demfem_code demfem_fe_internal_force(const demfem_fe *fe, const double *U, doubl
 {
   if (!fe || !U || !F) return demfem_error_set(err, DEMFEM_ERR_ARG, "internal_force: NULL argument");
   memset(F, 0, (size_t)fe->ndof * sizeof *F);
-  demfem_elems_force(fe->type, fe->mats, fe->elem_mat, fe->ne, NULL, demfem_mesh_connectivity(fe->mesh),
+  demfem_elems_force(fe->type, fe->mat.mats, fe->mat.elem_mat, fe->ne, NULL, demfem_mesh_connectivity(fe->mesh),
                      demfem_mesh_coords(fe->mesh), U, F, energy);
   return DEMFEM_OK;
 }
@@ -819,7 +807,7 @@ static void dyn_forces(demfem_dyn *d)
   const demfem_fe *fe = d->fe;
   int64_t n = fe->ndof;
   memset(d->fint, 0, (size_t)n * sizeof(double));
-  demfem_elems_force(fe->type, fe->mats, fe->elem_mat, fe->ne, NULL, demfem_mesh_connectivity(fe->mesh),
+  demfem_elems_force(fe->type, fe->mat.mats, fe->mat.elem_mat, fe->ne, NULL, demfem_mesh_connectivity(fe->mesh),
                      demfem_mesh_coords(fe->mesh), d->u, d->fint, &d->strain);
   for (int64_t i = 0; i < n; ++i) d->f[i] = d->fext[i] - d->fint[i];
 }

@@ -66,10 +66,20 @@ demfem_code demfem_material_check_table(int32_t nmat, const demfem_material *mat
   return DEMFEM_OK;
 }
 
-demfem_code demfem_material_table_copy(int32_t nmat, const demfem_material *mats,
-                                       int32_t num_elems, const int32_t *elem_mat, int dim,
-                                       demfem_material **mats_out, int32_t **elem_out,
+demfem_code demfem_material_table_init(demfem_material_table *t, const demfem_material *mat,
                                        demfem_error *err)
+{
+  t->elem_mat = NULL;
+  t->nmat = 1;
+  if (!(t->mats = malloc(sizeof *t->mats)))
+    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "material table: out of memory");
+  t->mats[0] = *mat;
+  return DEMFEM_OK;
+}
+
+demfem_code demfem_material_table_set(demfem_material_table *t, int32_t nmat,
+                                      const demfem_material *mats, int32_t num_elems,
+                                      const int32_t *elem_mat, int dim, demfem_error *err)
 {
   demfem_code rc = demfem_material_check_table(nmat, mats, num_elems, elem_mat, dim, 0, err);
   if (rc) return rc;
@@ -81,8 +91,15 @@ demfem_code demfem_material_table_copy(int32_t nmat, const demfem_material *mats
   }
   memcpy(m, mats, (size_t)nmat * sizeof *m);
   memcpy(em, elem_mat, (size_t)num_elems * sizeof *em);
-  *mats_out = m, *elem_out = em;
+  demfem_material_table_free(t);
+  t->nmat = nmat, t->mats = m, t->elem_mat = em;
   return DEMFEM_OK;
+}
+
+void demfem_material_table_free(demfem_material_table *t)
+{
+  free(t->mats), free(t->elem_mat);
+  t->mats = NULL, t->elem_mat = NULL, t->nmat = 0;
 }
 
 void demfem_material_from_forest(double lam_F, double mu_F, double muc_F, double alpha_F,

@@ -68,12 +68,29 @@ demfem_code demfem_material_check_table(int32_t nmat, const demfem_material *mat
                                         int32_t num_elems, const int32_t *elem_mat, int dim,
                                         int need_mass, demfem_error *err);
 
-/* Checked copies of such a table (what the FE objects keep): *mats_out[nmat]
- * and *elem_out[num_elems], malloc'ed (the caller frees them). */
-demfem_code demfem_material_table_copy(int32_t nmat, const demfem_material *mats,
-                                       int32_t num_elems, const int32_t *elem_mat, int dim,
-                                       demfem_material **mats_out, int32_t **elem_out,
+/* The materials an FE object keeps: one for every element (elem_mat NULL), or
+ * a checked copy of a table as above. */
+typedef struct demfem_material_table {
+  int32_t nmat;
+  demfem_material *mats; /* [nmat] */
+  int32_t *elem_mat;     /* [num_elems] index into mats, or NULL: mats[0] everywhere */
+} demfem_material_table;
+
+/* t = mat for every element (DEMFEM_ERR_ALLOC only). */
+demfem_code demfem_material_table_init(demfem_material_table *t, const demfem_material *mat,
                                        demfem_error *err);
+/* t = checked copies of mats[nmat] and elem_mat[num_elems] (demfem_material_check_table);
+ * t is unchanged on failure. */
+demfem_code demfem_material_table_set(demfem_material_table *t, int32_t nmat,
+                                      const demfem_material *mats, int32_t num_elems,
+                                      const int32_t *elem_mat, int dim, demfem_error *err);
+void demfem_material_table_free(demfem_material_table *t);
+/* the material of element e */
+static inline const demfem_material *demfem_material_of(const demfem_material_table *t,
+                                                        int32_t e)
+{
+  return t->elem_mat ? &t->mats[t->elem_mat[e]] : t->mats;
+}
 
 /* Constants from Forest's / MOOSE's Cosserat convention
  *   sig = lam_F tr(e) 1 + 2 mu_F sym(e) + 2 muc_F skw(e)

@@ -10,9 +10,7 @@
 
 struct demfem_wfe {
   const demfem_mesh *mesh;
-  demfem_material *mats; /* [nmat]; mats[0] alone unless set_materials */
-  int32_t nmat;
-  int32_t *elem_mat;     /* [ne] index into mats, or NULL: mats[0] everywhere */
+  demfem_material_table mat;
   demfem_elem_type type;
   int dim, npe, nd, nq;
   int32_t ne, nn;
@@ -30,11 +28,6 @@ static void gather_x(const demfem_wfe *W, int32_t e, double *xe)
   const double *X = demfem_mesh_coords(W->mesh);
   for (int a = 0; a < W->npe; ++a)
     for (int i = 0; i < W->dim; ++i) xe[a * W->dim + i] = X[(size_t)conn[a] * W->dim + i];
-}
-
-static const demfem_material *elem_material(const demfem_wfe *W, int32_t e)
-{
-  return W->elem_mat ? &W->mats[W->elem_mat[e]] : W->mats;
 }
 
 static void classify(demfem_wfe *W)
@@ -65,13 +58,10 @@ demfem_code demfem_wfe_create(const demfem_mesh *mesh, const demfem_material *ma
   demfem_wfe *W = calloc(1, sizeof *W);
   if (!W) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "wfe_create: out of memory");
   W->mesh = mesh;
-  W->mats = malloc(sizeof *W->mats);
-  if (!W->mats) {
+  if (demfem_material_table_init(&W->mat, mat, err)) {
     free(W);
-    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "wfe_create: out of memory");
+    return DEMFEM_ERR_ALLOC;
   }
-  W->mats[0] = *mat;
-  W->nmat = 1;
   W->type = demfem_mesh_elem_type(mesh);
   W->dim = demfem_mesh_dim(mesh);
   W->npe = demfem_elem_num_nodes(W->type);
@@ -118,8 +108,7 @@ void demfem_wfe_destroy(demfem_wfe *W)
   free(W->c);
   free(W->full);
   free(W->blend);
-  free(W->mats);
-  free(W->elem_mat);
+  demfem_material_table_free(&W->mat);
   free(W);
 }
 
@@ -194,7 +183,7 @@ void demfem_wfe_force(const demfem_wfe *W, const double *U, double *F, double *e
   memset(F, 0, ndofs * sizeof *F);
   const int32_t *conn = demfem_mesh_connectivity(W->mesh);
   if (W->n_full)
-    demfem_elems_force(W->type, W->mats, W->elem_mat, W->n_full, W->full, conn,
+    demfem_elems_force(W->type, W->mat.mats, W->mat.elem_mat, W->n_full, W->full, conn,
                        demfem_mesh_coords(W->mesh), U, F, NULL);
   double xe[DEMFEM_MAX_NPE * 3], ue[DEMFEM_MAX_ELEM_DOF], fe[DEMFEM_MAX_ELEM_DOF];
   for (int32_t k = 0; k < W->n_blend; ++k) {
@@ -207,7 +196,7 @@ void demfem_wfe_force(const demfem_wfe *W, const double *U, double *F, double *e
     for (int q = 0; q < W->nq; ++q) {
       double c = W->c[(size_t)e * W->nq + q];
       if (c != 0.0)
-        qp_force_general(W, elem_material(W, e), xe, ue, W->xi + q * W->dim, c * W->w[q], fe);
+        qp_force_general(W, demfem_material_of(&W->mat, e), xe, ue, W->xi + q * W->dim, c * W->w[q], fe);
     }
     for (int a = 0; a < W->npe; ++a)
       for (int d = 0; d < W->nd; ++d) F[(size_t)ce[a] * W->nd + d] += fe[a * W->nd + d];
@@ -229,7 +218,7 @@ static void add_body_load(const demfem_wfe *W, const double *b, const double *k,
   for (int32_t e = 0; e < W->ne; ++e) {
     gather_x(W, e, xe);
     const int32_t *ce = conn + (size_t)e * W->npe;
-    const demfem_material *mat = elem_material(W, e);
+    const demfem_material *mat = demfem_material_of(&W->mat, e);
     const double sb = per_mass ? mat->rho : 1.0, sk = per_mass ? mat->rho * mat->j : 1.0;
     for (int q = 0; q < W->nq; ++q) {
       double c = W->c[(size_t)e * W->nq + q], det;
@@ -266,13 +255,7 @@ demfem_code demfem_wfe_set_materials(demfem_wfe *W, int32_t nmat, const demfem_m
                                      const int32_t *elem_mat, demfem_error *err)
 {
   if (!W) return demfem_error_set(err, DEMFEM_ERR_ARG, "wfe_set_materials: NULL object");
-  demfem_material *m;
-  int32_t *em;
-  demfem_code rc = demfem_material_table_copy(nmat, mats, W->ne, elem_mat, W->dim, &m, &em, err);
-  if (rc) return rc;
-  free(W->mats), free(W->elem_mat);
-  W->mats = m, W->elem_mat = em, W->nmat = nmat;
-  return DEMFEM_OK;
+  return demfem_material_table_set(&W->mat, nmat, mats, W->ne, elem_mat, W->dim, err);
 }
 
 demfem_code demfem_wfe_prestress_force(const demfem_wfe *W, const double *sig0, double *F,
