@@ -1,0 +1,75 @@
+/* libdemfem: a mesh partitioned over ranks, for a distributed continuum.
+ *
+ * Purely combinatorial: no MPI here.  The caller (a LAMMPS adapter, or a test that plays
+ * every rank in one process) gives each node an owner rank; this object tells one rank
+ * which elements and nodes it holds and which node values it exchanges with whom.
+ *
+ * Ownership and holding ("owner computes"):
+ *   - every node has exactly one owner, node_owner[n] in [0, nranks) (fix demfem: the rank
+ *     whose subdomain holds the node's reference position);
+ *   - a rank holds every element that has a node it owns, and every node of those elements:
+ *     so the element sums (internal force, mass, loads) of each owned node are complete on
+ *     its owner, and no partial nodal sums need to be sent back;
+ *   - held nodes that another rank owns are this rank's halo; each step their values (e.g.
+ *     the displacements) come from their owners: one forward exchange;
+ *   - exactly one holder counts an element in a global sum (e.g. the strain energy): the
+ *     owner of its first node (demfem_partition_elem_counted).
+ * The lists depend only on the mesh and node_owner, so every rank computes its own without
+ * communication, and the two sides of every exchange agree: the nodes that rank a sends
+ * to b are, in the same order (increasing global id), those b receives from a.
+ *
+ * Local numbering: local nodes 0 .. num_owned-1 are the owned nodes, then the halo nodes,
+ * each group in increasing global id.  Local elements are the held elements in
+ * increasing global id.  Memory: O(held elements + held nodes); demfem_partition_create
+ * also uses O(num_nodes) bytes of scratch while it runs.
+ */
+#ifndef DEMFEM_PARTITION_H
+#define DEMFEM_PARTITION_H
+
+#include <stdint.h>
+
+#include "demfem_error.h"
+#include "demfem_mesh.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct demfem_partition demfem_partition;
+
+/* Rank `me` of `nranks`.  DEMFEM_ERR_ARG for nranks < 1, me out of range, or an owner out
+ * of range (the message names the node). */
+demfem_code demfem_partition_create(const demfem_mesh *mesh, int nranks, const int *node_owner,
+                                    int me, demfem_partition **part, demfem_error *err);
+void demfem_partition_destroy(demfem_partition *part);
+
+int32_t demfem_partition_num_owned(const demfem_partition *part);
+int32_t demfem_partition_num_local(const demfem_partition *part); /* owned + halo */
+/* [num_local] the global id of each local node */
+const int32_t *demfem_partition_local_nodes(const demfem_partition *part);
+/* the local index of global node g, or -1 if this rank does not hold it (binary search) */
+int32_t demfem_partition_local_index(const demfem_partition *part, int32_t g);
+
+int32_t demfem_partition_num_elems(const demfem_partition *part);
+/* [num_elems] the global id of each held element */
+const int32_t *demfem_partition_elems(const demfem_partition *part);
+/* [num_elems] 1 where this rank counts the element in global sums, else 0 */
+const unsigned char *demfem_partition_elem_counted(const demfem_partition *part);
+
+/* The held elements as a mesh in the local numbering (coordinates and connectivity copied;
+ * no named sets: map them through demfem_partition_local_index). */
+demfem_code demfem_partition_local_mesh(const demfem_partition *part, const demfem_mesh *mesh,
+                                        demfem_mesh **local, demfem_error *err);
+
+/* Exchange partners, in increasing rank: the ranks this rank sends to or receives from. */
+int demfem_partition_num_neighbors(const demfem_partition *part);
+int demfem_partition_neighbor(const demfem_partition *part, int k);
+/* The local indices of the owned nodes whose values go to neighbour k, and of the halo
+ * nodes whose values come from it, in increasing global id; returns the count (may be 0). */
+int32_t demfem_partition_send_list(const demfem_partition *part, int k, const int32_t **local);
+int32_t demfem_partition_recv_list(const demfem_partition *part, int k, const int32_t **local);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
