@@ -293,7 +293,8 @@ void FixDEMFEM::assign_slots()
                      "exactly, {} point by point\n", id,
                      ncut[DEMFEM_CUT_FITTED] + ncut[DEMFEM_CUT_POINTWISE],
                      ncut[DEMFEM_CUT_FITTED], ncut[DEMFEM_CUT_POINTWISE]);
-    if (comm->me == 0 && ncut[DEMFEM_CUT_POINTWISE] && dim == 2)
+    if (comm->me == 0 && ncut[DEMFEM_CUT_POINTWISE] &&
+        demfem_mesh_elem_type(mesh) != DEMFEM_T4)    // no T4 rule has the 10 points it needs
       error->warning(FLERR, "Fix demfem {}: {} elements crossed by a band end are integrated "
                      "point by point, not exactly: 'quad 3' integrates affine ones exactly",
                      id, ncut[DEMFEM_CUT_POINTWISE]);

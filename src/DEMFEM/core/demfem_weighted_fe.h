@@ -109,17 +109,20 @@ demfem_code demfem_wfe_prestress_force(const demfem_wfe *wfe, const double *sig0
  *                         untouched;
  *   DEMFEM_CUT_FITTED     c[nqp] (the points of demfem_quadrature(type, order)) such that
  *                         sum_q c_q wq_q p(xi_q) = int (1 - w) p dxi for every p of the space of
- *                         the element's integrands (Q4: degree <= 2 in each of xi, eta; T3:
- *                         total degree <= 2), which makes the weighted force, stiffness, mass
- *                         and body loads of the element exact (for a uniform initial stress the
- *                         prestress force too); the right-hand sides are integrated exactly
- *                         over the pieces of the element between the band ends (clipped in the
- *                         reference plane, where s is affine), and c is the solution closest to
- *                         the pointwise values 1 - w(x_q).  Fitted values may lie outside
- *                         [0, 1]: they are quadrature weights, not shares;
- *   DEMFEM_CUT_POINTWISE  crossed, but not fitted: a 3d or a non-affine element (Q4 that is not
- *                         a parallelogram, where the integrands are not polynomials), or a rule
- *                         with too few points (Q4 needs order >= 3, T3 order >= 3): c untouched.
+ *                         the element's integrands (Q4, H8: degree <= 2 in each reference
+ *                         coordinate; T3: total degree <= 2), which makes the weighted force,
+ *                         stiffness, mass and body loads of the element exact (for a uniform
+ *                         initial stress the prestress force too); the right-hand sides are
+ *                         integrated exactly over the pieces of the element between the band
+ *                         ends (clipped in the reference element, where s is affine: polygons
+ *                         in 2d, tetrahedra in 3d), and c is the solution closest to the
+ *                         pointwise values 1 - w(x_q).  Fitted values may lie outside [0, 1]:
+ *                         they are quadrature weights, not shares;
+ *   DEMFEM_CUT_POINTWISE  crossed, but not fitted: a non-affine element (a Q4 that is not a
+ *                         parallelogram, an H8 that is not a parallelepiped: the integrands
+ *                         are not polynomials), a rule with too few points (Q4, T3 and H8 need
+ *                         order >= 3), or a T4 (its rules have 1 or 4 points, the space 10
+ *                         monomials): c untouched.
  * DEMFEM_ERR_ARG for a bad element, direction or band. */
 enum { DEMFEM_CUT_NONE = 0, DEMFEM_CUT_FITTED = 1, DEMFEM_CUT_POINTWISE = 2 };
 demfem_code demfem_wfe_cut_weights(const demfem_mesh *mesh, int32_t e, int order,
