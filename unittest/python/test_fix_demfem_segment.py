@@ -10,6 +10,9 @@ ghosts straddle both band ends), with segment weights
   each contact weight) follows the built-in profile's run to the tolerance;
 - the run differs from the mean rule's (the option is on), and the log reports the elements
   crossed by a band end (integrated exactly only with quad >= 3: a warning with quad 2);
+- 3d: an H8 mesh whose band ends cut elements: with quad 3 the continuum's weighted mass is
+  exactly rho int (1 - w) dV (read as the FE kinetic energy of a uniform unit velocity),
+  against the closed form; with quad 2 it is not, and the fix warns;
 - the patch test's periodic, sheared box on 2 ranks gives the serial generalized forces (the
   periodic images' reference positions);
 - errors: an unknown contact_weight value; with weight v_name, a formula whose mean along a
@@ -154,6 +157,57 @@ class Errors(unittest.TestCase):
         out = r.log + r.stdout
         self.assertIn("along the reference segment of atoms", out)
         self.assertIn("a weight must lie in [0, 1]", out)
+
+
+CUT_3D = """
+units        lj
+atom_style   sphere
+boundary     f f f
+comm_modify  vel yes
+lattice      sc 1.0 origin 0 0 0
+region       box block -1 12 -1 5 -1 5 units box
+create_box   1 box
+region       parts block -0.1 7.9 -0.1 3.9 -0.1 3.9 units box
+create_atoms 1 region parts
+set          group all diameter 1.0
+set          group all mass 1.0
+fix          wprop all property/atom d_wdem ghost yes
+pair_style   demfem/granular weight wdem
+pair_coeff   * * hooke 1000.0 0.0 tangential linear_nohistory 0.0 0.0
+region       overlap block 5.75 8.5 INF INF INF INF units box
+fix          cpl all demfem mesh box H8 4 2 2 2.0 10.0 -0.5 3.5 -0.5 3.5 &
+             material lambda 1.0 mu 1.0 kappa 1.0 alpha 0.1 beta 1.0 gamma 0.5 rho 1.0 j 0.1 &
+             overlap overlap weight linear 1 0 0 5.75 8.5 mass consistent contact_weight segment quad {quad}
+timestep     0.001
+run          0
+velocity     all set 1 0 0
+fix_modify   cpl vaffine 0 0 0 0 0 0 0 0 0 1 0 0
+print        "FEKE $(f_cpl[2]:%.17g)"
+"""
+
+
+@unittest.skipIf(dt.intree_lmp() is None, "needs lmp")
+class CutElements3D(unittest.TestCase):
+    """H8 elements 2 wide over 2 <= x <= 10, 4 x 4 across; the ramp from 5.75 to 8.5 cuts the
+    elements [4, 6] and [8, 10] (8 elements).  Every node moving at v = (1, 0, 0), the FE kinetic
+    energy is 1/2 rho int (1 - w) dV = 1/2 * 16 * (2.75 / 2 + 1.5) = 23."""
+
+    def feke(self, quad):
+        r = dt.run_lammps(CUT_3D.format(quad=quad))
+        line = [ln for ln in r.log.splitlines() if ln.startswith("FEKE ")][0]
+        return float(line.split()[1]), r.log
+
+    def test_exact_with_quad3(self):
+        ke, log = self.feke(3)
+        print("H8, quad 3: FE kinetic energy %.17g (exact 23)" % ke)
+        self.assertIn("8 elements crossed by a band end: 8 integrated exactly, 0 point by point", log)
+        self.assertAlmostEqual(ke, 23.0, delta=1e-12)
+
+    def test_pointwise_with_quad2(self):
+        ke, log = self.feke(2)
+        print("H8, quad 2 (point by point): FE kinetic energy %.17g (exact 23)" % ke)
+        self.assertIn("'quad 3' integrates affine ones exactly", log)
+        self.assertGreater(abs(ke - 23.0), 1e-3)
 
 
 if __name__ == "__main__":
