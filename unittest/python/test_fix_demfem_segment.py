@@ -26,6 +26,7 @@ import unittest
 import numpy as np
 
 import demfem_testing as dt
+import test_fix_demfem_kinematics as kin
 import test_fix_demfem_parallel as par
 
 
@@ -159,31 +160,11 @@ class Errors(unittest.TestCase):
         self.assertIn("a weight must lie in [0, 1]", out)
 
 
-CUT_3D = """
-units        lj
-atom_style   sphere
-boundary     f f f
-comm_modify  vel yes
-lattice      sc 1.0 origin 0 0 0
-region       box block -1 12 -1 5 -1 5 units box
-create_box   1 box
-region       parts block -0.1 7.9 -0.1 3.9 -0.1 3.9 units box
-create_atoms 1 region parts
-set          group all diameter 1.0
-set          group all mass 1.0
-fix          wprop all property/atom d_wdem ghost yes
-pair_style   demfem/granular weight wdem
-pair_coeff   * * hooke 1000.0 0.0 tangential linear_nohistory 0.0 0.0
-region       overlap block 5.75 8.5 INF INF INF INF units box
-fix          cpl all demfem mesh box H8 4 2 2 2.0 10.0 -0.5 3.5 -0.5 3.5 &
-             material lambda 1.0 mu 1.0 kappa 1.0 alpha 0.1 beta 1.0 gamma 0.5 rho 1.0 j 0.1 &
-             overlap overlap weight linear 1 0 0 5.75 8.5 mass consistent contact_weight segment quad {quad}
-timestep     0.001
-run          0
-velocity     all set 1 0 0
-fix_modify   cpl vaffine 0 0 0 0 0 0 0 0 0 1 0 0
-print        "FEKE $(f_cpl[2]:%.17g)"
-"""
+# the 3d block of the kinematics test, its ramp end moved from 8.25 to 8.5 (so that the two cut
+# elements' errors do not cancel), then every DOF at v = (1, 0, 0)
+CUT_3D = (kin.SETUP_3D.replace("8.25", "8.5").replace("{mass}", "consistent contact_weight segment quad {quad}")
+          + "velocity all set 1 0 0\nfix_modify cpl vaffine 0 0 0 0 0 0 0 0 0 1 0 0\n"
+          + 'print "FEKE $(f_cpl[2]:%.17g)"\n')
 
 
 @unittest.skipIf(dt.intree_lmp() is None, "needs lmp")
@@ -193,7 +174,7 @@ class CutElements3D(unittest.TestCase):
     energy is 1/2 rho int (1 - w) dV = 1/2 * 16 * (2.75 / 2 + 1.5) = 23."""
 
     def feke(self, quad):
-        r = dt.run_lammps(CUT_3D.format(quad=quad))
+        r = dt.run_lammps(CUT_3D.format(etype="H8", quad=quad))
         line = [ln for ln in r.log.splitlines() if ln.startswith("FEKE ")][0]
         return float(line.split()[1]), r.log
 
