@@ -10,9 +10,13 @@ of 55,440 elements, 57,449 nodes, and 3,840 particles).  For each rank count and
 - communication per step, per rank and MPI function: bytes handed to MPI, from the PMPI
   shim mpicount.c (built here with mpicc), as the difference of a run of 2 nsteps and one
   of nsteps steps, divided by nsteps, so that the setup cancels;
-- peak resident memory per rank (VmHWM), and the mesh's share of it: coupled minus plain.
+- peak resident memory per rank (VmHWM), and the mesh's share of it: coupled minus plain;
+- CPU time per step and rank (user + system, getrusage in the shim), from the same two run
+  lengths: the rank's own work, which the machine's load does not change the way it changes
+  wall time (a rank that waits in MPI may spin, and that counts).
 
 Usage: bench.py --lmp LMP [--ranks 1 2] [--reps 3] [--nsteps 100] [--xend 4000] [--rows 64]
+(--reps 0: no wall-time runs)
 """
 import argparse
 import os
@@ -52,17 +56,19 @@ def loop_time(log):
 
 
 def counts(prefix, np):
-    """per rank: {function: bytes}, and VmHWM in kB"""
+    """per rank: {function: (calls, bytes)}, VmHWM in kB, CPU seconds"""
     out = []
     for r in range(np):
-        d, hwm = {}, 0
+        d, hwm, cpu = {}, 0, 0.0
         for line in open("%s.%d" % (prefix, r)):
             f = line.split()
             if f[0] == "VmHWM":
                 hwm = int(f[1])
+            elif f[0] == "CPU":
+                cpu = float(f[1])
             else:
                 d[f[0]] = (int(f[1]), int(f[2]))
-        out.append((d, hwm))
+        out.append((d, hwm, cpu))
     return out
 
 
@@ -84,24 +90,25 @@ def main():
     subprocess.run(["mpicc", "-O2", "-shared", "-fPIC", "-o", "libmpicount.so",
                     os.path.join(HERE, "mpicount.c")], check=True, cwd=wd)
 
-    print("# time per step (s): median [min, max] of %d runs; %% CPU use median" % args.reps)
-    print("| ranks | mode | time per step | % CPU |")
-    print("|---|---|---|---|")
-    times = {}
-    for _ in range(args.reps):    # interleaved, so that a change of load hits every case
+    if args.reps > 0:    # --reps 0: communication, memory and CPU time only
+        print("# time per step (s): median [min, max] of %d runs; %% CPU use median" % args.reps)
+        print("| ranks | mode | time per step | % CPU |")
+        print("|---|---|---|---|")
+        times = {}
+        for _ in range(args.reps):    # interleaved, so that a change of load hits every case
+            for np in args.ranks:
+                for name, mode, mass in MODES:
+                    times.setdefault((np, name), []).append(
+                        loop_time(run(args, wd, np, mode, mass, args.nsteps)))
         for np in args.ranks:
-            for name, mode, mass in MODES:
-                times.setdefault((np, name), []).append(
-                    loop_time(run(args, wd, np, mode, mass, args.nsteps)))
-    for np in args.ranks:
-        for name, _, _ in MODES:
-            t = times[(np, name)]
-            print("| %d | %s | %s | %.0f |" % (np, name, spread([x[0] for x in t]),
-                                                statistics.median([x[1] for x in t])))
+            for name, _, _ in MODES:
+                t = times[(np, name)]
+                print("| %d | %s | %s | %.0f |" % (np, name, spread([x[0] for x in t]),
+                                                    statistics.median([x[1] for x in t])))
 
     print("\n# communication per step and rank (bytes handed to MPI; calls), peak memory")
-    print("| ranks | mode | rank | function | calls/step | bytes/step | VmHWM (MB) |")
-    print("|---|---|---|---|---|---|---|")
+    print("| ranks | mode | rank | function | calls/step | bytes/step | VmHWM (MB) | CPU/step (s) |")
+    print("|---|---|---|---|---|---|---|---|")
     for np in args.ranks:
         for name, mode, mass in MODES:
             c = []
@@ -110,13 +117,14 @@ def main():
                 run(args, wd, np, mode, mass, n, prefix)
                 c.append(counts(prefix, np))
             for r in range(np):
-                (d1, _), (d2, hwm) = c[0][r], c[1][r]
+                (d1, _, cpu1), (d2, hwm, cpu2) = c[0][r], c[1][r]
                 rows = [(f, (d2[f][0] - d1.get(f, (0, 0))[0]) / args.nsteps,
                          (d2[f][1] - d1.get(f, (0, 0))[1]) / args.nsteps) for f in sorted(d2)]
                 rows = [x for x in rows if x[1] > 0] or [("-", 0, 0)]
                 for f, calls, nbytes in rows:
-                    print("| %d | %s | %d | %s | %.2f | %.0f | %.1f |" %
-                          (np, name, r, f, calls, nbytes, hwm / 1024.0))
+                    print("| %d | %s | %d | %s | %.2f | %.0f | %.1f | %.3g |" %
+                          (np, name, r, f, calls, nbytes, hwm / 1024.0,
+                           (cpu2 - cpu1) / args.nsteps))
 
 
 if __name__ == "__main__":

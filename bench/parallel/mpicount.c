@@ -5,7 +5,10 @@
  * Use:    LD_PRELOAD=./libmpicount.so MPICOUNT_OUT=prefix mpirun -np 2 lmp -in ...
  * At MPI_Finalize every rank writes prefix.<rank> with one line per function used,
  *   <function> <calls> <bytes>
- * and a last line "VmHWM <kB>" (the peak resident set size, /proc/self/status).
+ * then "VmHWM <kB>" (the peak resident set size, /proc/self/status) and "CPU <seconds>" (the
+ * rank's user + system CPU time, getrusage: on a machine shared with other jobs it measures
+ * the rank's own work where wall time measures the load; a rank waiting in MPI may spin, and
+ * that counts).
  *
  * Bytes are what the calling rank hands to MPI: count x type size for point-to-point sends
  * and for the send side of collectives (for MPI_Allreduce, MPI_Reduce, MPI_Bcast and
@@ -16,6 +19,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 
 enum { C_SEND, C_ISEND, C_SENDRECV, C_ALLREDUCE, C_REDUCE, C_BCAST, C_ALLGATHER, C_ALLGATHERV,
        C_GATHER, C_GATHERV, C_SCATTER, C_SCATTERV, C_ALLTOALL, C_ALLTOALLV, C_SCAN, C_N };
@@ -182,7 +186,11 @@ int MPI_Finalize(void)
     if (f) {
       for (int c = 0; c < C_N; c++)
         if (ncalls[c]) fprintf(f, "%s %lld %lld\n", names[c], ncalls[c], nbytes[c]);
+      struct rusage ru;
+      getrusage(RUSAGE_SELF, &ru);
       fprintf(f, "VmHWM %ld\n", peak_rss_kb());
+      fprintf(f, "CPU %.6f\n", ru.ru_utime.tv_sec + 1e-6 * ru.ru_utime.tv_usec + ru.ru_stime.tv_sec +
+                                    1e-6 * ru.ru_stime.tv_usec);
       fclose(f);
     }
   }
