@@ -130,6 +130,8 @@ class Sinusoid(unittest.TestCase):
             self.assertAlmostEqual(a[j, col] / expect, 1.0, delta=1e-9, msg="column %d row %d" % (col, j))
             others = np.delete(a[:, col], j)
             self.assertLess(others.max(), 1e-12 * expect, "column %d" % col)
+            print("sinusoid column %d: row %d / expected - 1 = %.1e, other rows at most %.1e of it"
+                  % (col, j, a[j, col] / expect - 1, others.max() / expect))
 
     def test_sinusoids(self):
         a, _ = spectrum(SINE.format(coord="x"))
@@ -160,8 +162,10 @@ class Parseval(unittest.TestCase):
             P = np.bincount(b, (m * v)[inside], n)
             direct = 0.5 * np.sum(P[M > 0] ** 2 / M[M > 0])
             self.assertAlmostEqual(a[:, col].sum() / direct, 1.0, delta=1e-12)
+            print("Parseval column %d: sum_k E / direct - 1 = %.1e" % (col, a[:, col].sum() / direct - 1))
         a2, _ = spectrum(RANDOM, nprocs=2)
         np.testing.assert_allclose(a2, a, rtol=0, atol=1e-12 * np.abs(a).max())
+        print("atoms, 2 ranks vs 1: max |diff| / max = %.1e" % (np.abs(a2 - a).max() / np.abs(a).max()))
 
 
 class Nodes(unittest.TestCase):
@@ -183,8 +187,10 @@ class Nodes(unittest.TestCase):
         a, _ = spectrum(script)
         self.assertAlmostEqual(a[:, 1].sum() / expect, 1.0, delta=1e-12)
         self.assertGreater(a[1:, 1].sum(), 1e-3 * expect)  # not all in k = 0
+        print("nodes, ramp: sum_k E / closed form - 1 = %.1e" % (a[:, 1].sum() / expect - 1))
         a2, _ = spectrum(script, nprocs=2)
         np.testing.assert_allclose(a2, a, rtol=0, atol=1e-12 * np.abs(a).max())
+        print("nodes, 2 ranks vs 1: max |diff| / max = %.1e" % (np.abs(a2 - a).max() / np.abs(a).max()))
 
 
 ERRORS = [
