@@ -209,6 +209,8 @@ ERRORS = [
     ("compute d all displace/atom\ncompute sp all demfem/spectrum x 0 64 8 c_d[5]",
      r"c_d\[5\]: compute d has 4 per-atom columns"),
     ("compute sp all demfem/spectrum x 0 64 8 f_nope", r"fix ID nope of f_nope does not exist"),
+    ("fix av all ave/atom 10 1 10 vx\ncompute sp all demfem/spectrum x 0 64 8 f_av\n"
+     "thermo_style custom step c_sp[2][2]\nthermo 5\nrun 10", r"fix av of f_av is not computed at this step"),
     ("variable q equal 1\ncompute sp all demfem/spectrum x 0 64 8 v_q", r"variable q is not atom-style"),
     ("compute sp all demfem/spectrum x 0 64 8 v_nope", r"variable nope does not exist"),
     ("compute sp all demfem/spectrum x 0 64 8 vx nodes", r"nodes needs one fix ID"),
