@@ -4,7 +4,9 @@
 Usage: patch_test.py [--lmp PATH] [--short] [--no-check]
 --short: the cases test.sh needs (2d: all weights at W = 8 and 16, translation, rotation at two
 amplitudes; segment weights on the box Q4 mesh and on the lattice T3 mesh; 3d: linear at two
-widths, step, translation).
+widths, step, translation; the random packing: linear at W = 8 and 16, cubic at 16).
+--build-packing: make packing2d.data again (in.packing2d) and its affine constants
+packing2d_affine.demfem (patch_random.py), then run the cases.
 """
 import argparse
 import os
@@ -19,24 +21,33 @@ ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
 from patch_residual import (residual, predicted_free_forces, predicted_node_residual,  # noqa: E402
                             line_node_residual, REF_G)
+import patch_random  # noqa: E402
 
 A = 1e-4    # strain amplitude
 
 
 def run(lmp, dim, tag, wprof, W, G, t, off, under=0, cw="mean", quad=2, msh=None):
-    inp = os.path.join(HERE, "in.patch%dd" % dim)
     mat = os.path.join(ROOT, "potentials", "hex2d_example.demfem" if dim == 2 else
                        "fcc_example.demfem")
-    args = [lmp, "-in", inp, "-log", "log.%s" % tag, "-screen", "none", "-var", "wprof", wprof,
-            "-var", "W", "%.17g" % W, "-var", "tag", tag, "-var", "mat", mat, "-var", "off", "%.17g" % off,
+    args = ["-var", "wprof", wprof, "-var", "W", "%.17g" % W, "-var", "off", "%.17g" % off,
             "-var", "under", str(under), "-var", "cw", cw, "-var", "quad", str(quad)]
     if msh:
         args += ["-var", "gmsh", "1", "-var", "msh", msh]
+    if tag.startswith("rnd"):
+        mat = patch_random.MATERIAL
+        args += ["-var", "random", "1", "-var", "packing", patch_random.DATA]
     names = ["G%d%d" % (i + 1, j + 1) for i in range(dim) for j in range(dim)]
     for n, v in zip(names, np.ravel(G)):
         args += ["-var", n, "%.17g" % v]
     for k in range(dim):
         args += ["-var", "t%d" % (k + 1), "%.17g" % t[k]]
+    lmp_run(lmp, "in.patch%dd" % dim, tag, args + ["-var", "mat", mat])
+
+
+def lmp_run(lmp, inp, tag, args):
+    """lmp -in HERE/inp with log.tag and -var tag tag"""
+    args = [lmp, "-in", os.path.join(HERE, inp), "-log", "log.%s" % tag, "-screen", "none",
+            "-var", "tag", tag] + args
     r = subprocess.run(args, capture_output=True, text=True)
     if r.returncode != 0:
         log = open("log.%s" % tag).read() if os.path.exists("log.%s" % tag) else ""
@@ -114,7 +125,31 @@ def cases(short):
     if not short:
         S = A * np.array([[0, 1.0, 0], [1.0, 0, 0], [0, 0, 0]])
         c.append(("3d_shear_linear_W6", 3, "linear", 6, S, (0, 0, 0), None, 0))
+    # the random bonded packing (patch_random.py): both rules, the ramp = the overlap band (free
+    # particles next to it) and from an element edge 2 d inside (no free particle next to it)
+    rnd = [(w, W, cw, off) for w in ("linear", "cubic") for W in (8, 16, 32)
+           for cw in ("mean", "segment") for off in (0, OFF_EDGE)]
+    if short:
+        rnd = [("linear", 8, "mean", 0), ("linear", 16, "mean", 0), ("linear", 8, "segment", 0),
+               ("linear", 16, "segment", 0), ("cubic", 16, "segment", OFF_EDGE)]
+    for w, W, cw, off in rnd:
+        tag = "rnd_%s_W%d_%s_off%d" % (w, W, "seg" if cw == "segment" else "mean", off)
+        c.append((tag, 2, w, W, G2, (0, 0), None, off))
+        OPTS[tag] = (cw, 3)
     return c
+
+
+RND_BASE = "rnd_baseline"
+# in.affine2d's G: upper triangular with the symmetric part of A REF_G[2] (its box cannot rotate)
+G_BASE = A * np.array([[1.0, 0.1], [0.0, 0.5]])
+
+
+def random_baseline(lmp, data):
+    """The uncoupled periodic packing under the affine state (in.affine2d)."""
+    g = ("G11", G_BASE[0, 0]), ("G12", G_BASE[0, 1]), ("G22", G_BASE[1, 1])
+    lmp_run(lmp, "in.affine2d", RND_BASE, ["-var", "packing", patch_random.DATA] +
+            [a for n, v in g for a in ("-var", n, "%.17g" % v)])
+    return patch_random.baseline(RND_BASE, G_BASE, data)
 
 
 def main():
@@ -123,9 +158,17 @@ def main():
                     os.path.join(ROOT, "build", "intree", "build", "lmp"))
     ap.add_argument("--short", action="store_true")
     ap.add_argument("--no-check", action="store_true")
+    ap.add_argument("--build-packing", action="store_true")
     args = ap.parse_args()
-    res = {}
+    res, rnd = {}, {}
     t0 = time.time()
+    if args.build_packing:
+        lmp_run(args.lmp, "in.packing2d", "packing2d", [])
+        patch_random.write_data("packing2d.dump", patch_random.DATA)
+        ids, R, X, L, V, c = patch_random.load()
+        patch_random.write_material(patch_random.MATERIAL, c, V, len(X))
+    data = patch_random.load()
+    base = random_baseline(args.lmp, data)
     print("%-26s %6s %6s %4s %5s %8s %10s %10s %10s %10s %8s %10s" % (
         "case", "ghosts", "free", "fit", "nodes", "F_bar", "part |f|", "part |t|", "node |f|",
         "node |m|", "x(node)", "|f-pred|"))
@@ -139,6 +182,10 @@ def main():
                             str(2 * int((8.25 + off + W + 1.6 + 6.0) / 2) + 1), msh], check=True)
         run(args.lmp, dim, tag, wprof, W, G, t, off, 2 if tag.endswith("_under") else 0, cw, quad,
             msh)
+        if tag.startswith("rnd"):
+            rnd[tag] = patch_random.strip(tag, G, wprof, 8.25 + off, 8.25 + off + W, cw, data, base)
+            rnd[tag]["W"] = W
+            continue
         r = residual(dim, tag, G, ref)
         # the free particles' residual predicted from the bond law and the weights alone
         xo0 = 8.25 if dim == 2 else 4.3
@@ -165,9 +212,117 @@ def main():
                 tag, r["node_f"], pred, r["part_f"]))
     if "2d_linear_W16_seg" in res:
         print("patch residual segment hex2d: %.3e" % mx_f(res["2d_linear_W16_seg"]))
+    print_random(data, base, rnd)
     if args.no_check:
         return 0
-    return checks(res)
+    n = checks(res) + checks_random(data, base, rnd)
+    print("patch test checks (with the random packing's): %d failed" % n)
+    return 1 if n else 0
+
+
+def print_random(data, base, rnd):
+    c = data[5]
+    print("random bonded packing (packing2d.data, %d discs, %d bonds, z = %.3f): affine constants "
+          "lambda %.6g mu %.6g kappa %.6g beta %.6g; isotropy residual |C - C_iso|/|C| = %.2e" % (
+              len(data[2]), c["nbonds"], c["z"], c["lam"], c["mu"], c["kappa"], c["beta"],
+              c["iso_res"]))
+    print("  stress of the affine state (xx yy xy): LAMMPS %s, bond sum %s, isotropic fit %s; "
+          "LAMMPS - bond sum %.2e, isotropic fit - bond sum %.2e (of max |sigma|)" % (
+              np.array2string(base["s_lmp"], precision=6), np.array2string(base["s_bond"], precision=6),
+              np.array2string(base["s_iso"], precision=6), base["s_lmp_err"], base["s_iso_err"]))
+    print("  baseline (uncoupled, F_bar = %.4g): particle |f| max %.3f rms %.3f, |t| max %.3f; "
+          "node (2 x 2 Q4 pull-back, %d nodes) max %.3f rms %.3f; measured - predicted %.1e; "
+          "stress fluctuation T_a = |e_x.(sum_p N_a S_p - h^2 sigma)| max %.3f rms %.3f F_bar d" % (
+              base["fbar"], base["part_max"], base["part_rms"], base["torque_max"], base["nnodes"],
+              base["node_max"], base["node_rms"], base["f_err"], base["T_max"], base["T_rms"]))
+    print("%-26s %5s %5s %15s %15s %9s %15s %15s %19s %19s %8s" % (
+        "case", "free", "band", "region max/rms", "band max/rms", "band cpl", "node max/rms",
+        "own max/rms", "cpl max/rms", "cpl(sig_bond)", "pred err") + " ramp cpl rms x W")
+    for tag, r in rnd.items():
+        print("%-26s %5d %5d %6.3f / %6.3f %6.3f / %6.3f %9.2e %6.3f / %6.3f %6.3f / %6.3f "
+              "%8.2e / %8.2e %8.2e / %8.2e %8.1e %8.3f" % (
+                  tag, r["n_region"], r["n_band"], r["region_max"], r["region_rms"], r["band_max"],
+                  r["band_rms"], r["band_excess"], r["node_max"], r["node_rms"], r["node_own_max"],
+                  r["node_own_rms"], r["node_cpl_max"], r["node_cpl_rms"],
+                  r["node_cpl_bondstress_max"], r["node_cpl_bondstress_rms"],
+                  max(r["pred_err"], r["node_pred_err"]), r["band_node_cpl_rms_W"]))
+    print("(/ F_bar; region: free particles whose bonds all have weight 1, band: the other free "
+          "particles, band cpl: their largest |f - f_own|; node: interior free nodes, own: the "
+          "pull-back of w times the packing's own non-affine forces, cpl = node - own; "
+          "cpl(sig_bond): the same predicted with the packing's bond-sum stress in the continuum; "
+          "ramp cpl rms x W: over the nodes inside the ramp, in F_bar d, against T_a rms)")
+
+
+def checks_random(data, base, rnd):
+    """The random packing's checks (README.md, "Random bonded packing"); returns the failures."""
+    failed = []
+
+    def check(ok, msg):
+        print("%s: %s" % ("ok    " if ok else "FAILED", msg))
+        failed.extend([] if ok else [msg])
+
+    # the closed forms on the hexagonal lattice against demfem_calibrate.py's file (computed from
+    # LAMMPS runs of the lattice), and the committed file against the packing
+    h = patch_random.hex_check()
+    ref = patch_random.read_material(os.path.join(ROOT, "potentials", "hex2d_example.demfem"))
+    key = {"lambda": "lam", "mu": "mu", "kappa": "kappa", "beta": "beta", "rho": "rho", "j": "j"}
+    e = max(abs(h[v] - ref[k]) / abs(ref[k]) for k, v in key.items())
+    check(e < 1e-9, "affine constants of the hex lattice = potentials/hex2d_example.demfem "
+          "(relative %.1e < 1e-9)" % e)
+    c, mat = data[5], patch_random.read_material()
+    e = max(abs(c[v] - mat[k]) / abs(mat[k]) for k, v in key.items())
+    check(e < 1e-12, "packing2d_affine.demfem = the constants of packing2d.data (%.1e)" % e)
+    # the bond network: the pair style bonds the pairs the module finds, and no pair is within
+    # 1e-9 of the threshold (a position round-off cannot change the network)
+    log = open("log.%s" % RND_BASE).read().splitlines()
+    k = max(i for i, l in enumerate(log) if l.split()[:2] == ["Step", "PotEng"])
+    nb = float(log[k + 1].split()[2]) * len(data[2])    # c_pg[2]: bonds per atom (lj)
+    check(abs(nb - c["nbonds"]) < 1e-6 and c["closest"] > 1e-9,
+          "bonds: LAMMPS %.0f, patch_random %d; closest gap to bond/tol %.1e" % (
+              nb, c["nbonds"], c["closest"]))
+    # the stress LAMMPS reports for the affine state = the bond sum, up to the O(A) geometric
+    # term (|G| = 1.1 A); the material's isotropic stress is off by the isotropy error (0.4 %)
+    check(base["s_lmp_err"] < 2 * A, "stress: LAMMPS = bond sum to %.2e < 2 A" % base["s_lmp_err"])
+    e = np.abs(base["s_iso"] - base["s_lmp"]).max() / np.abs(base["s_lmp"]).max()
+    check(e < 1e-2, "stress: isotropic fit (the material file) = LAMMPS to %.2e < 1e-2 "
+          "(isotropy residual %.2e)" % (e, c["iso_res"]))
+    # the uncoupled packing is not in equilibrium under the affine state, and its forces are
+    # the bond law's non-affine forces
+    check(base["f_err"] < A and base["part_rms"] > 0.1,
+          "baseline: non-affine forces rms %.3f F_bar, = bond-law prediction to %.1e < A" % (
+              base["part_rms"], base["f_err"]))
+    e = max(max(r["pred_err"], r["node_pred_err"]) for r in rnd.values())
+    check(e < A, "random strips: free-particle and node residuals = prediction to %.1e < A" % e)
+    e = max(r["region_excess"] for r in rnd.values())
+    check(e < A, "random strips: particles with every bond weight 1 carry the packing's own "
+          "force (coupled - uncoupled %.1e < A)" % e)
+    # next to a linear ramp at the overlap start, what the coupling adds to a free particle is
+    # sum_j (w_ij - 1) F_ij, exactly proportional to 1/W for both rules
+    for cw in ("mean", "seg"):
+        a, b = rnd["rnd_linear_W8_%s_off0" % cw], rnd["rnd_linear_W16_%s_off0" % cw]
+        q = b["band_excess"] / a["band_excess"]
+        check(0.49 < q < 0.51, "random, linear, %s: free particles next to the band, coupling "
+              "part W=16/W=8 = %.4f (theory 1/2)" % (cw, q))
+        # the nodes: the coupling's part falls as 1/W (it is grad w times the element-scale
+        # fluctuation of the packing's stress; the rms over the band's nodes, ~1/2)
+        q = b["node_cpl_rms"] / a["node_cpl_rms"]
+        check(0.4 < q < 0.65, "random, linear, %s: nodes, coupling part rms W=16/W=8 = %.3f "
+              "(~1/2)" % (cw, q))
+    # inside a linear ramp the coupling's nodal part is grad w times the element-scale
+    # fluctuation of the packing's stress: rms x W = rms T_a of the uncoupled packing (the
+    # sampling error of an rms over 57 .. 285 nodes is 4 .. 9 %, and the ramp's end nodes differ)
+    for tag, r in rnd.items():
+        if tag.startswith("rnd_linear"):
+            q = r["band_node_cpl_rms_W"] / base["T_rms"]
+            check(0.75 < q < 1.25, "%s: nodes inside the ramp, coupling part rms x W = %.3f "
+                  "F_bar d = %.2f x the stress fluctuation T_a (rms %.3f)" % (
+                      tag, r["band_node_cpl_rms_W"], q, base["T_rms"]))
+    for tag, r in rnd.items():
+        if r["W"] >= 16:
+            check(r["node_max"] < base["node_max"] and r["node_cpl_rms"] < 0.2 * r["node_own_rms"],
+                  "%s: nodes max %.3f < uncoupled %.3f; coupling part rms %.3f < 0.2 x own %.3f"
+                  % (tag, r["node_max"], base["node_max"], r["node_cpl_rms"], r["node_own_rms"]))
+    return len(failed)
 
 
 def mx(r):
@@ -279,7 +434,7 @@ def checks(res):
         check(a < 1e-12, "2d %s W=16, Q4, bonds integrated along their segment (not "
               "implemented; computed): node residual %.1e < 1e-12" % (w, a))
     print("patch test checks: %d failed" % len(failed))
-    return 1 if failed else 0
+    return len(failed)
 
 
 if __name__ == "__main__":
