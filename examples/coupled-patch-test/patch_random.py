@@ -176,7 +176,7 @@ def hex_check():
     X = np.array([[i + 0.5 * (k % 2), k * np.sqrt(3.0) / 2] for k in range(ny) for i in range(nx)])
     R = np.full(len(X), 0.5)
     V = nx * ny * np.sqrt(3.0) / 2
-    return constants(X + 1e-3, R, (nx, ny * np.sqrt(3.0) / 2), V)
+    return constants(X, R, (nx, ny * np.sqrt(3.0) / 2), V)
 
 
 
