@@ -251,6 +251,11 @@ def print_random(data, base, rnd):
           "pull-back of w times the packing's own non-affine forces, cpl = node - own; "
           "cpl(sig_bond): the same predicted with the packing's bond-sum stress in the continuum; "
           "ramp cpl rms x W: over the nodes inside the ramp, in F_bar d, against T_a rms)")
+    r = rnd.get("rnd_linear_W16_seg_off0")
+    if r:
+        print("patch residual random packing (linear, segment, W = 16 d): node coupling part "
+              "rms %.3e max %.3e, packing's own rms %.3e (/ F_bar)" % (
+                  r["node_cpl_rms"], r["node_cpl_max"], r["node_own_rms"]))
 
 
 def checks_random(data, base, rnd):
