@@ -286,11 +286,12 @@ def checks_random(data, base, rnd):
           "bonds: LAMMPS %.0f, patch_random %d; closest gap to bond/tol %.1e" % (
               nb, c["nbonds"], c["closest"]))
     # the stress LAMMPS reports for the affine state = the bond sum, up to the O(A) geometric
-    # term (|G| = 1.1 A); the material's isotropic stress is off by the isotropy error (0.4 %)
+    # term (|G| = 1.1 A); the material's isotropic stress is off by about the isotropy residual
+    # of the stiffness (3.6e-3 against 3.9e-3 here; 9.8e-3 against 1.15e-2 for a second seed)
     check(base["s_lmp_err"] < 2 * A, "stress: LAMMPS = bond sum to %.2e < 2 A" % base["s_lmp_err"])
     e = np.abs(base["s_iso"] - base["s_lmp"]).max() / np.abs(base["s_lmp"]).max()
-    check(e < 1e-2, "stress: isotropic fit (the material file) = LAMMPS to %.2e < 1e-2 "
-          "(isotropy residual %.2e)" % (e, c["iso_res"]))
+    check(e < 2 * c["iso_res"] + 2 * A, "stress: isotropic fit (the material file) = LAMMPS to "
+          "%.2e < 2 x the isotropy residual %.2e + 2 A" % (e, c["iso_res"]))
     # the uncoupled packing is not in equilibrium under the affine state, and its forces are
     # the bond law's non-affine forces
     check(base["f_err"] < A and base["part_rms"] > 0.1,
