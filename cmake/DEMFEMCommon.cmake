@@ -4,6 +4,7 @@
 # Third-party libraries of libdemfem (Debian: libsuitesparse-dev, libfftw3-dev).
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+find_library(KLU_LIBRARY klu REQUIRED)
 find_path(FFTW3_INCLUDE_DIR fftw3.h REQUIRED)
 find_library(FFTW3_LIBRARY fftw3 REQUIRED)
 # OpenMP's runtime API only (libdemfem has no parallel regions): CHOLMOD's threads are limited

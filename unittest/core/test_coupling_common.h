@@ -395,6 +395,19 @@ static inline void masses_make(const tc_problem *p, int step, masses *M)
   }
 }
 
+/* the diagonal of M_ss for the rotations, from eqs. 49-54: fit particle i's own weighted inertia,
+ * or node a's plus w I N_a^2 of every ghost (the floor of the lumped rotational rows) */
+static inline double tc_mss_diag_rot(const tc_problem *p, const masses *M, int is_fit, int idx)
+{
+  if (is_fit) return M->fw[idx] * M->fi[idx];
+  double d = M->ni[idx];
+  for (int g = 0; g < p->nghost; ++g) {
+    double n = p->Ngh[(size_t)g * p->nn + idx];
+    d += M->gw[g] * M->gi[g] * n * n;
+  }
+  return d;
+}
+
 static inline void masses_free(masses *M)
 {
   free(M->fm), free(M->fi), free(M->fw), free(M->gm), free(M->gi), free(M->gw), free(M->nm), free(M->ni);

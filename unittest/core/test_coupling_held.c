@@ -30,6 +30,18 @@ static void dofmap_build(const tc_problem *p, dofmap *m)
       for (int k = 0; k < nd; ++k) m->is_fit[m->n] = 0, m->at[m->n++] = a * nd + k;
 }
 
+/* the lumped rotational rows are not below the diagonal of M_ss: raise the row sums
+ * yq[n_fit][nd], yu[nn][nd] there */
+static void lumped_floor(const tc_problem *p, const masses *M, double *yq, double *yu)
+{
+  const int nd = p->ndof;
+  for (int k = p->ntrans; k < nd; ++k) {
+    for (int i = 0; i < p->nfit; ++i) yq[i * nd + k] = fmax(yq[i * nd + k], tc_mss_diag_rot(p, M, 1, i));
+    for (int a = 0; a < p->nn; ++a)
+      if (p->role[a] == DEMFEM_NODE_FREE) yu[a * nd + k] = fmax(yu[a * nd + k], tc_mss_diag_rot(p, M, 0, a));
+  }
+}
+
 static void test_case(int which, int step, int lumped)
 {
   tc_problem p;
@@ -78,6 +90,7 @@ static void test_case(int which, int step, int lumped)
     for (size_t i = 0; i < sq; ++i) oq[i] = 1.0;
     for (size_t i = 0; i < su; ++i) ou[i] = 1.0;
     CHECK(demfem_coupling_mass_apply(c, oq, ou, yq, yu, &err) == DEMFEM_OK); /* row sums */
+    lumped_floor(&p, &M, yq, yu);
     for (size_t i = 0; i < sq; ++i) yq[i] *= aq[i];
     for (size_t i = 0; i < su; ++i) yu[i] *= au[i];
   } else {
@@ -111,6 +124,7 @@ static void test_case(int which, int step, int lumped)
       for (int i = 0; i < n; ++i) {
         double rs = 0.0;
         for (int j = 0; j < n; ++j) rs += A[(size_t)i * n + j], A[(size_t)i * n + j] = 0.0;
+        if (m.at[i] % nd >= p.ntrans) rs = fmax(rs, tc_mss_diag_rot(&p, &M, m.is_fit[i], m.at[i] / nd));
         A[(size_t)i * n + i] = rs;
       }
     for (int i = 0; i < nk; ++i) {

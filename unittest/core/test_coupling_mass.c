@@ -30,6 +30,14 @@ static double get_x(const tc_problem *p, const tc_dense_B *db, const double *fit
   return i < p->nfit ? fit[(size_t)i * p->ndof + k] : node[(size_t)db->fnode[i - p->nfit] * p->ndof + k];
 }
 
+/* the lumped reference: the row sum, and for the rotations not below the diagonal of M_ss */
+static double lumped_ref(const tc_problem *p, const tc_dense_B *db, const masses *M, const double *A, int i, int k)
+{
+  double rs = 0.0;
+  for (int j = 0; j < db->nx; ++j) rs += A[(size_t)i * db->nx + j];
+  return k < p->ntrans ? rs : fmax(rs, (i < p->nfit ? tc_mss_diag_rot(p, M, 1, i) : tc_mss_diag_rot(p, M, 0, db->fnode[i - p->nfit])));
+}
+
 static void test_case(int which, int step, int zero_x2)
 {
   tc_problem p;
@@ -104,9 +112,7 @@ static void test_case(int which, int step, int zero_x2)
         if (opt == 0) {
           ref[i] = get_x(&p, &db, rq, ru, i, k);
         } else {
-          double rs = 0.0;
-          for (int j = 0; j < nx; ++j) rs += A[(size_t)i * nx + j];
-          ref[i] = get_x(&p, &db, rq, ru, i, k) / rs;
+          ref[i] = get_x(&p, &db, rq, ru, i, k) / lumped_ref(&p, &db, &M, A, i, k);
         }
       }
       if (opt == 0) CHECK(tc_dense_solve(nx, A, 1, ref));
@@ -179,6 +185,85 @@ static void test_case(int which, int step, int zero_x2)
   tc_problem_free(&p);
 }
 
+/* mass lumped where a rotational row sum is negative (heavy prescribed nodes under light fit
+ * particles, as on a granular bed): accepted, each rotational row max(row sum, M_ss diagonal);
+ * the translations keep their row sums, so a uniform translational acceleration is exact, and
+ * the same masses on the translations are refused */
+static void test_lumped_negative_row(int which)
+{
+  tc_problem p;
+  demfem_coupling *c = NULL;
+  demfem_error err;
+  masses M;
+  tc_setup_case(which, &p);
+  const int nd = p.ndof, nfit = p.nfit, nn = p.nn;
+  CHECK(nd > p.ntrans);
+  CHECK(demfem_coupling_create(nn, nd, p.ntrans, p.role, &p.Cfit, &p.Cgh, &c, &err) == DEMFEM_OK);
+  if (!c) return;
+  masses_make(&p, 0, &M);
+  for (int a = 0; a < nn; ++a) M.ni[a] *= 200.0;
+  tc_dense_B db;
+  tc_dense_B_build(&p, &db);
+  const int nx = db.nx;
+  double *Mt = dense_meff(&p, &db, &M, 0), *Mr = dense_meff(&p, &db, &M, 1);
+  double minrow = 1e300, raised = 0.0;
+  int nraised = 0;
+  for (int i = 0; i < nx; ++i) {
+    double rs = 0.0;
+    for (int j = 0; j < nx; ++j) rs += Mr[(size_t)i * nx + j];
+    minrow = fmin(minrow, rs);
+    double floor = i < nfit ? tc_mss_diag_rot(&p, &M, 1, i) : tc_mss_diag_rot(&p, &M, 0, db.fnode[i - nfit]);
+    if (rs < floor) nraised++, raised += floor - rs;
+  }
+  CHECK(minrow < 0.0); /* the case the rule is for */
+  CHECK(demfem_coupling_set_mass(c, DEMFEM_MASS_LUMPED, M.fm, M.fi, M.fw, M.gm, M.gi, M.gw, M.nm, M.ni, &err) ==
+        DEMFEM_OK);
+  /* r = M_eff (a0 1) for the translations, random for the rotations */
+  size_t sq = (size_t)nfit * nd + 1, su = (size_t)nn * nd;
+  double *rq = calloc(sq, 8), *ru = calloc(su, 8), *aq = calloc(sq, 8), *au = calloc(su, 8);
+  const double a0[3] = {0.7, -1.3, 0.4};
+  for (int i = 0; i < nx; ++i) {
+    double rs = 0.0;
+    for (int j = 0; j < nx; ++j) rs += Mt[(size_t)i * nx + j];
+    for (int k = 0; k < nd; ++k) {
+      double v = k < p.ntrans ? rs * a0[k] : tc_randu();
+      if (i < nfit) rq[(size_t)i * nd + k] = v;
+      else ru[(size_t)db.fnode[i - nfit] * nd + k] = v;
+    }
+  }
+  CHECK(demfem_coupling_mass_solve(c, rq, ru, aq, au, &err) == DEMFEM_OK);
+  double eu = 0.0, er = 0.0, mr = 0.0;
+  for (int i = 0; i < nx; ++i)
+    for (int k = 0; k < nd; ++k) {
+      double a = get_x(&p, &db, aq, au, i, k);
+      if (k < p.ntrans) {
+        eu = fmax(eu, fabs(a - a0[k]));
+      } else {
+        double ref = get_x(&p, &db, rq, ru, i, k) / lumped_ref(&p, &db, &M, Mr, i, k);
+        er = fmax(er, fabs(a - ref));
+        mr = fmax(mr, fabs(ref));
+      }
+    }
+  printf("%s lumped, node inertia x 200: min rotational row sum %.3g, %d of %d rotational rows raised to the M_ss "
+         "diagonal (by %.3g in all); |a - a0| for a uniform translational acceleration = %.2e; |a - ref| of the "
+         "rotations = %.2e (|ref| %.2f)\n",
+         tc_case_name(which), minrow, nraised, nx, raised, eu, er, mr);
+  CHECK(nraised > 0);
+  CHECK(eu < 1e-13);
+  CHECK(er < 1e-13 * mr);
+  /* the translations are not floored: the same matrix there is refused */
+  demfem_code rc =
+      demfem_coupling_set_mass(c, DEMFEM_MASS_LUMPED, M.fi, M.fi, M.fw, M.gi, M.gi, M.gw, M.ni, M.ni, &err);
+  printf("the same inertias as masses: %s\n", err.message);
+  CHECK(rc == DEMFEM_ERR_SINGULAR);
+  CHECK(strstr(err.message, "row sum (effective mass)") != NULL);
+  free(rq), free(ru), free(aq), free(au), free(Mt), free(Mr);
+  masses_free(&M);
+  tc_dense_B_free(&db);
+  demfem_coupling_destroy(c);
+  tc_problem_free(&p);
+}
+
 int main(void)
 {
   for (int step = 0; step < 2; ++step) {
@@ -188,5 +273,7 @@ int main(void)
     test_case(4, step, 0);
   }
   test_case(1, 0, 1);
+  test_lumped_negative_row(1);
+  test_lumped_negative_row(4);
   return demfem_test_summary("test_coupling_mass");
 }

@@ -6,6 +6,10 @@
  *   q[n_fit]    fit particles          d[n_f]      free nodes (free positions)
  *   p[n_p]      prescribed nodes       g[n_ghost]  ghosts
  *   x[n_x]      free DOFs, x = (q, d), n_x = n_fit + n_f
+ * The free nodes in the support of a fit particle or a ghost come first
+ * (free positions 0 .. n_fc - 1): M_eff couples only the first
+ * n_xc = n_fit + n_fc DOFs of x, and is diagonal (the nodes' own masses) on
+ * the rest, so the mass operators and the PCG run on that prefix only.
  * N_fit is split into A (prescribed columns, indexed by prescribed position)
  * and C (free columns, by free position); N_ghost into gP and gF likewise.
  * With K x = A^T (q - C d) (n_p), the slaved DOFs are
@@ -15,6 +19,7 @@
 #include "demfem_threads.h"
 
 #include <cholmod.h>
+#include <klu.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -46,6 +51,11 @@ typedef struct mass_class {
   int32_t *cx;   /* [nc] x-index */
   double *cw;    /* [nc] work */
   solver_t Mss;  /* factor of that block of M_ss */
+  /* the preconditioner when prescribed nodes carry mass: the sparse KKT system of M_eff (kkt_setup), LU-factored */
+  klu_symbolic *ks;
+  klu_numeric *kn;
+  int32_t nk; /* its size, n_xc + 2 n_p */
+  double *kb; /* [nk] right-hand side and solution */
   int32_t k;    /* active prescribed nodes (reported only) */
   int32_t last_iter; /* PCG iterations of the last consistent solve (max over components) */
   /* lumped */
@@ -56,12 +66,14 @@ typedef struct mass_class {
 
 struct demfem_coupling {
   int32_t n_nodes, n_fit, n_ghost, n_p, n_f, n_x;
+  int32_t n_fc, n_xc; /* free nodes under a fit particle or a ghost; n_xc = n_fit + n_fc */
   int ndof, ntrans;
   int32_t *pnode, *ppos, *fnode, *fpos, *pcount;
   csr_t A, C, gP, gF;
   csr_t gPt; /* gP transposed: rows = prescribed positions, col = ghost */
   cholmod_common cm;
   int cm_started;
+  klu_common kc;
   solver_t G;
   /* scratch */
   double *s_fr, *s_bw, *s_bp, *s_wp, *s_wt, *s_wr, *s_wp2;
@@ -315,13 +327,14 @@ static void op_ghost(const demfem_coupling *c, const double *d, const double *p,
 }
 
 /* (xq, xd) = B^T (fq, fg, fd, fp):  z = G^-1 (fp + gP^T fg), w = A z,
- * xq = fq + w,  xd = fd + gF^T fg - C^T w.  fg may be NULL. */
+ * xq = fq + w,  xd = fd + gF^T fg - C^T w, on the first n_fc free nodes.
+ * fg may be NULL. */
 static int op_bt(demfem_coupling *c, const double *fq, const double *fg, const double *fd,
                  const double *fp, double *xq, double *xd)
 {
   double *z = c->s_bp, *w = c->s_bw;
   for (int32_t j = 0; j < c->n_p; ++j) z[j] = fp ? fp[j] : 0.0;
-  for (int32_t a = 0; a < c->n_f; ++a) xd[a] = fd ? fd[a] : 0.0;
+  for (int32_t a = 0; a < c->n_fc; ++a) xd[a] = fd ? fd[a] : 0.0;
   if (fg)
     for (int32_t i = 0; i < c->n_ghost; ++i) {
       for (int32_t e = c->gP.ptr[i]; e < c->gP.ptr[i + 1]; ++e) z[c->gP.col[e]] += c->gP.val[e] * fg[i];
@@ -338,7 +351,8 @@ static int op_bt(demfem_coupling *c, const double *fq, const double *fg, const d
   return 1;
 }
 
-/* out = M_eff x = B^T M_w B x for one class (x, out in x-space, no aliasing). */
+/* out = M_eff x = B^T M_w B x for one class on the coupled prefix (x, out
+ * [n_xc], no aliasing). */
 static int op_mass(demfem_coupling *c, const mass_class *m, const double *x, double *out)
 {
   const double *xq = x, *xd = x + c->n_fit;
@@ -346,10 +360,18 @@ static int op_mass(demfem_coupling *c, const mass_class *m, const double *x, dou
   if (!op_fit(c, xq, xd, p)) return 0;
   op_ghost(c, xd, p, g);
   for (int32_t i = 0; i < c->n_fit; ++i) fq[i] = m->mq[i] * xq[i];
-  for (int32_t a = 0; a < c->n_f; ++a) fd[a] = m->md[c->fnode[a]] * xd[a];
+  for (int32_t a = 0; a < c->n_fc; ++a) fd[a] = m->md[c->fnode[a]] * xd[a];
   for (int32_t j = 0; j < c->n_p; ++j) p[j] *= m->md[c->pnode[j]];
   for (int32_t i = 0; i < c->n_ghost; ++i) g[i] *= m->mg[i];
   return op_bt(c, fq, g, fd, p, out, out + c->n_fit);
+}
+
+/* out = M_eff x on the whole x-space [n_x]: op_mass, and the own masses of
+ * the uncoupled free nodes. */
+static int op_mass_all(demfem_coupling *c, const mass_class *m, const double *x, double *out)
+{
+  for (int32_t a = c->n_fc; a < c->n_f; ++a) out[c->n_fit + a] = m->md[c->fnode[a]] * x[c->n_fit + a];
+  return op_mass(c, m, x, out);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -387,18 +409,33 @@ demfem_code demfem_coupling_create(int32_t n_nodes, int ndof, int ntrans, const 
   c->fpos = xcalloc((size_t)n_nodes, sizeof(int32_t));
   c->pnode = xcalloc((size_t)n_nodes, sizeof(int32_t));
   c->fnode = xcalloc((size_t)n_nodes, sizeof(int32_t));
-  if (!c->ppos || !c->fpos || !c->pnode || !c->fnode) goto oom;
+  mark = xcalloc((size_t)n_nodes, sizeof(int32_t));
+  if (!c->ppos || !c->fpos || !c->pnode || !c->fnode || !mark) goto oom;
+  for (int pass = 0; pass < 2; ++pass) {
+    const demfem_csr_view *m = pass ? N_ghost : N_fit;
+    for (int32_t e = 0; m && m->n_rows > 0 && e < m->row_ptr[m->n_rows]; ++e)
+      if (m->vals[e] != 0.0) mark[m->cols[e]] = 1;
+  }
   for (int32_t a = 0; a < n_nodes; ++a) {
     c->ppos[a] = c->fpos[a] = -1;
     if (node_role[a] == DEMFEM_NODE_PRESCRIBED) {
       c->ppos[a] = c->n_p;
       c->pnode[c->n_p++] = a;
-    } else {
+    } else if (mark[a]) {
       c->fpos[a] = c->n_f;
       c->fnode[c->n_f++] = a;
     }
   }
+  c->n_fc = c->n_f;
+  for (int32_t a = 0; a < n_nodes; ++a)
+    if (node_role[a] != DEMFEM_NODE_PRESCRIBED && !mark[a]) {
+      c->fpos[a] = c->n_f;
+      c->fnode[c->n_f++] = a;
+    }
+  free(mark);
+  mark = NULL;
   c->n_x = c->n_fit + c->n_f;
+  c->n_xc = c->n_fit + c->n_fc;
   if (!split_csr(c, N_fit, &c->A, &c->C) || !split_csr(c, N_ghost, &c->gP, &c->gF)) goto oom;
   if (!transpose_csr(&c->gP, c->n_ghost, c->n_p, &c->gPt)) goto oom;
 
@@ -440,6 +477,7 @@ demfem_code demfem_coupling_create(int32_t n_nodes, int ndof, int ntrans, const 
 
   cholmod_start(&c->cm);
   c->cm_started = 1;
+  klu_defaults(&c->kc);
   c->cm.print = 0;
   c->cm.error_handler = NULL;
   c->cm.supernodal = CHOLMOD_SIMPLICIAL;
@@ -503,6 +541,9 @@ static void mass_class_free(demfem_coupling *c, mass_class *m)
   free(m->md);
   free(m->mg);
   solver_free(&c->cm, &m->Mss);
+  if (m->kn) klu_free_numeric(&m->kn, &c->kc);
+  if (m->ks) klu_free_symbolic(&m->ks, &c->kc);
+  free(m->kb);
   free(m->minv);
   free(m->cpos);
   free(m->cx);
@@ -701,12 +742,14 @@ demfem_code demfem_coupling_pullback(demfem_coupling *c, const double *fit_f,
  *   M_st = S^T M_w T = gF^T m_g gP,   M_tt = T^T M_w T = m_p + gP^T m_g gP.
  * Only the k "active" prescribed nodes (with mass, or under a ghost with
  * mass) have nonzero columns in M_st, M_tt, so M_eff - M_ss has rank <= 2k.
- * M_eff is never formed: the consistent solve is preconditioned conjugate
- * gradients on op_mass (B, M_w, B^T: sparse products and two G solves),
- * preconditioned by M_ss (diagonal, plus the CHOLMOD-factored block of free
- * nodes under ghosts with mass).  Everything is linear in fit + ghosts +
- * nodes per iteration; the iteration count is bounded independently of the
- * problem size (M_ss^-1 M_eff is a mass-to-mass ratio: see the doc).        */
+ * M_eff is never formed (G^-1 is dense): the consistent solve is conjugate
+ * gradients on op_mass (B, M_w, B^T: sparse products and two G solves) on
+ * the coupled prefix of x.  With k > 0 it is preconditioned by the LU
+ * factors of the sparse KKT system of M_eff (kkt_setup), an exact inverse up
+ * to round-off, so it takes 1-2 iterations; PCG on the exact operator keeps
+ * the 1e-14 residual whatever the factors' round-off.  With k = 0, M_eff =
+ * M_ss, preconditioned by itself (diagonal, plus the CHOLMOD-factored block
+ * of free nodes under ghosts with mass): one iteration.                     */
 
 static double own_mass(const demfem_coupling *c, const mass_class *m, int32_t i)
 {
@@ -721,11 +764,25 @@ static void name_dof(const demfem_coupling *c, int32_t i, char *buf, size_t size
     snprintf(buf, size, "free node %d", c->fnode[i - c->n_fit]);
 }
 
-/* v = M_ss^-1 v in place: diagonal outside the ghost-coupled block, CHOLMOD inside */
-static int mss_solve(demfem_coupling *c, mass_class *m, double *v)
+/* v = M_eff^-1 v in place on the coupled prefix [n_xc], by the LU factors of
+ * the KKT system (kkt_setup): exact up to round-off */
+static int kkt_solve(demfem_coupling *c, mass_class *m, double *v)
 {
+  memcpy(m->kb, v, (size_t)c->n_xc * sizeof(double));
+  memset(m->kb + c->n_xc, 0, (size_t)(m->nk - c->n_xc) * sizeof(double));
+  if (!klu_solve(m->ks, m->kn, m->nk, 1, m->kb, &c->kc)) return 0;
+  memcpy(v, m->kb, (size_t)c->n_xc * sizeof(double));
+  return 1;
+}
+
+/* v = P^-1 v in place on the coupled prefix [n_xc], P the PCG preconditioner:
+ * M_eff itself by the KKT factors if there are any, else M_ss (diagonal
+ * outside the ghost-coupled block, CHOLMOD inside) */
+static int precondition(demfem_coupling *c, mass_class *m, double *v)
+{
+  if (m->kn) return kkt_solve(c, m, v);
   for (int32_t j = 0; j < m->nc; ++j) m->cw[j] = v[m->cx[j]];
-  for (int32_t i = 0; i < c->n_x; ++i) v[i] *= m->minv[i];
+  for (int32_t i = 0; i < c->n_xc; ++i) v[i] *= m->minv[i];
   if (m->nc == 0) return 1;
   if (!solver_solve(&c->cm, &m->Mss, m->cw)) return 0;
   for (int32_t j = 0; j < m->nc; ++j) v[m->cx[j]] = m->cw[j];
@@ -733,7 +790,8 @@ static int mss_solve(demfem_coupling *c, mass_class *m, double *v)
 }
 
 /* a = M_eff^-1 r (consistent) for one class by preconditioned conjugate
- * gradients: M_eff applied exactly (op_mass), preconditioner M_ss (mss_solve).
+ * gradients on the coupled prefix: M_eff applied exactly (op_mass),
+ * preconditioner precondition.
  * Stops when the recursive residual |r - M a|_max <= PCG_TOL |r|_max, then checks
  * the true residual and, if it is above the tolerance, restarts from the
  * current iterate on it (iterative refinement, at most PCG_RESTARTS times).
@@ -761,7 +819,7 @@ static demfem_code pcg(demfem_coupling *c, mass_class *m, const char *what, int 
                        double *x, double *r, double *z, double *p, double *q, double bnorm, double stop,
                        double rnorm, demfem_error *err)
 {
-  const int32_t n = c->n_x;
+  const int32_t n = c->n_xc;
   int32_t it = 0;
   memcpy(r, b, (size_t)n * sizeof(double));
   for (int pass = 0; pass <= PCG_RESTARTS; ++pass) {
@@ -777,7 +835,7 @@ static demfem_code pcg(demfem_coupling *c, mass_class *m, const char *what, int 
     }
     if (pass == PCG_RESTARTS) break;
     memcpy(z, r, (size_t)n * sizeof(double));
-    if (!mss_solve(c, m, z)) return solve_failed(c, err);
+    if (!precondition(c, m, z)) return solve_failed(c, err);
     memcpy(p, z, (size_t)n * sizeof(double));
     rz = dot_x(r, z, n);
     while (rnorm > stop && it < PCG_MAXIT) {
@@ -798,7 +856,7 @@ static demfem_code pcg(demfem_coupling *c, mass_class *m, const char *what, int 
       rnorm = max_abs(r, n);
       if (rnorm <= stop) break;
       memcpy(z, r, (size_t)n * sizeof(double));
-      if (!mss_solve(c, m, z)) return solve_failed(c, err);
+      if (!precondition(c, m, z)) return solve_failed(c, err);
       rz1 = dot_x(r, z, n);
       for (int32_t i = 0; i < n; ++i) p[i] = z[i] + (rz1 / rz) * p[i];
       rz = rz1;
@@ -827,21 +885,104 @@ static demfem_code solve_consistent(demfem_coupling *c, mass_class *m, const cha
     for (int32_t i = 0; i < n; ++i) x[i] = b[i] * m->minv[i];
     return DEMFEM_OK;
   }
+  /* M_eff is diagonal beyond the coupled prefix */
+  for (int32_t i = c->n_xc; i < n; ++i) x[i] = b[i] * m->minv[i];
   /* scale b by a power of two (exact) to |b|_max in [0.5, 1): tiny right-hand
    * sides (a wave front's precursor) would otherwise underflow in the dot
-   * products */
+   * products; the tolerance is relative to the whole b */
   frexp(bnorm, &bexp);
-  for (int32_t i = 0; i < n; ++i) b[i] = ldexp(b[i], -bexp);
-  bnorm = rnorm = max_abs(b, n);
+  for (int32_t i = 0; i < c->n_xc; ++i) b[i] = ldexp(b[i], -bexp);
+  bnorm = ldexp(bnorm, -bexp);
+  rnorm = max_abs(b, c->n_xc);
   stop = PCG_TOL * bnorm;
   rc = pcg(c, m, what, comp, b, x, r, z, p, q, bnorm, stop, rnorm, err);
-  for (int32_t i = 0; i < n; ++i) x[i] = ldexp(x[i], bexp);
+  for (int32_t i = 0; i < c->n_xc; ++i) x[i] = ldexp(x[i], bexp);
   return rc;
 }
 
-static demfem_code class_setup(demfem_coupling *c, mass_class *m, const char *what,
-                               demfem_error *err)
+/* The KKT system of M_eff a = r (doc/src/demfem_formulation.rst, section 9):
+ * with p = G^-1 K a the prescribed values and l a multiplier,
+ *   [ M_ss  M_st  -K^T ] [a]   [r]
+ *   [ M_ts  M_tt   G   ] [p] = [0]
+ *   [ -K     G     0   ] [l]   [0]
+ * is sparse (no G^-1), and eliminating p and l gives M_eff a = r.  It is
+ * indefinite, so it is LU-factored (KLU, partial pivoting), once.  Unknowns:
+ * a = the coupled prefix [n_xc], then p [n_p], then l [n_p]. */
+static void kkt_add(cholmod_triplet *T, int32_t i, int32_t j, double v)
 {
+  if (v == 0.0) return;
+  ((int *)T->i)[T->nnz] = i;
+  ((int *)T->j)[T->nnz] = j;
+  ((double *)T->x)[T->nnz++] = v;
+}
+
+static demfem_code kkt_setup(demfem_coupling *c, mass_class *m, demfem_error *err)
+{
+  const int32_t nf = c->n_fit, na = c->n_xc, np = c->n_p, ip = na, il = na + np;
+  size_t nz = (size_t)na + (size_t)np;
+  cholmod_triplet *T;
+  cholmod_sparse *S;
+  m->nk = na + 2 * np;
+  for (int32_t g = 0; g < c->n_ghost; ++g) {
+    size_t len = (size_t)(c->gF.ptr[g + 1] - c->gF.ptr[g]) + (size_t)(c->gP.ptr[g + 1] - c->gP.ptr[g]);
+    nz += len * len;
+  }
+  for (int32_t i = 0; i < nf; ++i) {
+    size_t la = (size_t)(c->A.ptr[i + 1] - c->A.ptr[i]), lc = (size_t)(c->C.ptr[i + 1] - c->C.ptr[i]);
+    nz += 2 * la * (1 + lc) + 2 * la * la;
+  }
+  T = cholmod_allocate_triplet((size_t)m->nk, (size_t)m->nk, nz, 0, CHOLMOD_REAL, &c->cm);
+  m->kb = xcalloc((size_t)m->nk, sizeof(double));
+  if (!T || !m->kb) {
+    if (T) cholmod_free_triplet(&T, &c->cm);
+    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling: out of memory (KKT system)");
+  }
+  /* M_ss, M_st, M_ts, M_tt: own masses, and m_g (gF, gP)^T (gF, gP) of each ghost */
+  for (int32_t i = 0; i < na; ++i) kkt_add(T, i, i, own_mass(c, m, i));
+  for (int32_t j = 0; j < np; ++j) kkt_add(T, ip + j, ip + j, m->md[c->pnode[j]]);
+  for (int32_t g = 0; g < c->n_ghost; ++g) {
+    if (m->mg[g] == 0.0) continue;
+    for (int pass1 = 0; pass1 < 2; ++pass1) {
+      const csr_t *M1 = pass1 ? &c->gP : &c->gF;
+      for (int32_t e1 = M1->ptr[g]; e1 < M1->ptr[g + 1]; ++e1)
+        for (int pass2 = 0; pass2 < 2; ++pass2) {
+          const csr_t *M2 = pass2 ? &c->gP : &c->gF;
+          for (int32_t e2 = M2->ptr[g]; e2 < M2->ptr[g + 1]; ++e2)
+            kkt_add(T, (pass1 ? ip : nf) + M1->col[e1], (pass2 ? ip : nf) + M2->col[e2],
+                    m->mg[g] * M1->val[e1] * M2->val[e2]);
+        }
+    }
+  }
+  /* K = A^T (I, -C) in the rows of l (and -K^T in its columns), G = A^T A */
+  for (int32_t i = 0; i < nf; ++i)
+    for (int32_t e = c->A.ptr[i]; e < c->A.ptr[i + 1]; ++e) {
+      const int32_t j = il + c->A.col[e];
+      const double v = c->A.val[e];
+      kkt_add(T, j, i, -v);
+      kkt_add(T, i, j, -v);
+      for (int32_t e2 = c->C.ptr[i]; e2 < c->C.ptr[i + 1]; ++e2) {
+        kkt_add(T, j, nf + c->C.col[e2], v * c->C.val[e2]);
+        kkt_add(T, nf + c->C.col[e2], j, v * c->C.val[e2]);
+      }
+      for (int32_t e2 = c->A.ptr[i]; e2 < c->A.ptr[i + 1]; ++e2) {
+        kkt_add(T, j, ip + c->A.col[e2], v * c->A.val[e2]);
+        kkt_add(T, ip + c->A.col[e2], j, v * c->A.val[e2]);
+      }
+    }
+  S = cholmod_triplet_to_sparse(T, T->nnz, &c->cm);
+  cholmod_free_triplet(&T, &c->cm);
+  if (!S) return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "CHOLMOD: triplet_to_sparse failed (status %d)", c->cm.status);
+  m->ks = klu_analyze((int)m->nk, S->p, S->i, &c->kc);
+  if (m->ks) m->kn = klu_factor(S->p, S->i, S->x, m->ks, &c->kc);
+  cholmod_free_sparse(&S, &c->cm);
+  if (!m->kn) /* singular or out of memory: PCG keeps the M_ss preconditioner */
+    if (m->ks) klu_free_symbolic(&m->ks, &c->kc);
+  return DEMFEM_OK;
+}
+
+static demfem_code class_setup(demfem_coupling *c, mass_class *m, int rotations, demfem_error *err)
+{
+  const char *what = rotations ? "rotational inertia" : "mass";
   char dof[96];
   int massive_ghost_free = 0;
   m->k = 0;
@@ -858,7 +999,15 @@ static demfem_code class_setup(demfem_coupling *c, mass_class *m, const char *wh
     m->lump = xcalloc((size_t)c->n_x, sizeof(double));
     if (!m->lump) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling: out of memory");
     for (int32_t i = 0; i < c->n_x; ++i) c->t_x[0][i] = 1.0;
-    if (!op_mass(c, m, c->t_x[0], m->lump)) return solve_failed(c, err);
+    if (!op_mass_all(c, m, c->t_x[0], m->lump)) return solve_failed(c, err);
+    if (rotations) { /* no row below the diagonal of M_ss (section 9) */
+      double *dss = c->t_x[1];
+      for (int32_t i = 0; i < c->n_x; ++i) dss[i] = own_mass(c, m, i);
+      for (int32_t g = 0; g < c->n_ghost; ++g)
+        for (int32_t e = c->gF.ptr[g]; e < c->gF.ptr[g + 1]; ++e)
+          dss[c->n_fit + c->gF.col[e]] += m->mg[g] * c->gF.val[e] * c->gF.val[e];
+      for (int32_t i = 0; i < c->n_x; ++i) m->lump[i] = fmax(m->lump[i], dss[i]);
+    }
     for (int32_t i = 0; i < c->n_x; ++i)
       if (!(m->lump[i] > 0.0)) {
         name_dof(c, i, dof, sizeof dof);
@@ -945,8 +1094,7 @@ static demfem_code class_setup(demfem_coupling *c, mass_class *m, const char *wh
                               dof, what, own_mass(c, m, m->cx[bad]));
     }
   }
-
-  return DEMFEM_OK;
+  return m->k > 0 ? kkt_setup(c, m, err) : DEMFEM_OK;
 }
 
 static demfem_code check_array(const char *name, const double *v, int32_t n, int weight,
@@ -999,7 +1147,7 @@ demfem_code demfem_coupling_set_mass(demfem_coupling *c, demfem_mass_option opti
     for (int32_t i = 0; i < c->n_fit; ++i) m->mq[i] = (fit_weight ? fit_weight[i] : 1.0) * fm[i];
     for (int32_t i = 0; i < c->n_ghost; ++i) m->mg[i] = (ghost_weight ? ghost_weight[i] : 1.0) * gm[i];
     for (int32_t a = 0; a < c->n_nodes; ++a) m->md[a] = nm[a];
-    rc = class_setup(c, m, k ? "rotational inertia" : "mass", err);
+    rc = class_setup(c, m, k, err);
     if (rc != DEMFEM_OK) {
       for (int l = 0; l < 2; ++l) mass_class_free(c, &c->cls[l]);
       return rc;
@@ -1085,7 +1233,7 @@ demfem_code demfem_coupling_mass_apply(demfem_coupling *c, const double *fit_x,
     const mass_class *m = &c->cls[k < c->ntrans ? 0 : 1];
     double *x = c->t_x[0], *r = c->t_x[1];
     gather_x(c, fit_x, node_x, k, x);
-    if (!op_mass(c, m, x, r)) return solve_failed(c, err);
+    if (!op_mass_all(c, m, x, r)) return solve_failed(c, err);
     scatter_x(c, r, k, fit_r, node_r);
   }
   return DEMFEM_OK;

@@ -144,16 +144,23 @@ demfem_code demfem_coupling_pullback(demfem_coupling *cpl, const double *fit_f,
  * Inertias are ignored when ndof == ntrans (may be NULL then).
  *
  * DEMFEM_MASS_CONSISTENT: exact M_eff, solved by conjugate gradients on the
- *   exact operator (as mass_apply), preconditioned by the part M_ss of M_eff
- *   that does not go through the fit (diagonal plus the sparse block of free
- *   nodes under massive ghosts, factored here once), to a relative residual
- *   of 1e-14; not converging in 1000 iterations is DEMFEM_ERR_SINGULAR.
- *   Setup, memory and cost per iteration are linear in fit + ghosts + nodes.
+ *   exact operator (as mass_apply) to a relative residual of 1e-14; not
+ *   converging in 1000 iterations is DEMFEM_ERR_SINGULAR.  Only the fit
+ *   particles and the free nodes under fit particles or ghosts enter the
+ *   iteration (M_eff is the nodes' own masses elsewhere).  Preconditioner:
+ *   when prescribed nodes carry mass, M_eff itself through the LU factors of
+ *   its sparse KKT system (KLU, factored here once; 1-2 iterations), else the
+ *   part M_ss of M_eff that does not go through the fit (diagonal plus the
+ *   sparse block of free nodes under massive ghosts, CHOLMOD).  Cost per
+ *   iteration linear in fit + ghosts + those nodes; setup and memory those of
+ *   sparse factorizations of mesh-like graphs.
  *   Every fit particle and free node must have a positive
  *   effective mass of its own (own weighted mass, plus ghosts in its support);
  *   otherwise DEMFEM_ERR_SINGULAR naming the DOF.
- * DEMFEM_MASS_LUMPED: the row sums of M_eff, (B^T M_w B 1)_i; a row sum <= 0
- *   is DEMFEM_ERR_SINGULAR naming the DOF.
+ * DEMFEM_MASS_LUMPED: the row sums of M_eff, (B^T M_w B 1)_i, for the
+ *   translations; for the rotations max(row sum, (M_ss)_ii) (the DOF's own
+ *   weighted inertia plus w I N^2 of the ghosts over it).  A lumped value
+ *   <= 0 is DEMFEM_ERR_SINGULAR naming the DOF.
  * Zero-mass slaved DOFs (ghosts with w = 0, prescribed nodes with no
  * continuum weight) contribute nothing and cost nothing; with the step
  * weight all slaved masses vanish and M_eff is diagonal. */
