@@ -20,9 +20,12 @@ and rotation).
 Checked, for 'mass consistent' and 'mass lumped':
   * the estimate is not above the bisected bracket [lo, hi) of the limit and not below
     SAFE_FACTOR lo (measured: inside the bracket, which is 0.09% wide);
-  * at a time step between the two limits, the run with 'mass lumped' is unstable and warns,
-    the run with 'mass consistent' is stable and does not (the case of issue 9 that blew up
-    without a warning);
+  * just above the limit (1.01 x the bracket's top) the run is unstable and warns, just below it
+    (0.995 x its bottom) it is stable and does not, for both masses (the case of issue 9: a
+    lumped run blew up without a warning).  Lumped and consistent limits are now within 0.1%
+    here: the lumped rotational rows are no lighter than the DOFs' own inertias (formulation
+    section 9), and it was the fit particles' rotational row sums that made the lumped limit
+    19% lower before;
   * on 2 ranks the estimate is the serial one (to the 6 printed digits).
 """
 
@@ -137,20 +140,20 @@ class CriticalTimeStep(unittest.TestCase):
                                         "the estimate is more than 1/%g below the limit"
                                         % SAFE_FACTOR)
 
-    def test_lumped_warns_where_consistent_is_stable(self):
-        # a time step above the lumped limit and below the consistent one
-        lump, cons = self.lim["lumped"][1], self.lim["consistent"][0]
-        self.assertLess(lump, cons, "lumped mass has no smaller limit in this setup")
-        dtime = math.sqrt(lump * cons)
-        ok_l, r_l = stable("lumped", dtime)
-        ok_c, r_c = stable("consistent", dtime)
-        print("dt = %g: lumped %s, warned %s; consistent %s, warned %s" % (
-            dtime, "stable" if ok_l else "unstable", bool(WARN_RE.search(r_l.log)),
-            "stable" if ok_c else "unstable", bool(WARN_RE.search(r_c.log))))
-        self.assertFalse(ok_l)
-        self.assertTrue(WARN_RE.search(r_l.log), "no warning for the lumped run")
-        self.assertTrue(ok_c)
-        self.assertFalse(WARN_RE.search(r_c.log), "a warning for the stable consistent run")
+    def test_warns_above_the_limit_only(self):
+        # just above the bisected limit the run blows up and the fix warns; just below it the
+        # run is stable and does not warn (the case of issue 9: a lumped run blew up without a
+        # warning)
+        for mass in ("consistent", "lumped"):
+            lo, hi = self.lim[mass]
+            for dtime, unstable in ((1.01 * hi, True), (0.995 * lo, False)):
+                with self.subTest(mass=mass, dt=dtime):
+                    ok, r = stable(mass, dtime)
+                    warned = bool(WARN_RE.search(r.log))
+                    print("%s, dt = %g: %s, warned %s" % (mass, dtime, "stable" if ok else "unstable",
+                                                         warned))
+                    self.assertEqual(ok, not unstable)
+                    self.assertEqual(warned, unstable)
 
     def test_two_ranks(self):
         for mass in ("consistent", "lumped"):
