@@ -8,7 +8,7 @@ lumped.  CPU times (LAMMPS's section time x its "% CPU use"; the machine is shar
   step        the whole step
   fix         Modify (coupled) - Modify (plain): fix demfem's own cost
   per element fix / elements
-The FE kernel: demfem_wfe_force with its callees, from the cpu-clock samples of `perf record`
+The FE kernel: demfem_wfe_force and its element loop (KERNEL), from the cpu-clock samples of `perf record`
 (1 ms each) in two lumped runs per binary that differ by 2 nsteps - 1 timed steps (the setup cancels).  Medians and [min, max] over the repetitions.
 
 Usage: element_cost.py --lmp before=/path/lmp --lmp after=/path/lmp [--reps 5] [--nsteps 100]
@@ -24,6 +24,9 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 ELEMENTS = 55440
 ROWS, XMAX = 64, 4000
+# the weighted FE internal force: demfem_wfe_force and the element loop it calls (the optimised build
+# inlines the rest; without frame pointers perf cannot attribute callees, so their own samples are summed)
+KERNEL = r"demfem_wfe_force|force_loop|map_derivs|demfem_elem_\w+"
 
 
 def command(lmp, wd):
@@ -51,7 +54,7 @@ def run(lmp, mode, mass, nsteps, wd, tag, prefix=()):
 
 
 def fe_kernel(lmp, nsteps, wd, tag):
-    """CPU seconds per element and step in demfem_wfe_force (with its callees): perf samples of
+    """CPU seconds per element and step in the FE kernel (KERNEL's own samples): perf samples of
     the cpu-clock at 1 kHz (1 ms of CPU each) in two runs that differ by nsteps timed steps only,
     so that the setup (mesh, critical time step estimate) cancels"""
     count = {}
@@ -59,11 +62,10 @@ def fe_kernel(lmp, nsteps, wd, tag):
         data = os.path.join(wd, "perf.%s.%d" % (tag, n))
         run(lmp, "coupled", "lumped", max(n, 1), wd, "%s%d" % (tag, n),
             prefix=["perf", "record", "-q", "-e", "cpu-clock", "-F", "1000", "-g", "-o", data])
-        rep = subprocess.run(["perf", "report", "-i", data, "--children", "-n", "--sort", "symbol", "--stdio",
+        rep = subprocess.run(["perf", "report", "-i", data, "--no-children", "-n", "--sort", "symbol", "--stdio",
                               "-g", "none"], capture_output=True, text=True).stdout
-        hits = [int(m.group(1)) for m in
-                re.finditer(r"^\s*[0-9.]+%\s+[0-9.]+%\s+(\d+)\s+\[\.\] demfem_wfe_force\s*$", rep, re.M)]
-        count[n] = max(hits) if hits else 0
+        count[n] = sum(int(m.group(1)) for m in re.finditer(r"^\s*[0-9.]+%\s+(\d+)\s+\[\.\] (" + KERNEL + r")\s",
+                                                             rep, re.M))
     return 1e-3 * (count[nsteps] - count[0]) / (nsteps - 1) / ELEMENTS
 
 
@@ -94,8 +96,9 @@ def main():
         kern = {}
         if not args.no_perf:
             for b, lmp in bins:
-                kern[b] = fe_kernel(lmp, 2 * args.nsteps, wd, b + "perf")
-                print("%s: demfem_wfe_force %.3g us per element and step" % (b, 1e6 * kern[b]), flush=True)
+                ks = [fe_kernel(lmp, 2 * args.nsteps, wd, b + "perf") for _ in range(args.reps)]
+                kern[b] = statistics.median(ks)
+                print("%s: FE kernel %s us per element and step" % (b, med(ks, 1e6)), flush=True)
     print("\nper step, CPU s, median [min, max] of %d; plain step %s, plain Modify %s"
           % (args.reps, med([p[0] for p in plain]), med([p[1] for p in plain])))
     for b, _ in bins:
