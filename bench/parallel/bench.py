@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """bench/parallel: a mesh-dominated coupled run on 1 and 2 ranks (README.md).
 
-The strip of bench/coupled/in.bench widened to x = 4000 (-var xend 4000, rows 64: a Q4 mesh
+The strip of bench/coupled/in.bench widened to x = 4000 (-var xmax 4000, rows 64: a Q4 mesh
 of 55,440 elements, 57,449 nodes, and 3,840 particles).  For each rank count and mode
 (coupled with mass consistent or lumped, and plain: the particles alone, fix nve/sphere):
 
@@ -15,7 +15,7 @@ of 55,440 elements, 57,449 nodes, and 3,840 particles).  For each rank count and
   lengths: the rank's own work, which the machine's load does not change the way it changes
   wall time (a rank that waits in MPI may spin, and that counts).
 
-Usage: bench.py --lmp LMP [--ranks 1 2] [--reps 3] [--nsteps 100] [--xend 4000] [--rows 64]
+Usage: bench.py --lmp LMP [--ranks 1 2] [--reps 3] [--nsteps 100] [--xmax 4000] [--rows 64]
 (--reps 0: no wall-time runs)
 """
 import argparse
@@ -40,7 +40,7 @@ def run(args, wd, np, mode, mass, nsteps, count_prefix=None):
                 "-x", "MPICOUNT_OUT=" + count_prefix]
     cmd += [args.lmp, "-in", INPUT, "-nocite", "-screen", "none", "-log", log,
             "-var", "mode", mode, "-var", "mass", mass, "-var", "rows", str(args.rows),
-            "-var", "xend", str(args.xend), "-var", "nsteps", str(nsteps),
+            "-var", "xmax", str(args.xmax), "-var", "nsteps", str(nsteps),
             "-var", "warm", str(args.warm)]
     subprocess.run(cmd, check=True, cwd=wd, env=env)
     return log
@@ -83,7 +83,7 @@ def main():
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--nsteps", type=int, default=100)
     ap.add_argument("--warm", type=int, default=10)
-    ap.add_argument("--xend", type=float, default=4000)
+    ap.add_argument("--xmax", type=float, default=4000)
     ap.add_argument("--rows", type=int, default=64)
     args = ap.parse_args()
     wd = tempfile.mkdtemp(prefix="bench-parallel-")
