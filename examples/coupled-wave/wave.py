@@ -16,7 +16,16 @@ to x = xend, no fix demfem).  Method (README):
     R(k) = E_refl(k) / E_inc(k); band values at lambda/h = 2, 4, 8, 16 are energy ratios
     summed over |ln(k/k0)| < 0.1.
 
-Usage: wave.py [--short] [--lmp LMP] [--outdir DIR] [--plot file.png] [--table file.md]
+  * absorbing band (fix demfem absorb G 1 0 0 s0-band s0): configurations with G > 0 also
+    book the absorbed work f_cpl[14]; the energy balance (E + W at the end against E after
+    the source, f_cpl[6] + f_cpl[14]) and the absorbed fraction W / E_inc are reported;
+  * --loss: narrow-band (tone) pulses at lambda = 8h and 16h through the damped overlap; the
+    absorbed work over the right-going half of the pulse energy is the loss of that band
+    (the source radiates the same energy to each side; both halves are checked);
+  * --sweep: R and the loss over a grid of G and band widths (README, "Tuning").
+
+Usage: wave.py [--short] [--sweep] [--loss] [--lmp LMP] [--outdir DIR] [--plot file.png]
+               [--table file.md]
 """
 import argparse
 import json
@@ -36,7 +45,13 @@ NPAD = 1024
 SQ3 = math.sqrt(3.0)
 C_L = math.sqrt(3.0 * (3.0 * KN + KT) / (8.0 * M))  # long-wave speed, lattice = continuum
 
-FULL = [  # (wprof, mass, h, W)
+# (wprof, mass, h, W[, absorb gamma, band, mesh under the particles]); band and under in d
+ABSORB_G, ABSORB_BAND = 20.0, 40.0  # the tuned band (README, "Tuning")
+DAMPED = [
+    ("linear", "consistent", 2.0, 20.0, ABSORB_G, ABSORB_BAND),
+    ("linear", "consistent", 2.0, 20.0, 0.0, ABSORB_BAND, ABSORB_BAND + 2.0),  # same mesh, G = 0
+]
+FULL = [
     ("step", "consistent", 2.0, 20.0),
     ("linear", "consistent", 2.0, 20.0),
     ("linear", "lumped", 2.0, 20.0),
@@ -50,24 +65,42 @@ FULL = [  # (wprof, mass, h, W)
     ("linear", "consistent", 4.0, 40.0),
     ("linear", "lumped", 4.0, 40.0),
     ("linear", "consistent", 1.0, 20.0),
+] + DAMPED + [
+    ("linear", "lumped", 2.0, 20.0, ABSORB_G, ABSORB_BAND),
+    ("linear", "consistent", 4.0, 20.0, ABSORB_G, ABSORB_BAND),
 ]
 SHORT = [
     ("step", "consistent", 2.0, 20.0),
     ("linear", "consistent", 2.0, 20.0),
     ("linear", "lumped", 2.0, 20.0),
+    DAMPED[0],
 ]
+SWEEP = [("linear", "consistent", 2.0, 20.0, g, b) for b in (10.0, 20.0, 40.0)
+         for g in (5.0, 10.0, 20.0, 40.0, 80.0)]
 BANDS = [2, 4, 8, 16]
 
 
 def tag_of(c):
-    return "%s_%s_h%g_W%g" % c
+    t = "%s_%s_h%g_W%g" % c[:4]
+    if len(c) > 4:
+        t += "_G%g_b%g" % c[4:6]
+    if len(c) > 6:
+        t += "_u%g" % c[6]
+    return t
+
+
+def lmp_vars(c):
+    v = {"wprof": c[0], "mass": c[1], "h": c[2], "W": c[3]}
+    if len(c) > 4:
+        v.update(absorb=c[4], band=c[5])
+    if len(c) > 6:
+        v["under"] = c[6]
+    return v
 
 
 def run_lmp(lmp, tag, extra, log):
-    cmd = [lmp, "-in", os.path.join(HERE, "in.wave"), "-nocite", "-screen", "none", "-log", log,
-           "-var", "tag", tag, "-var", "s0", str(S0), "-var", "xend", str(XEND),
-           "-var", "n1", str(N1), "-var", "n2", str(N2)]
-    for k, v in extra.items():
+    cmd = [lmp, "-in", os.path.join(HERE, "in.wave"), "-nocite", "-screen", "none", "-log", log]
+    for k, v in dict({"tag": tag, "s0": S0, "xend": XEND, "n1": N1, "n2": N2}, **extra).items():
         cmd += ["-var", k, str(v)]
     pre = os.environ.get("DEMFEM_TEST_LOAD_PLUGIN")
     if pre:  # plugin builds: load the plugin first
@@ -87,16 +120,21 @@ def read_dump(fn):
     return {c: a[:, j] for j, c in enumerate(cols)}
 
 
-def thermo_energy(log, step):
-    """unnormalised pe + ke of the reference run at a thermo step"""
+def thermo_value(log, step, names):
+    """the sum of thermo columns `names` at a thermo step"""
     cols = None
     for line in open(log):
         w = line.split()
         if w[:1] == ["Step"]:
             cols = w
         elif cols and len(w) == len(cols) and w[0] == str(step):
-            return float(w[cols.index("PotEng")]) + float(w[cols.index("KinEng")])
+            return sum(float(w[cols.index(n)]) for n in names)
     raise RuntimeError("no thermo line for step %d in %s" % (step, log))
+
+
+def thermo_energy(log, step):
+    """unnormalised pe + ke of the reference run at a thermo step"""
+    return thermo_value(log, step, ("PotEng", "KinEng"))
 
 
 class Field:
@@ -169,6 +207,8 @@ def band(k, Er, Ei, k0):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--short", action="store_true")
+    ap.add_argument("--sweep", action="store_true", help="the (G, band) grid only")
+    ap.add_argument("--loss", action="store_true", help="also the tone runs (loss at 8h, 16h)")
     ap.add_argument("--lmp", default=os.environ.get("DEMFEM_LMP", "lmp"))
     ap.add_argument("--outdir", default=".")
     ap.add_argument("--plot")
@@ -183,7 +223,7 @@ def main():
     exe = os.path.abspath("spectrum")
     subprocess.run(["cc", "-O2", "-o", exe, os.path.join(HERE, "spectrum.c"), "-lfftw3", "-lm"], check=True)
 
-    configs = SHORT if args.short else FULL
+    configs = SWEEP if args.sweep else SHORT if args.short else FULL
     dt = 0.002
     run_lmp(args.lmp, "ref", {"mode": "ref"}, "log.ref")
     f1 = Field("ref", 1)
@@ -199,7 +239,7 @@ def main():
           % (N1, Ei.sum(), Eleft.sum(), E_thermo, res["energy_check"],
              " ".join("%.3f" % (band(k, Eik, Ei, 2 * math.pi / lam)) for lam in (4, 8, 16, 32))))
 
-    if not args.short:
+    if not args.short and not args.sweep:
         # check of the pipeline: a mass step (m -> 4m at x >= s0) in the pure lattice;
         # long-wave impedance ratio 2, R -> (1/3)^2 = 1/9
         run_lmp(args.lmp, "mstep", {"mode": "ref", "mfar": 4.0}, "log.mstep")
@@ -211,10 +251,9 @@ def main():
               + "  ".join("lambda %d d: %.4f" % (lam, v) for lam, v in res["mass_step"].items()))
 
     for c in configs:
-        wprof, mass, h, W = c
+        wprof, mass, h, W = c[:4]
         tag = tag_of(c)
-        run_lmp(args.lmp, tag, {"mode": "coupled", "wprof": wprof, "mass": mass, "h": h, "W": W},
-                "log." + tag)
+        run_lmp(args.lmp, tag, dict(mode="coupled", **lmp_vars(c)), "log." + tag)
         cf = Field(tag, 2)
         cf.vals = {key: cf.vals[key] - ref2.vals[key] for key in cf.vals if key[0] < 2 * XW}
         kk, Er, Erk, other = spectrum(exe, cf.columns(XW, XL), tag, cf.mcol)
@@ -227,28 +266,90 @@ def main():
             ok[lh] = bool(band_valid(k0, W, N2 * dt) and k0 * math.exp(0.1) < 2 * math.pi)
         tot = float(Er.sum() / Ei.sum())
         totc = float(other / Ei.sum())
+        # energy balance after the source: E + absorbed work at the end against E at n1
+        E1, EW2 = (thermo_value("log." + tag, n, names) for n, names in
+                   ((N1, ("f_cpl[6]",)), (N2, ("f_cpl[6]", "f_cpl[14]"))))
+        absorbed = thermo_value("log." + tag, N2, ("f_cpl[14]",))
         res["configs"][tag] = {"wprof": wprof, "mass": mass, "h": h, "W": W, "R": R, "valid": ok,
+                               "absorb": c[4] if len(c) > 4 else 0.0,
+                               "band": c[5] if len(c) > 4 else 0.0,
+                               "under": c[6] if len(c) > 6 else None,
+                               "balance": EW2 / E1 - 1.0, "absorbed": absorbed / float(Ei.sum()),
                                "oneway": oneway, "R_total": tot, "R_other": totc, "k": k.tolist(),
                                "Rk": (Er / np.maximum(Ei, 1e-300)).tolist(), "Eik": Ei.tolist()}
         print("%-30s " % tag + "  ".join("R(%2dh)=%.2e%s [2T/E %.2f]" % (lh, R[lh], "" if ok[lh] else "(n/a)",
                                                                         oneway[lh]) for lh in BANDS)
-              + "  broadband %.2e  other modes %.1e" % (tot, totc))
+              + "  broadband %.2e  other modes %.1e  absorbed W/E_inc %.3e  (E+W)/E(n1)-1 %.1e"
+              % (tot, totc, res["configs"][tag]["absorbed"], res["configs"][tag]["balance"]))
         sys.stdout.flush()
+    if args.loss:
+        res["loss"] = loss_runs(args.lmp, [c for c in configs if len(c) > 4 and c[4] > 0])
     with open("wave_results.json", "w") as f:
         json.dump(res, f)
 
     if args.table:
         with open(args.table, "w") as f:
-            f.write("| weight | mass | h/d | W/d | W/h | " + " | ".join("R(λ=%dh)" % b for b in BANDS)
-                    + " | broadband | other modes |\n")
-            f.write("|---" * (6 + len(BANDS) + 1) + "|\n")
+            f.write("| weight | mass | h/d | W/d | W/h | absorb G | band/d | "
+                    + " | ".join("R(λ=%dh)" % b for b in BANDS)
+                    + " | broadband | other modes | absorbed | balance |\n")
+            f.write("|---" * (8 + len(BANDS) + 3) + "|\n")
             for tag, r in res["configs"].items():
-                f.write("| %s | %s | %g | %g | %g | " % (r["wprof"], r["mass"], r["h"], r["W"], r["W"] / r["h"])
+                band = ("%g" % r["band"]) if r["absorb"] > 0 else (
+                    "(mesh %g)" % r["under"] if r["under"] else "-")
+                f.write("| %s | %s | %g | %g | %g | %g | %s | " % (
+                    r["wprof"], r["mass"], r["h"], r["W"], r["W"] / r["h"], r["absorb"], band)
                         + " | ".join(("%.2e" % r["R"][b]) if r["valid"][b] else "n/a" for b in BANDS)
-                        + " | %.2e | %.1e |\n" % (r["R_total"], r["R_other"]))
+                        + " | %.2e | %.1e | %.2e | %.1e |\n" % (r["R_total"], r["R_other"],
+                                                                r["absorbed"], r["balance"]))
+            for tag, L in res.get("loss", {}).items():
+                f.write("\nloss %s: " % tag + ", ".join(
+                    "λ=%gh: %.2e (halves %.4f)" % (lh, v["loss"], v["sym"]) for lh, v in L.items()))
+            f.write("\n")
     if args.plot:
         plot(res, args.plot)
     return res
+
+
+def loss_runs(lmp, configs):
+    """narrow-band pulses (tone bursts, energy spectrum exp(-(om - om0)^2 tau^2 / 2), relative
+    bandwidth 1/(om0 tau) = 0.2) at lambda = 8h and 16h through each damped configuration;
+    loss = absorbed work / energy of the right-going half.  The overlap at s0 = 200, a lattice
+    from x = -300 and the continuum to x = 500 keep the left-going half and the far end's
+    reflection away from the band until the end of the run."""
+    out = {}
+    dt, s0 = 0.002, 200.0
+    for c in configs:
+        h = c[2]
+        out[tag_of(c)] = {}
+        for lh in (8, 16):
+            k0 = 2 * math.pi / (lh * h)
+            om0, vg = omega_vg(k0)
+            om0 = float(om0)
+            tau = 5.0 / om0
+            t0 = 3.0 * tau
+            # the half-pulse energy once the source is off (the front still short of the band),
+            # the absorbed work once the tail is past the overlap
+            n_mid = int(math.ceil((t0 + 2.5 * tau) / dt / 50.0)) * 50
+            n_end = int(math.ceil((t0 + 3 * tau + (s0 + c[3] + 6 * tau * vg) / vg) / dt / 50.0)) * 50
+            tag = tag_of(c) + "_tone%d" % lh
+            v = dict(lmp_vars(c), mode="coupled", src="tone", om0=om0, tau=tau, t0=t0, F0=0.05,
+                     xleft=-300.0, s0=s0, xend=500.0, n1=n_mid, n2=n_end)
+            run_lmp(lmp, tag, v, "log." + tag)
+            E = thermo_value("log." + tag, n_mid, ("f_cpl[6]",))
+            W = thermo_value("log." + tag, n_end, ("f_cpl[14]",))
+            EW = thermo_value("log." + tag, n_end, ("f_cpl[6]", "f_cpl[14]"))
+            # the halves: spectral energy right of / left of the source at n_mid
+            f1 = Field(tag, 1)
+            exe = os.path.abspath("spectrum")
+            _, Er, _, _ = spectrum(exe, f1.columns(s0 - c[5] - 1.0, 0.0), tag + "_r", f1.mcol)
+            _, El, _, _ = spectrum(exe, f1.columns(0.0, -299.0), tag + "_l", f1.mcol)
+            out[tag_of(c)][lh] = {"loss": W / (0.5 * E), "sym": float(Er.sum() / El.sum()),
+                                  "balance": EW / E - 1.0, "W": W, "E": E}
+            print("loss %s lambda=%dh: absorbed %.4e of the right-going half %.4e = %.3e; halves "
+                  "right/left %.4f; (E+W)/E - 1 = %.1e" % (tag_of(c), lh, W, 0.5 * E, W / (0.5 * E),
+                                                          Er.sum() / El.sum(), EW / E - 1.0))
+            sys.stdout.flush()
+    return out
 
 
 def plot(res, fn):

@@ -47,7 +47,7 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 namespace {
-constexpr int NVEC = 13;
+constexpr int NVEC = 15;
 constexpr int NARRCOL = 22;
 
 const char cite_fix_demfem[] =
@@ -79,7 +79,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   ndof = (dim == 2) ? 3 : 6;
   nfit = nghost = nprescribed = nfree = 0;
   weight_index = -1;
-  e_strain = e_ext = dissipated = ke_prev = 0.0;
+  e_strain = e_ext = dissipated = ke_prev = absorbed = 0.0;
   built = restart_nodal = 0;
   restart_found_elsewhere = 0;
   dt_crit = dt_crit_resid = dt_crit_cost = 0.0;
@@ -321,6 +321,7 @@ void FixDEMFEM::setup(int vflag) try
   check_ghost_weights();
   setup_reference();
   check_critical_dt();
+  if (absorb_gamma > 0.0) absorb_check_dt();
   post_force(vflag);
   refresh_local_array();
   if (balance_pending) report_balance();
@@ -369,6 +370,7 @@ void FixDEMFEM::initial_integrate(int /*vflag*/)
   apply_bc_values();
   refit_positions();
   refit_velocities();
+  absorb_book();
 }
 
 /* ----------------------------------------------------------------------
@@ -386,7 +388,8 @@ void FixDEMFEM::post_force(int /*vflag*/)
   const int nlocal = atom->nlocal;
 
   weight_gravity();
-  pull_back();
+  if (absorb_gamma > 0.0) absorb_forces();
+  pull_back(absorb_gamma > 0.0 ? absorb_fnode.data() : nullptr);
   demfem_error err;
   if (demfem_held_mass_solve(held, fit_fx.data(), Fx.data(), fit_a.data(), A.data(), &err))
     lib_error("effective mass solve", err.message);
@@ -440,6 +443,7 @@ void FixDEMFEM::final_integrate()
   }
   apply_bc_values();
   refit_velocities();
+  absorb_book();
 
   if (damp > 0.0) {
     // damping power a x'.M_eff.x' = 2 a T, trapezoidal in time
@@ -528,6 +532,8 @@ double FixDEMFEM::compute_vector(int n) try
     case 10: return resid[0];
     case 11: return resid[1];
     case 12: return nfree;
+    case 13: return absorbed_work();
+    case 14: return absorb_fine_ke();
   }
   return 0.0;
 } catch (LAMMPSException &) {

@@ -19,6 +19,7 @@
      fix_demfem_output.cpp    dump_mesh, the local array, restart, per-atom
                               state
      fix_demfem_dt.cpp        the critical time step of the coupled system
+     fix_demfem_absorb.cpp    the absorbing band: damping of the fine-scale motion
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -32,6 +33,7 @@ FixStyle(demfem,FixDEMFEM);
 
 #include "fix.h"
 
+#include "demfem_element.h"
 #include "demfem_material.h"
 
 #include <map>
@@ -279,7 +281,7 @@ class FixDEMFEM : public Fix {
   void refit_velocities();
   void apply_bc_values();
   void compute_node_force();
-  void pull_back();
+  void pull_back(const double * = nullptr);
 
   // ---- per-atom state
   double **pa;
@@ -319,6 +321,32 @@ class FixDEMFEM : public Fix {
   double dt_dot(const std::vector<double> &, const std::vector<double> &);
   bool dt_mass_solve(const std::vector<double> &, std::vector<double> &, std::string &);
   void dt_stiffness(const std::vector<double> &, std::vector<double> &, const DtState &);
+
+  // ---- the absorbing band (fix_demfem_absorb.cpp): gamma(X) = 0 for X.n <= s0, ramped to
+  // absorb_gamma at s1 (absorb_gamma = 0: off); Rayleigh damping of v - v^h of free particles
+  static constexpr double ABSORB_GAMMA_DT = 0.5;    // warn above this gamma dt
+  double absorb_gamma, absorb_dir[3], absorb_s0, absorb_s1;
+  struct AbsorbAtom {
+    int i;                       // local atom index (valid from post_force to the next step)
+    int32_t elem;                // the element that contains X
+    double N[DEMFEM_MAX_NPE];    // shape functions at X
+    double cm, cI;               // gamma w m / ftm2v, gamma w I / ftm2v
+    double s[6];                 // fine-scale velocity after the last kick [ndof]
+    double g[6];                 // the damping force (s at the force evaluation times cm, cI)
+  };
+  std::vector<AbsorbAtom> absorb_list;    // this rank's band, rebuilt every post_force
+  std::vector<double> absorb_fnode;       // the band's forces on all nodes [nn][ndof]
+  double absorbed;                        // work of the absorbing forces, this rank's share
+  void parse_absorb(int &, int, char **);
+  double absorb_gamma_at(const double *) const;
+  void absorb_band(std::vector<AbsorbAtom> &, bool);
+  void absorb_fine(const AbsorbAtom &, double *) const;
+  void absorb_setup();
+  void absorb_check_dt();
+  void absorb_forces();
+  void absorb_book();
+  double absorbed_work();
+  double absorb_fine_ke();
 
   // ---- output (fix_demfem_output.cpp)
   // the local array: the global array's rows, one block on rank 0 (a numpy view from

@@ -35,7 +35,7 @@ int is_axis(const char *s)
 const std::set<std::string> KEYWORDS = {
     "mesh", "subset", "material", "overlap", "particles", "weight", "mass", "damp", "quad",
     "inertia", "bc", "traction", "couple", "gravity", "body", "body_couple", "prestress",
-    "dump_mesh", "contact_weight"};
+    "dump_mesh", "contact_weight", "absorb"};
 }    // namespace
 
 bool FixDEMFEM::is_keyword(const std::string &word)
@@ -49,6 +49,9 @@ void FixDEMFEM::parse_args(int narg, char **arg)
 {
   inertia_factor = 0.4;
   damp = 0.0;
+  absorb_gamma = 0.0;
+  absorb_dir[0] = 1.0, absorb_dir[1] = absorb_dir[2] = 0.0;
+  absorb_s0 = 0.0, absorb_s1 = 1.0;
   mass_option = DEMFEM_MASS_CONSISTENT;
   quad_order = 2;
   wprofile = -1;
@@ -137,6 +140,8 @@ void FixDEMFEM::parse_args(int narg, char **arg)
       damp = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       if (damp < 0.0) error->all(FLERR, "Fix demfem: damp must be >= 0");
       iarg += 2;
+    } else if (kw == "absorb") {
+      parse_absorb(iarg, narg, arg);
     } else if (kw == "quad") {
       if (iarg + 2 > narg) error->all(FLERR, "Fix demfem: quad needs an order");
       quad_order = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);

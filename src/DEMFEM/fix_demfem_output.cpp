@@ -28,7 +28,7 @@ using namespace LAMMPS_NS;
 namespace {
 // first value of the global restart record, and of each atom's per-atom record: tells a
 // DEMFEM restart record from another fix's (bumped when the layout changes)
-constexpr int RESTART_MAGIC = 0x0DE3FE34;
+constexpr int RESTART_MAGIC = 0x0DE3FE35;
 // values before the nodal state: magic, nn, ndof, checksum (2), dissipated, measured prestress
 // (set flag, mean, gradient and center: the packing it was measured on is gone after a restart),
 // the box of the reference positions (h and boxlo: segment weights need the reference periods)
@@ -156,6 +156,7 @@ uint64_t FixDEMFEM::mesh_checksum() const
 
 void FixDEMFEM::write_restart(FILE *fp)
 {
+  const double absorbed_all = absorbed_work();
   if (comm->me != 0) return;
   const uint64_t h = mesh_checksum();
   std::vector<double> buf = {(double) RESTART_MAGIC, (double) nn, (double) ndof,
@@ -166,6 +167,7 @@ void FixDEMFEM::write_restart(FILE *fp)
   buf.insert(buf.end(), boxlo_ref, boxlo_ref + 3);
   buf.insert(buf.end(), U.begin(), U.end());
   buf.insert(buf.end(), V.begin(), V.end());
+  buf.push_back(absorbed_all);    // after the nodal state: the work of the absorbing band
   int size = (int) (buf.size() * sizeof(double));
   fwrite(&size, sizeof(int), 1, fp);
   fwrite(buf.data(), sizeof(double), buf.size(), fp);
@@ -191,6 +193,7 @@ void FixDEMFEM::restart(char *buf)
   const size_t nd = U.size();
   std::copy(d + RESTART_HEADER, d + RESTART_HEADER + nd, U.begin());
   std::copy(d + RESTART_HEADER + nd, d + RESTART_HEADER + 2 * nd, V.begin());
+  absorbed = (comm->me == 0) ? d[RESTART_HEADER + 2 * nd] : 0.0;    // summed over ranks
   restart_nodal = 1;
 }
 

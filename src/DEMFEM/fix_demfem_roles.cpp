@@ -52,6 +52,7 @@ void FixDEMFEM::build()
   assign_slots();
   setup_bcs();
   setup_loads();
+  if (absorb_gamma > 0.0) absorb_setup();
   F0.clear();
   balance_pending = 1;    // the prestress and the balance report wait for the first setup
 
@@ -594,10 +595,11 @@ void FixDEMFEM::compute_node_force()
    nodal forces pulled back to the fit particles (fit_fx) and the free nodes
    (Fx); the per-atom generalized force PA_GF (fit: B^T f_y, other free: the
    weighted contact force and torque, ghosts: 0).  Used by post_force and
-   min_post_force.
+   min_post_force; extra_node_force (the absorbing band's) is added to the
+   FE nodal forces.
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::pull_back()
+void FixDEMFEM::pull_back(const double *extra_node_force)
 {
   double **f = atom->f;
   double **torque = atom->torque;
@@ -621,6 +623,8 @@ void FixDEMFEM::pull_back()
   std::copy(sum + nF, sum + nF + nG, ghost_f.begin());
 
   compute_node_force();
+  if (extra_node_force)
+    for (size_t k = 0; k < Fnode.size(); k++) Fnode[k] += extra_node_force[k];
   demfem_error err;
   if (demfem_coupling_pullback(cpl, fit_f.data(), ghost_f.data(), Fnode.data(), fit_fx.data(),
                                Fx.data(), &err))

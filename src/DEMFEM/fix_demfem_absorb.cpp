@@ -1,0 +1,239 @@
+/* ----------------------------------------------------------------------
+   DEMFEM package for LAMMPS: fix demfem, the absorbing band (keyword absorb).
+
+   Rayleigh damping of the fine-scale motion of the free particles in a band on the particle
+   side of the overlap (doc/src/demfem_formulation.rst, section 10.1):
+
+     R = 1/2 sum_alpha gamma(X_alpha) w_alpha (m |v - v^h(X)|^2 + I |omega - omega^h(X)|^2),
+
+   v^h = sum_a N_a(X) V_a the FE interpolation of the nodal velocities (free nodes, and the
+   prescribed ones, which the fit slaves to the fit particles).  v - v^h is linear in the free
+   velocities xdot, s = P xdot, and the forces are -dR/dxdot = -P^T Gamma M s: -g on the
+   particle's own DOFs, +N_a g on the nodes of its element, which the pull-back B^T takes on to
+   the free DOFs like a ghost's force.  Their power is -2R <= 0.  A linear velocity field is
+   reproduced by the fit and the interpolation, so s = 0: rigid motion and homogeneous strain
+   rates are not damped.
+------------------------------------------------------------------------- */
+
+#include "fix_demfem.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "group.h"
+#include "update.h"
+
+#include "demfem_element.h"
+#include "demfem_locate.h"
+#include "demfem_mesh.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+
+/* ----------------------------------------------------------------------
+   absorb G dx dy dz s0 s1: gamma = G p(t), t = (X.n - s0)/(s1 - s0), p = t^2 (3 - 2t) on
+   [0, 1], 0 before, 1 after; G = 0 is off, as without the keyword
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::parse_absorb(int &iarg, int narg, char **arg)
+{
+  if (iarg + 7 > narg)
+    error->all(FLERR, "Fix demfem: absorb needs 6 values: gamma dx dy dz s0 s1");
+  absorb_gamma = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+  for (int d = 0; d < 3; d++) absorb_dir[d] = utils::numeric(FLERR, arg[iarg + 2 + d], false, lmp);
+  absorb_s0 = utils::numeric(FLERR, arg[iarg + 5], false, lmp);
+  absorb_s1 = utils::numeric(FLERR, arg[iarg + 6], false, lmp);
+  if (!(absorb_gamma >= 0.0))
+    error->all(FLERR, "Fix demfem: absorb gamma must be >= 0 (1/time units; 0: off), not {}",
+               absorb_gamma);
+  if (dim == 2) absorb_dir[2] = 0.0;
+  const double n = std::sqrt(absorb_dir[0] * absorb_dir[0] + absorb_dir[1] * absorb_dir[1] +
+                             absorb_dir[2] * absorb_dir[2]);
+  if (!(n > 0.0)) error->all(FLERR, "Fix demfem: absorb direction must be nonzero");
+  for (double &c : absorb_dir) c /= n;
+  if (!(absorb_s1 > absorb_s0))
+    error->all(FLERR, "Fix demfem: absorb needs s0 < s1 (the ramp of gamma from 0 to its "
+               "maximum), not s0 = {}, s1 = {}", absorb_s0, absorb_s1);
+  iarg += 7;
+}
+
+double FixDEMFEM::absorb_gamma_at(const double *X) const
+{
+  const double s = X[0] * absorb_dir[0] + X[1] * absorb_dir[1] + X[2] * absorb_dir[2];
+  const double t = (s - absorb_s0) / (absorb_s1 - absorb_s0);
+  if (t <= 0.0) return 0.0;
+  if (t >= 1.0) return absorb_gamma;
+  return absorb_gamma * t * t * (3.0 - 2.0 * t);
+}
+
+/* ----------------------------------------------------------------------
+   the band on this rank: the free particles with gamma > 0, their element and shape
+   functions at X.  A band particle outside the mesh has no v^h: an error (check, collective;
+   roles and X do not change, so absorb_setup checks once).
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::absorb_band(std::vector<AbsorbAtom> &band, bool check)
+{
+  band.clear();
+  const int nlocal = atom->nlocal;
+  const double *rmass = atom->rmass;
+  const double *radius = atom->radius;
+  const tagint *tag = atom->tag;
+  const auto type = demfem_mesh_elem_type(mesh);
+  tagint outside = MAXTAGINT;
+  std::string msg;
+  for (int i = 0; i < nlocal; i++) {
+    if (role[i] != ROLE_FREE && role[i] != ROLE_FIT) continue;
+    double X[3];
+    reference_in_box(i, X);
+    const double gam = absorb_gamma_at(X);
+    if (!(gam > 0.0)) continue;
+    AbsorbAtom b;
+    double xi[3];
+    if (demfem_locate(loc, X, &b.elem, xi, nullptr) != DEMFEM_OK) {
+      if (tag[i] < outside) {
+        outside = tag[i];
+        msg = fmt::format("Fix demfem {}: the absorbing band reaches free particles outside the "
+                          "mesh (the first is atom {} at reference point ({}, {}, {}), gamma "
+                          "{}), where no FE velocity is defined; extend the mesh under the "
+                          "whole band or start the ramp of gamma (absorb s0) inside it",
+                          id, tag[i], X[0], X[1], X[2], gam);
+      }
+      continue;
+    }
+    demfem_shape(type, xi, b.N, nullptr);
+    b.i = i;
+    const double w = pa[i][PA_WEIGHT];
+    b.cm = gam * w * rmass[i] / force->ftm2v;
+    b.cI = b.cm * inertia_factor * radius[i] * radius[i];
+    band.push_back(b);
+  }
+  if (check) error_at_min_tag(outside, msg);
+}
+
+// the fine-scale velocity s = (v - v^h, omega - omega^h) of a band particle, ndof components
+void FixDEMFEM::absorb_fine(const AbsorbAtom &b, double *s) const
+{
+  const int32_t *conn = demfem_mesh_connectivity(mesh) + (size_t) b.elem * npe;
+  const double *v = atom->v[b.i], *omega = atom->omega[b.i];
+  for (int d = 0; d < dim; d++) s[d] = v[d];
+  if (dim == 2)
+    s[2] = omega[2];
+  else
+    for (int d = 0; d < 3; d++) s[3 + d] = omega[d];
+  for (int a = 0; a < npe; a++) {
+    const double *Va = &V[(size_t) conn[a] * ndof];
+    for (int c = 0; c < ndof; c++) s[c] -= b.N[a] * Va[c];
+  }
+}
+
+/* ----------------------------------------------------------------------
+   post_force: the band's forces at the current (half-step) velocities: -g on the particles'
+   force and torque, +N_a g into absorb_fnode (all nodes, summed over ranks)
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::absorb_forces()
+{
+  double **f = atom->f;
+  double **torque = atom->torque;
+  absorb_band(absorb_list, false);
+  std::fill(absorb_fnode.begin(), absorb_fnode.end(), 0.0);
+  const int32_t *conn = demfem_mesh_connectivity(mesh);
+  for (auto &b : absorb_list) {
+    absorb_fine(b, b.s);
+    for (int c = 0; c < ndof; c++) b.g[c] = (c < dim ? b.cm : b.cI) * b.s[c];
+    for (int d = 0; d < dim; d++) f[b.i][d] -= b.g[d];
+    if (dim == 2)
+      torque[b.i][2] -= b.g[2];
+    else
+      for (int d = 0; d < 3; d++) torque[b.i][d] -= b.g[3 + d];
+    for (int a = 0; a < npe; a++) {
+      double *Fa = &absorb_fnode[(size_t) conn[(size_t) b.elem * npe + a] * ndof];
+      for (int c = 0; c < ndof; c++) Fa[c] += b.N[a] * b.g[c];
+    }
+  }
+  MPI_Allreduce(MPI_IN_PLACE, absorb_fnode.data(), (int) absorb_fnode.size(), MPI_DOUBLE,
+                MPI_SUM, world);
+}
+
+/* ----------------------------------------------------------------------
+   after a half kick (and the refit of the slaved velocities): the work of the band's forces
+   in it, dt/2 g.(s_before + s_after)/2.  This is exactly the kinetic energy the kick's
+   absorbing share removed (the change of 1/2 xdot.M xdot by a force F over a kick is
+   dt/2 F.(xdot_before + xdot_after)/2, and F.xdot = -g.s for the absorbing forces).
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::absorb_book()
+{
+  const double half_dt = 0.5 * update->dt;
+  double s[6], work = 0.0;
+  for (auto &b : absorb_list) {
+    absorb_fine(b, s);
+    for (int c = 0; c < ndof; c++) {
+      work += b.g[c] * 0.5 * (b.s[c] + s[c]);
+      b.s[c] = s[c];
+    }
+  }
+  absorbed += half_dt * work;
+}
+
+// outputs: the work absorbed so far, and the fine-scale kinetic energy of the band now
+double FixDEMFEM::absorbed_work()
+{
+  double all;
+  MPI_Allreduce(&absorbed, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+  return all;
+}
+
+double FixDEMFEM::absorb_fine_ke()
+{
+  double ke = 0.0, s[6], all;
+  if (absorb_gamma > 0.0 && built) {
+    std::vector<AbsorbAtom> band;
+    absorb_band(band, false);
+    const double *rmass = atom->rmass, *radius = atom->radius;
+    for (const auto &b : band) {
+      absorb_fine(b, s);
+      const double m = pa[b.i][PA_WEIGHT] * rmass[b.i];
+      const double I = m * inertia_factor * radius[b.i] * radius[b.i];
+      for (int c = 0; c < ndof; c++) ke += 0.5 * (c < dim ? m : I) * s[c] * s[c];
+    }
+  }
+  MPI_Allreduce(&ke, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+  return all * force->mvv2e;
+}
+
+/* ----------------------------------------------------------------------
+   at the build: the band's size in the log; explicit in time, so warn where gamma dt is
+   not small
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::absorb_setup()
+{
+  absorb_fnode.assign((size_t) nn * ndof, 0.0);
+  std::vector<AbsorbAtom> band;
+  absorb_band(band, true);
+  int n = (int) band.size(), all;
+  MPI_Allreduce(&n, &all, 1, MPI_INT, MPI_SUM, world);
+  if (comm->me == 0) {
+    if (all == 0)
+      error->warning(FLERR, "Fix demfem {}: the absorbing band (gamma > 0 for s > {} along "
+                     "({}, {}, {})) holds no free particle of group {}", id, absorb_s0,
+                     absorb_dir[0], absorb_dir[1], absorb_dir[2], group->names[igroup]);
+    else
+      utils::logmesg(lmp, "Fix demfem {}: absorbing band: {} free particles, gamma up to {}\n",
+                     id, all, absorb_gamma);
+  }
+}
+
+void FixDEMFEM::absorb_check_dt()
+{
+  if (absorb_gamma * update->dt > ABSORB_GAMMA_DT && comm->me == 0)
+    error->warning(FLERR, "Fix demfem {}: absorb gamma dt = {} exceeds {}: the absorbing "
+                   "forces are explicit in time (computed from the half-step velocities) and "
+                   "can become unstable; lower gamma or the time step", id,
+                   absorb_gamma * update->dt, ABSORB_GAMMA_DT);
+}
