@@ -1,6 +1,6 @@
 #!/bin/bash
-# examples/coupled-wave, short form (reference + 3 coupled runs, ~1 minute): runs wave.py --short
-# and checks (README, "Checks"):
+# examples/coupled-wave, short form (reference + 4 coupled runs + 2 tone runs, ~2 minutes): runs
+# wave.py --short --loss and checks (README, "Checks"):
 #   1. the measurement: spectral energy of the pulse (both halves) = LAMMPS pe + ke to 1e-4
 #      (linearisation error at strain ~5e-5);
 #   2. lambda = 2h is not carried by the mesh (lattice frequency 52 > Q4 lumped cutoff 2c/h = 36):
@@ -8,12 +8,16 @@
 #   3. lambda >= 8h: R < 2e-2 for linear + consistent and linear + lumped (measured <= 1.3e-3,
 #      doc/src/demfem_formulation.rst, section 15.4);
 #   4. lambda = 4h: linear + consistent reflects less than linear + lumped and than step
-#      (doc/src/demfem_formulation.rst, sections 9 and 15.4).
+#      (doc/src/demfem_formulation.rst, sections 9 and 15.4);
+#   5. the absorbing band (linear + consistent, absorb): R(2h) below a quarter of the undamped
+#      one and below 0.15, R(8h) < 2e-3, the loss of tone pulses at lambda = 8h and 16h < 1e-2
+#      (measured: README, "Absorbing band"), and the energy balance E + absorbed work closes
+#      to 1e-3 of E (section 10.1: the O(dt^2) error of the explicit scheme, 1e-4 measured).
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 LMP=${DEMFEM_LMP:-lmp}
 PY=${DEMFEM_PYTHON:-/usr/bin/python3}
-"$PY" "$HERE/wave.py" --short --lmp "$LMP" --table table.md
+"$PY" "$HERE/wave.py" --short --loss --lmp "$LMP" --table table.md
 cat table.md
 "$PY" - wave_results.json <<'PY'
 import json, sys
@@ -33,5 +37,19 @@ for name, x in (("linear consistent", lc), ("linear lumped", ll)):
         check(x["valid"][b] and x["R"][b] < 2e-2, "%s: R(%sh) = %.2e < 2e-2" % (name, b, x["R"][b]))
 check(lc["R"]["4"] < ll["R"]["4"], "R(4h): linear consistent %.2e < linear lumped %.2e" % (lc["R"]["4"], ll["R"]["4"]))
 check(lc["R"]["4"] < s["R"]["4"], "R(4h): linear consistent %.2e < step %.2e" % (lc["R"]["4"], s["R"]["4"]))
+(dtag, d), = [(t, x) for t, x in c.items() if x["absorb"] > 0]
+for b in ("2", "8"):
+    print("reflection damped lambda=%sh: %.3e" % (b, d["R"][b]))
+for b in ("8", "16"):
+    print("loss damped lambda=%sh: %.3e" % (b, r["loss"][dtag][b]["loss"]))
+check(d["valid"]["2"] and d["R"]["2"] < min(0.15, 0.25 * lc["R"]["2"]),
+      "damped: R(2h) = %.3f < min(0.15, undamped %.3f / 4)" % (d["R"]["2"], lc["R"]["2"]))
+check(d["valid"]["8"] and d["R"]["8"] < 2e-3, "damped: R(8h) = %.2e < 2e-3" % d["R"]["8"])
+for b in ("8", "16"):
+    L = r["loss"][dtag][b]
+    check(L["loss"] < 1e-2, "damped: loss at %sh = %.2e < 1e-2" % (b, L["loss"]))
+    check(abs(L["sym"] - 1) < 1e-3, "tone %sh: the two halves of the pulse agree, %.5f" % (b, L["sym"]))
+for name, x in c.items():
+    check(abs(x["balance"]) < 1e-3, "%s: (E + W)/E(n1) - 1 = %.1e (< 1e-3)" % (name, x["balance"]))
 sys.exit(1 if fails else 0)
 PY

@@ -38,15 +38,15 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 KN, KT, M, I = 1000.0, 500.0, 1.0, 0.1  # in.wave's bonds, mass and sphere inertia 0.4 m r^2
-S0, XEND, XW = 100.0, 200.0, 95.0        # overlap start, far end, window end
-XL = -90.0                               # left end of the reflection window (lattice from -100)
-N1, N2 = 800, 3750                       # snapshot steps (dt = 0.002)
+S0, XEND, XW = 100.0, 300.0, 95.0        # overlap start, far end, window end
+XLEFT, XL = -200.0, -190.0               # lattice start, left end of the reflection window
+N1, N2 = 800, 5000                       # snapshot steps (dt = 0.002)
 NPAD = 1024
 SQ3 = math.sqrt(3.0)
 C_L = math.sqrt(3.0 * (3.0 * KN + KT) / (8.0 * M))  # long-wave speed, lattice = continuum
 
 # (wprof, mass, h, W[, absorb gamma, band, mesh under the particles]); band and under in d
-ABSORB_G, ABSORB_BAND = 20.0, 40.0  # the tuned band (README, "Tuning")
+ABSORB_G, ABSORB_BAND = 3.5, 80.0  # the tuned band (README, "Tuning")
 DAMPED = [
     ("linear", "consistent", 2.0, 20.0, ABSORB_G, ABSORB_BAND),
     ("linear", "consistent", 2.0, 20.0, 0.0, ABSORB_BAND, ABSORB_BAND + 2.0),  # same mesh, G = 0
@@ -75,8 +75,9 @@ SHORT = [
     ("linear", "lumped", 2.0, 20.0),
     DAMPED[0],
 ]
-SWEEP = [("linear", "consistent", 2.0, 20.0, g, b) for b in (10.0, 20.0, 40.0)
-         for g in (5.0, 10.0, 20.0, 40.0, 80.0)]
+SWEEP = [("linear", "consistent", 2.0, 20.0, g, b) + (() if g else (b + 2.0,))
+         for b in (20.0, 40.0, 60.0) for g in (0.0, 5.0, 10.0, 20.0, 40.0)] + [
+    ("linear", "consistent", 2.0, 20.0, g, b) for b in (60.0, 80.0) for g in (2.5, 3.5)]
 BANDS = [2, 4, 8, 16]
 
 
@@ -100,7 +101,8 @@ def lmp_vars(c):
 
 def run_lmp(lmp, tag, extra, log):
     cmd = [lmp, "-in", os.path.join(HERE, "in.wave"), "-nocite", "-screen", "none", "-log", log]
-    for k, v in dict({"tag": tag, "s0": S0, "xend": XEND, "n1": N1, "n2": N2}, **extra).items():
+    for k, v in dict({"tag": tag, "s0": S0, "xend": XEND, "xleft": XLEFT, "n1": N1, "n2": N2},
+                     **extra).items():
         cmd += ["-var", k, str(v)]
     pre = os.environ.get("DEMFEM_TEST_LOAD_PLUGIN")
     if pre:  # plugin builds: load the plugin first
@@ -188,12 +190,18 @@ def omega_vg(k):
     return np.sqrt(f), fp / (2 * np.sqrt(f))
 
 
-def band_valid(k0, W, t2):
+def window_end(c):
+    """the reflection window ends before the overlap, and with an absorbing band (or the mesh
+    reaching under it) before the band: what comes back out of it into the particles"""
+    return XW if len(c) == 4 else S0 - c[5] - 1.0
+
+
+def band_valid(k0, W, t2, xw):
     """the band's slowest component, reflected at the far end of the overlap, must be back
-    inside the window (x < XW - 12, 12 = the pulse length) at t2, and its fastest
+    inside the window (x < xw - 12, 12 = the pulse length) at t2, and its fastest
     component, reflected at s0, must not have left the window at its left end XL"""
     _, vg_slow = omega_vg(k0 * math.exp(0.1))
-    t_in = 0.44 + (S0 + W + (S0 + W - (XW - 12.0))) / vg_slow
+    t_in = 0.44 + (S0 + W + (S0 + W - (xw - 12.0))) / vg_slow
     _, vg_fast = omega_vg(k0 * math.exp(-0.1))
     t_out = (S0 + S0 - XL) / vg_fast
     return t_in <= t2 <= t_out
@@ -209,6 +217,8 @@ def main():
     ap.add_argument("--short", action="store_true")
     ap.add_argument("--sweep", action="store_true", help="the (G, band) grid only")
     ap.add_argument("--loss", action="store_true", help="also the tone runs (loss at 8h, 16h)")
+    ap.add_argument("--only", help="only the configurations whose tag contains one of these "
+                    "comma-separated strings")
     ap.add_argument("--lmp", default=os.environ.get("DEMFEM_LMP", "lmp"))
     ap.add_argument("--outdir", default=".")
     ap.add_argument("--plot")
@@ -224,11 +234,13 @@ def main():
     subprocess.run(["cc", "-O2", "-o", exe, os.path.join(HERE, "spectrum.c"), "-lfftw3", "-lm"], check=True)
 
     configs = SWEEP if args.sweep else SHORT if args.short else FULL
+    if args.only:
+        configs = [c for c in configs if any(o in tag_of(c) for o in args.only.split(","))]
     dt = 0.002
     run_lmp(args.lmp, "ref", {"mode": "ref"}, "log.ref")
     f1 = Field("ref", 1)
     k, Ei, Eik, _ = spectrum(exe, f1.columns(XW, 0.0), "inc", f1.mcol)
-    _, Eleft, _, _ = spectrum(exe, f1.columns(0.0, -100.0), "inc_left", f1.mcol)
+    _, Eleft, _, _ = spectrum(exe, f1.columns(0.0, XLEFT), "inc_left", f1.mcol)
     ref2 = Field("ref", 2)
     E_thermo = thermo_energy("log.ref", N1)  # both halves of the pulse
     res = {"c_L": C_L, "E_inc_spectral": float(Ei.sum()), "E_left_spectral": float(Eleft.sum()),
@@ -255,20 +267,21 @@ def main():
         tag = tag_of(c)
         run_lmp(args.lmp, tag, dict(mode="coupled", **lmp_vars(c)), "log." + tag)
         cf = Field(tag, 2)
-        cf.vals = {key: cf.vals[key] - ref2.vals[key] for key in cf.vals if key[0] < 2 * XW}
-        kk, Er, Erk, other = spectrum(exe, cf.columns(XW, XL), tag, cf.mcol)
+        xw = window_end(c)
+        cf.vals = {key: cf.vals[key] - ref2.vals[key] for key in cf.vals if key[0] < 2 * xw}
+        kk, Er, Erk, other = spectrum(exe, cf.columns(xw, XL), tag, cf.mcol)
         assert np.allclose(kk, k)
         R, ok, oneway = {}, {}, {}
         for lh in BANDS:
             k0 = 2 * math.pi / (lh * h)
             R[lh] = band(k, Er, Ei, k0)
             oneway[lh] = 2 * band(k, Erk, Er, k0)  # 1 for a wave travelling one way
-            ok[lh] = bool(band_valid(k0, W, N2 * dt) and k0 * math.exp(0.1) < 2 * math.pi)
+            ok[lh] = bool(band_valid(k0, W, N2 * dt, xw) and k0 * math.exp(0.1) < 2 * math.pi)
         tot = float(Er.sum() / Ei.sum())
         totc = float(other / Ei.sum())
-        # energy balance after the source: E + absorbed work at the end against E at n1
-        E1, EW2 = (thermo_value("log." + tag, n, names) for n, names in
-                   ((N1, ("f_cpl[6]",)), (N2, ("f_cpl[6]", "f_cpl[14]"))))
+        # energy balance after the source: E + absorbed work at n2 against the same at n1
+        # (a wide band holds part of the incident pulse at n1 already)
+        E1, EW2 = (thermo_value("log." + tag, n, ("f_cpl[6]", "f_cpl[14]")) for n in (N1, N2))
         absorbed = thermo_value("log." + tag, N2, ("f_cpl[14]",))
         res["configs"][tag] = {"wprof": wprof, "mass": mass, "h": h, "W": W, "R": R, "valid": ok,
                                "absorb": c[4] if len(c) > 4 else 0.0,
@@ -279,7 +292,7 @@ def main():
                                "Rk": (Er / np.maximum(Ei, 1e-300)).tolist(), "Eik": Ei.tolist()}
         print("%-30s " % tag + "  ".join("R(%2dh)=%.2e%s [2T/E %.2f]" % (lh, R[lh], "" if ok[lh] else "(n/a)",
                                                                         oneway[lh]) for lh in BANDS)
-              + "  broadband %.2e  other modes %.1e  absorbed W/E_inc %.3e  (E+W)/E(n1)-1 %.1e"
+              + "  broadband %.2e  other modes %.1e  absorbed W/E_inc %.3e  (E+W)(n2)/(E+W)(n1)-1 %.1e"
               % (tot, totc, res["configs"][tag]["absorbed"], res["configs"][tag]["balance"]))
         sys.stdout.flush()
     if args.loss:
@@ -294,10 +307,10 @@ def main():
                     + " | broadband | other modes | absorbed | balance |\n")
             f.write("|---" * (8 + len(BANDS) + 3) + "|\n")
             for tag, r in res["configs"].items():
-                band = ("%g" % r["band"]) if r["absorb"] > 0 else (
+                btxt = ("%g" % r["band"]) if r["absorb"] > 0 else (
                     "(mesh %g)" % r["under"] if r["under"] else "-")
                 f.write("| %s | %s | %g | %g | %g | %g | %s | " % (
-                    r["wprof"], r["mass"], r["h"], r["W"], r["W"] / r["h"], r["absorb"], band)
+                    r["wprof"], r["mass"], r["h"], r["W"], r["W"] / r["h"], r["absorb"], btxt)
                         + " | ".join(("%.2e" % r["R"][b]) if r["valid"][b] else "n/a" for b in BANDS)
                         + " | %.2e | %.1e | %.2e | %.1e |\n" % (r["R_total"], r["R_other"],
                                                                 r["absorbed"], r["balance"]))
@@ -336,6 +349,7 @@ def loss_runs(lmp, configs):
                      xleft=-300.0, s0=s0, xend=500.0, n1=n_mid, n2=n_end)
             run_lmp(lmp, tag, v, "log." + tag)
             E = thermo_value("log." + tag, n_mid, ("f_cpl[6]",))
+            assert thermo_value("log." + tag, n_mid, ("f_cpl[14]",)) == 0.0  # not in the band yet
             W = thermo_value("log." + tag, n_end, ("f_cpl[14]",))
             EW = thermo_value("log." + tag, n_end, ("f_cpl[6]", "f_cpl[14]"))
             # the halves: spectral energy right of / left of the source at n_mid
