@@ -19,7 +19,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 M, I = 1.0, 0.1
-S0, NRUN, EVERY, DT = 120.0, 4000, 250, 0.002
+S0, NRUN, EVERY, DT = 100.0, 3000, 250, 0.002
 
 
 def run(lmp, tag, extra):

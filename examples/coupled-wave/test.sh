@@ -11,8 +11,9 @@
 #      (doc/src/demfem_formulation.rst, sections 9 and 15.4);
 #   5. the absorbing band (linear + consistent, absorb): R(2h) below a quarter of the undamped
 #      one and below 0.15, R(8h) < 2e-3, the loss of tone pulses at lambda = 8h and 16h < 1e-2
-#      (measured: README, "Absorbing band"), and the energy balance E + absorbed work closes
-#      to 1e-3 of E (section 10.1: the O(dt^2) error of the explicit scheme, 1e-4 measured).
+#      (measured: README, "Absorbing band"), and with consistent mass the energy balance
+#      E + absorbed work closes to 1e-3 of E (section 10.1: the O(dt^2) error of the explicit
+#      scheme, 1.3e-4 measured; lumped conserves another energy).
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 LMP=${DEMFEM_LMP:-lmp}
@@ -49,7 +50,9 @@ for b in ("8", "16"):
     L = r["loss"][dtag][b]
     check(L["loss"] < 1e-2, "damped: loss at %sh = %.2e < 1e-2" % (b, L["loss"]))
     check(abs(L["sym"] - 1) < 1e-3, "tone %sh: the two halves of the pulse agree, %.5f" % (b, L["sym"]))
-for name, x in c.items():
-    check(abs(x["balance"]) < 1e-3, "%s: (E + W)/E(n1) - 1 = %.1e (< 1e-3)" % (name, x["balance"]))
+for name, x in c.items():  # lumped conserves another energy (formulation, section 10)
+    if x["mass"] == "consistent":
+        check(abs(x["balance"]) < 1e-3, "%s: (E + W)(t2)/(E + W)(t1) - 1 = %.1e (< 1e-3)"
+              % (name, x["balance"]))
 sys.exit(1 if fails else 0)
 PY

@@ -348,8 +348,9 @@ def loss_runs(lmp, configs):
             v = dict(lmp_vars(c), mode="coupled", src="tone", om0=om0, tau=tau, t0=t0, F0=0.05,
                      xleft=-300.0, s0=s0, xend=500.0, n1=n_mid, n2=n_end)
             run_lmp(lmp, tag, v, "log." + tag)
-            E = thermo_value("log." + tag, n_mid, ("f_cpl[6]",))
-            assert thermo_value("log." + tag, n_mid, ("f_cpl[14]",)) == 0.0  # not in the band yet
+            E = thermo_value("log." + tag, n_mid, ("f_cpl[6]", "f_cpl[14]"))
+            # the pulse has not reached the band yet (its Gaussian tail has, a little)
+            assert thermo_value("log." + tag, n_mid, ("f_cpl[14]",)) < 1e-6 * E
             W = thermo_value("log." + tag, n_end, ("f_cpl[14]",))
             EW = thermo_value("log." + tag, n_end, ("f_cpl[6]", "f_cpl[14]"))
             # the halves: spectral energy right of / left of the source at n_mid
