@@ -340,17 +340,15 @@ def loss_runs(lmp, configs):
             om0 = float(om0)
             tau = 5.0 / om0
             t0 = 3.0 * tau
-            # the half-pulse energy once the source is off (the front still short of the band),
-            # the absorbed work once the tail is past the overlap
-            n_mid = int(math.ceil((t0 + 2.5 * tau) / dt / 50.0)) * 50
+            # the pulse energy (E + W) once the source is off (envelope e^-9), the absorbed work
+            # once the tail is past the overlap
+            n_mid = int(math.ceil((t0 + 3 * tau) / dt / 50.0)) * 50
             n_end = int(math.ceil((t0 + 3 * tau + (s0 + c[3] + 6 * tau * vg) / vg) / dt / 50.0)) * 50
             tag = tag_of(c) + "_tone%d" % lh
             v = dict(lmp_vars(c), mode="coupled", src="tone", om0=om0, tau=tau, t0=t0, F0=0.05,
                      xleft=-300.0, s0=s0, xend=500.0, n1=n_mid, n2=n_end)
             run_lmp(lmp, tag, v, "log." + tag)
             E = thermo_value("log." + tag, n_mid, ("f_cpl[6]", "f_cpl[14]"))
-            # the pulse has not reached the band yet (its Gaussian tail has, a little)
-            assert thermo_value("log." + tag, n_mid, ("f_cpl[14]",)) < 1e-6 * E
             W = thermo_value("log." + tag, n_end, ("f_cpl[14]",))
             EW = thermo_value("log." + tag, n_end, ("f_cpl[6]", "f_cpl[14]"))
             # the halves: spectral energy right of / left of the source at n_mid
