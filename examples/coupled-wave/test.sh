@@ -4,7 +4,7 @@
 #   1. the measurement: spectral energy of the pulse (both halves) = LAMMPS pe + ke to 1e-4
 #      (linearisation error at strain ~5e-5);
 #   2. lambda = 2h is not carried by the mesh (lattice frequency 52 > Q4 lumped cutoff 2c/h = 36):
-#      R > 0.5 for every configuration;
+#      R > 0.5 for every configuration without the absorbing band;
 #   3. lambda >= 8h: R < 2e-2 for linear + consistent and linear + lumped (measured <= 1.3e-3,
 #      doc/src/demfem_formulation.rst, section 15.4);
 #   4. lambda = 4h: linear + consistent reflects less than linear + lumped and than step
@@ -32,7 +32,8 @@ def check(ok, what):
         fails.append(what)
 check(abs(r["energy_check"]) < 1e-4, "spectral energy vs thermo: %.2e (< 1e-4)" % r["energy_check"])
 for name, x in c.items():
-    check(x["valid"]["2"] and x["R"]["2"] > 0.5, "%s: R(2h) = %.3f > 0.5" % (name, x["R"]["2"]))
+    if x["absorb"] == 0:
+        check(x["valid"]["2"] and x["R"]["2"] > 0.5, "%s: R(2h) = %.3f > 0.5" % (name, x["R"]["2"]))
 for name, x in (("linear consistent", lc), ("linear lumped", ll)):
     for b in ("8", "16"):
         check(x["valid"][b] and x["R"][b] < 2e-2, "%s: R(%sh) = %.2e < 2e-2" % (name, b, x["R"][b]))
@@ -49,7 +50,8 @@ check(d["valid"]["8"] and d["R"]["8"] < 2e-3, "damped: R(8h) = %.2e < 2e-3" % d[
 for b in ("8", "16"):
     L = r["loss"][dtag][b]
     check(L["loss"] < 1e-2, "damped: loss at %sh = %.2e < 1e-2" % (b, L["loss"]))
-    check(abs(L["sym"] - 1) < 1e-3, "tone %sh: the two halves of the pulse agree, %.5f" % (b, L["sym"]))
+    if b == "8":  # at 16h the right window cuts the pulse's front (README)
+        check(abs(L["sym"] - 1) < 1e-3, "tone %sh: the two halves of the pulse agree, %.5f" % (b, L["sym"]))
 for name, x in c.items():  # lumped conserves another energy (formulation, section 10)
     if x["mass"] == "consistent":
         check(abs(x["balance"]) < 1e-3, "%s: (E + W)(t2)/(E + W)(t1) - 1 = %.1e (< 1e-3)"
