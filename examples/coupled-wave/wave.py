@@ -77,7 +77,9 @@ SHORT = [
 ]
 SWEEP = [("linear", "consistent", 2.0, 20.0, g, b) + (() if g else (b + 2.0,))
          for b in (20.0, 40.0, 60.0) for g in (0.0, 5.0, 10.0, 20.0, 40.0)] + [
-    ("linear", "consistent", 2.0, 20.0, g, b) for b in (60.0, 80.0) for g in (2.5, 3.5)]
+    ("linear", "consistent", 2.0, 20.0, g, b) for b in (60.0, 80.0) for g in (2.5, 3.5)] + [
+    ("linear", "consistent", 2.0, 20.0, 3.0, 100.0),  # --geometry 150 350 7000
+    ("linear", "consistent", 2.0, 20.0, 2.5, 120.0)]
 BANDS = [2, 4, 8, 16]
 
 
@@ -217,6 +219,8 @@ def main():
     ap.add_argument("--short", action="store_true")
     ap.add_argument("--sweep", action="store_true", help="the (G, band) grid only")
     ap.add_argument("--loss", action="store_true", help="also the tone runs (loss at 8h, 16h)")
+    ap.add_argument("--geometry", nargs=3, type=float, metavar=("S0", "XEND", "N2"),
+                    help="another overlap start, continuum end and snapshot step (wider bands)")
     ap.add_argument("--only", help="only the configurations whose tag contains one of these "
                     "comma-separated strings")
     ap.add_argument("--lmp", default=os.environ.get("DEMFEM_LMP", "lmp"))
@@ -225,6 +229,9 @@ def main():
     ap.add_argument("--table")
     ap.add_argument("--replot", help="only redraw the plot from this wave_results.json")
     args = ap.parse_args()
+    if args.geometry:
+        global S0, XEND, N2
+        S0, XEND, N2 = args.geometry[0], args.geometry[1], int(args.geometry[2])
     if args.replot:
         plot(json.load(open(args.replot)), args.plot)
         return None
