@@ -16,7 +16,16 @@ to x = xend, no fix demfem).  Method (README):
     R(k) = E_refl(k) / E_inc(k); band values at lambda/h = 2, 4, 8, 16 are energy ratios
     summed over |ln(k/k0)| < 0.1.
 
-Usage: wave.py [--short] [--lmp LMP] [--outdir DIR] [--plot file.png] [--table file.md]
+  * absorbing band (fix demfem absorb G 1 0 0 s0-band s0): configurations with G > 0 also
+    book the absorbed work f_cpl[14]; the energy balance (E + W at the end against E after
+    the source, f_cpl[6] + f_cpl[14]) and the absorbed fraction W / E_inc are reported;
+  * --loss: narrow-band (tone) pulses at lambda = 8h and 16h through the damped overlap; the
+    absorbed work over the right-going half of the pulse energy is the loss of that band
+    (the source radiates the same energy to each side; both halves are checked);
+  * --sweep: R and the loss over a grid of G and band widths (README, "Tuning").
+
+Usage: wave.py [--short] [--sweep] [--loss] [--lmp LMP] [--outdir DIR] [--plot file.png]
+               [--table file.md]
 """
 import argparse
 import json
@@ -29,14 +38,20 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 KN, KT, M, I = 1000.0, 500.0, 1.0, 0.1  # in.wave's bonds, mass and sphere inertia 0.4 m r^2
-S0, XEND, XW = 100.0, 200.0, 95.0        # overlap start, far end, window end
-XL = -90.0                               # left end of the reflection window (lattice from -100)
-N1, N2 = 800, 3750                       # snapshot steps (dt = 0.002)
+S0, XEND, XW = 100.0, 300.0, 95.0        # overlap start, far end, window end
+XLEFT, XL = -200.0, -190.0               # lattice start, left end of the reflection window
+N1, N2 = 800, 5000                       # snapshot steps (dt = 0.002)
 NPAD = 1024
 SQ3 = math.sqrt(3.0)
 C_L = math.sqrt(3.0 * (3.0 * KN + KT) / (8.0 * M))  # long-wave speed, lattice = continuum
 
-FULL = [  # (wprof, mass, h, W)
+# (wprof, mass, h, W[, absorb gamma, band, mesh under the particles]); band and under in d
+ABSORB_G, ABSORB_BAND = 3.5, 80.0  # the tuned band (README, "Tuning")
+DAMPED = [
+    ("linear", "consistent", 2.0, 20.0, ABSORB_G, ABSORB_BAND),
+    ("linear", "consistent", 2.0, 20.0, 0.0, ABSORB_BAND, ABSORB_BAND + 2.0),  # same mesh, G = 0
+]
+FULL = [
     ("step", "consistent", 2.0, 20.0),
     ("linear", "consistent", 2.0, 20.0),
     ("linear", "lumped", 2.0, 20.0),
@@ -50,24 +65,46 @@ FULL = [  # (wprof, mass, h, W)
     ("linear", "consistent", 4.0, 40.0),
     ("linear", "lumped", 4.0, 40.0),
     ("linear", "consistent", 1.0, 20.0),
+] + DAMPED + [
+    ("linear", "lumped", 2.0, 20.0, ABSORB_G, ABSORB_BAND),
+    ("linear", "consistent", 4.0, 20.0, ABSORB_G, ABSORB_BAND),
 ]
 SHORT = [
     ("step", "consistent", 2.0, 20.0),
     ("linear", "consistent", 2.0, 20.0),
     ("linear", "lumped", 2.0, 20.0),
+    DAMPED[0],
 ]
+SWEEP = [("linear", "consistent", 2.0, 20.0, g, b) + (() if g else (b + 2.0,))
+         for b in (20.0, 40.0, 60.0) for g in (0.0, 5.0, 10.0, 20.0, 40.0)] + [
+    ("linear", "consistent", 2.0, 20.0, g, b) for b in (60.0, 80.0) for g in (2.5, 3.5)] + [
+    ("linear", "consistent", 2.0, 20.0, 3.0, 100.0),  # --geometry 150 350 7000
+    ("linear", "consistent", 2.0, 20.0, 2.5, 120.0)]
 BANDS = [2, 4, 8, 16]
 
 
 def tag_of(c):
-    return "%s_%s_h%g_W%g" % c
+    t = "%s_%s_h%g_W%g" % c[:4]
+    if len(c) > 4:
+        t += "_G%g_b%g" % c[4:6]
+    if len(c) > 6:
+        t += "_u%g" % c[6]
+    return t
+
+
+def lmp_vars(c):
+    v = {"wprof": c[0], "mass": c[1], "h": c[2], "W": c[3]}
+    if len(c) > 4:
+        v.update(absorb=c[4], band=c[5])
+    if len(c) > 6:
+        v["under"] = c[6]
+    return v
 
 
 def run_lmp(lmp, tag, extra, log):
-    cmd = [lmp, "-in", os.path.join(HERE, "in.wave"), "-nocite", "-screen", "none", "-log", log,
-           "-var", "tag", tag, "-var", "s0", str(S0), "-var", "xend", str(XEND),
-           "-var", "n1", str(N1), "-var", "n2", str(N2)]
-    for k, v in extra.items():
+    cmd = [lmp, "-in", os.path.join(HERE, "in.wave"), "-nocite", "-screen", "none", "-log", log]
+    for k, v in dict({"tag": tag, "s0": S0, "xend": XEND, "xleft": XLEFT, "n1": N1, "n2": N2},
+                     **extra).items():
         cmd += ["-var", k, str(v)]
     pre = os.environ.get("DEMFEM_TEST_LOAD_PLUGIN")
     if pre:  # plugin builds: load the plugin first
@@ -87,16 +124,21 @@ def read_dump(fn):
     return {c: a[:, j] for j, c in enumerate(cols)}
 
 
-def thermo_energy(log, step):
-    """unnormalised pe + ke of the reference run at a thermo step"""
+def thermo_value(log, step, names):
+    """the sum of thermo columns `names` at a thermo step"""
     cols = None
     for line in open(log):
         w = line.split()
         if w[:1] == ["Step"]:
             cols = w
         elif cols and len(w) == len(cols) and w[0] == str(step):
-            return float(w[cols.index("PotEng")]) + float(w[cols.index("KinEng")])
+            return sum(float(w[cols.index(n)]) for n in names)
     raise RuntimeError("no thermo line for step %d in %s" % (step, log))
+
+
+def thermo_energy(log, step):
+    """unnormalised pe + ke of the reference run at a thermo step"""
+    return thermo_value(log, step, ("PotEng", "KinEng"))
 
 
 class Field:
@@ -150,12 +192,18 @@ def omega_vg(k):
     return np.sqrt(f), fp / (2 * np.sqrt(f))
 
 
-def band_valid(k0, W, t2):
+def window_end(c):
+    """the reflection window ends before the overlap, and with an absorbing band (or the mesh
+    reaching under it) before the band: what comes back out of it into the particles"""
+    return XW if len(c) == 4 else S0 - c[5] - 1.0
+
+
+def band_valid(k0, W, t2, xw):
     """the band's slowest component, reflected at the far end of the overlap, must be back
-    inside the window (x < XW - 12, 12 = the pulse length) at t2, and its fastest
+    inside the window (x < xw - 12, 12 = the pulse length) at t2, and its fastest
     component, reflected at s0, must not have left the window at its left end XL"""
     _, vg_slow = omega_vg(k0 * math.exp(0.1))
-    t_in = 0.44 + (S0 + W + (S0 + W - (XW - 12.0))) / vg_slow
+    t_in = 0.44 + (S0 + W + (S0 + W - (xw - 12.0))) / vg_slow
     _, vg_fast = omega_vg(k0 * math.exp(-0.1))
     t_out = (S0 + S0 - XL) / vg_fast
     return t_in <= t2 <= t_out
@@ -169,12 +217,21 @@ def band(k, Er, Ei, k0):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--short", action="store_true")
+    ap.add_argument("--sweep", action="store_true", help="the (G, band) grid only")
+    ap.add_argument("--loss", action="store_true", help="also the tone runs (loss at 8h, 16h)")
+    ap.add_argument("--geometry", nargs=3, type=float, metavar=("S0", "XEND", "N2"),
+                    help="another overlap start, continuum end and snapshot step (wider bands)")
+    ap.add_argument("--only", help="only the configurations whose tag contains one of these "
+                    "comma-separated strings")
     ap.add_argument("--lmp", default=os.environ.get("DEMFEM_LMP", "lmp"))
     ap.add_argument("--outdir", default=".")
     ap.add_argument("--plot")
     ap.add_argument("--table")
     ap.add_argument("--replot", help="only redraw the plot from this wave_results.json")
     args = ap.parse_args()
+    if args.geometry:
+        global S0, XEND, N2
+        S0, XEND, N2 = args.geometry[0], args.geometry[1], int(args.geometry[2])
     if args.replot:
         plot(json.load(open(args.replot)), args.plot)
         return None
@@ -183,12 +240,14 @@ def main():
     exe = os.path.abspath("spectrum")
     subprocess.run(["cc", "-O2", "-o", exe, os.path.join(HERE, "spectrum.c"), "-lfftw3", "-lm"], check=True)
 
-    configs = SHORT if args.short else FULL
+    configs = SWEEP if args.sweep else SHORT if args.short else FULL
+    if args.only:
+        configs = [c for c in configs if any(o in tag_of(c) for o in args.only.split(","))]
     dt = 0.002
     run_lmp(args.lmp, "ref", {"mode": "ref"}, "log.ref")
     f1 = Field("ref", 1)
     k, Ei, Eik, _ = spectrum(exe, f1.columns(XW, 0.0), "inc", f1.mcol)
-    _, Eleft, _, _ = spectrum(exe, f1.columns(0.0, -100.0), "inc_left", f1.mcol)
+    _, Eleft, _, _ = spectrum(exe, f1.columns(0.0, XLEFT), "inc_left", f1.mcol)
     ref2 = Field("ref", 2)
     E_thermo = thermo_energy("log.ref", N1)  # both halves of the pulse
     res = {"c_L": C_L, "E_inc_spectral": float(Ei.sum()), "E_left_spectral": float(Eleft.sum()),
@@ -199,7 +258,7 @@ def main():
           % (N1, Ei.sum(), Eleft.sum(), E_thermo, res["energy_check"],
              " ".join("%.3f" % (band(k, Eik, Ei, 2 * math.pi / lam)) for lam in (4, 8, 16, 32))))
 
-    if not args.short:
+    if not args.short and not args.sweep:
         # check of the pipeline: a mass step (m -> 4m at x >= s0) in the pure lattice;
         # long-wave impedance ratio 2, R -> (1/3)^2 = 1/9
         run_lmp(args.lmp, "mstep", {"mode": "ref", "mfar": 4.0}, "log.mstep")
@@ -211,44 +270,106 @@ def main():
               + "  ".join("lambda %d d: %.4f" % (lam, v) for lam, v in res["mass_step"].items()))
 
     for c in configs:
-        wprof, mass, h, W = c
+        wprof, mass, h, W = c[:4]
         tag = tag_of(c)
-        run_lmp(args.lmp, tag, {"mode": "coupled", "wprof": wprof, "mass": mass, "h": h, "W": W},
-                "log." + tag)
+        run_lmp(args.lmp, tag, dict(mode="coupled", **lmp_vars(c)), "log." + tag)
         cf = Field(tag, 2)
-        cf.vals = {key: cf.vals[key] - ref2.vals[key] for key in cf.vals if key[0] < 2 * XW}
-        kk, Er, Erk, other = spectrum(exe, cf.columns(XW, XL), tag, cf.mcol)
+        xw = window_end(c)
+        cf.vals = {key: cf.vals[key] - ref2.vals[key] for key in cf.vals if key[0] < 2 * xw}
+        kk, Er, Erk, other = spectrum(exe, cf.columns(xw, XL), tag, cf.mcol)
         assert np.allclose(kk, k)
         R, ok, oneway = {}, {}, {}
         for lh in BANDS:
             k0 = 2 * math.pi / (lh * h)
             R[lh] = band(k, Er, Ei, k0)
             oneway[lh] = 2 * band(k, Erk, Er, k0)  # 1 for a wave travelling one way
-            ok[lh] = bool(band_valid(k0, W, N2 * dt) and k0 * math.exp(0.1) < 2 * math.pi)
+            ok[lh] = bool(band_valid(k0, W, N2 * dt, xw) and k0 * math.exp(0.1) < 2 * math.pi)
         tot = float(Er.sum() / Ei.sum())
         totc = float(other / Ei.sum())
+        # energy balance after the source: E + absorbed work at n2 against the same at n1
+        # (a wide band holds part of the incident pulse at n1 already)
+        E1, EW2 = (thermo_value("log." + tag, n, ("f_cpl[6]", "f_cpl[14]")) for n in (N1, N2))
+        absorbed = thermo_value("log." + tag, N2, ("f_cpl[14]",))
         res["configs"][tag] = {"wprof": wprof, "mass": mass, "h": h, "W": W, "R": R, "valid": ok,
+                               "absorb": c[4] if len(c) > 4 else 0.0,
+                               "band": c[5] if len(c) > 4 else 0.0,
+                               "under": c[6] if len(c) > 6 else None,
+                               "balance": EW2 / E1 - 1.0, "absorbed": absorbed / float(Ei.sum()),
                                "oneway": oneway, "R_total": tot, "R_other": totc, "k": k.tolist(),
                                "Rk": (Er / np.maximum(Ei, 1e-300)).tolist(), "Eik": Ei.tolist()}
         print("%-30s " % tag + "  ".join("R(%2dh)=%.2e%s [2T/E %.2f]" % (lh, R[lh], "" if ok[lh] else "(n/a)",
                                                                         oneway[lh]) for lh in BANDS)
-              + "  broadband %.2e  other modes %.1e" % (tot, totc))
+              + "  broadband %.2e  other modes %.1e  absorbed W/E_inc %.3e  (E+W)(n2)/(E+W)(n1)-1 %.1e"
+              % (tot, totc, res["configs"][tag]["absorbed"], res["configs"][tag]["balance"]))
         sys.stdout.flush()
+    if args.loss:
+        res["loss"] = loss_runs(args.lmp, [c for c in configs if len(c) > 4 and c[4] > 0])
     with open("wave_results.json", "w") as f:
         json.dump(res, f)
 
     if args.table:
         with open(args.table, "w") as f:
-            f.write("| weight | mass | h/d | W/d | W/h | " + " | ".join("R(λ=%dh)" % b for b in BANDS)
-                    + " | broadband | other modes |\n")
-            f.write("|---" * (6 + len(BANDS) + 1) + "|\n")
+            f.write("| weight | mass | h/d | W/d | W/h | absorb G | band/d | "
+                    + " | ".join("R(λ=%dh)" % b for b in BANDS)
+                    + " | broadband | other modes | absorbed | balance |\n")
+            f.write("|---" * (8 + len(BANDS) + 3) + "|\n")
             for tag, r in res["configs"].items():
-                f.write("| %s | %s | %g | %g | %g | " % (r["wprof"], r["mass"], r["h"], r["W"], r["W"] / r["h"])
+                btxt = ("%g" % r["band"]) if r["absorb"] > 0 else (
+                    "(mesh %g)" % r["under"] if r["under"] else "-")
+                f.write("| %s | %s | %g | %g | %g | %g | %s | " % (
+                    r["wprof"], r["mass"], r["h"], r["W"], r["W"] / r["h"], r["absorb"], btxt)
                         + " | ".join(("%.2e" % r["R"][b]) if r["valid"][b] else "n/a" for b in BANDS)
-                        + " | %.2e | %.1e |\n" % (r["R_total"], r["R_other"]))
+                        + " | %.2e | %.1e | %.2e | %.1e |\n" % (r["R_total"], r["R_other"],
+                                                                r["absorbed"], r["balance"]))
+            for tag, L in res.get("loss", {}).items():
+                f.write("\nloss %s: " % tag + ", ".join(
+                    "λ=%gh: %.2e (halves %.4f)" % (lh, v["loss"], v["sym"]) for lh, v in L.items()))
+            f.write("\n")
     if args.plot:
         plot(res, args.plot)
     return res
+
+
+def loss_runs(lmp, configs):
+    """narrow-band pulses (tone bursts, energy spectrum exp(-(om - om0)^2 tau^2 / 2), relative
+    bandwidth 1/(om0 tau) = 0.2) at lambda = 8h and 16h through each damped configuration;
+    loss = absorbed work / energy of the right-going half.  The overlap at s0 = 200, a lattice
+    from x = -300 and the continuum to x = 500 keep the left-going half and the far end's
+    reflection away from the band until the end of the run."""
+    out = {}
+    dt, s0 = 0.002, 200.0
+    for c in configs:
+        h = c[2]
+        out[tag_of(c)] = {}
+        for lh in (8, 16):
+            k0 = 2 * math.pi / (lh * h)
+            om0, vg = omega_vg(k0)
+            om0 = float(om0)
+            tau = 5.0 / om0
+            t0 = 3.0 * tau
+            # the pulse energy (E + W) once the source is off (envelope e^-9), the absorbed work
+            # once the tail is past the overlap
+            n_mid = int(math.ceil((t0 + 3 * tau) / dt / 50.0)) * 50
+            n_end = int(math.ceil((t0 + 3 * tau + (s0 + c[3] + 6 * tau * vg) / vg) / dt / 50.0)) * 50
+            tag = tag_of(c) + "_tone%d" % lh
+            v = dict(lmp_vars(c), mode="coupled", src="tone", om0=om0, tau=tau, t0=t0, F0=0.05,
+                     xleft=-300.0, s0=s0, xend=500.0, n1=n_mid, n2=n_end)
+            run_lmp(lmp, tag, v, "log." + tag)
+            E = thermo_value("log." + tag, n_mid, ("f_cpl[6]", "f_cpl[14]"))
+            W = thermo_value("log." + tag, n_end, ("f_cpl[14]",))
+            EW = thermo_value("log." + tag, n_end, ("f_cpl[6]", "f_cpl[14]"))
+            # the halves: spectral energy right of / left of the source at n_mid
+            f1 = Field(tag, 1)
+            exe = os.path.abspath("spectrum")
+            _, Er, _, _ = spectrum(exe, f1.columns(s0 - c[5] - 1.0, 0.0), tag + "_r", f1.mcol)
+            _, El, _, _ = spectrum(exe, f1.columns(0.0, -299.0), tag + "_l", f1.mcol)
+            out[tag_of(c)][lh] = {"loss": W / (0.5 * E), "sym": float(Er.sum() / El.sum()),
+                                  "balance": EW / E - 1.0, "W": W, "E": E}
+            print("loss %s lambda=%dh: absorbed %.4e of the right-going half %.4e = %.3e; halves "
+                  "right/left %.4f; (E+W)/E - 1 = %.1e" % (tag_of(c), lh, W, 0.5 * E, W / (0.5 * E),
+                                                          Er.sum() / El.sum(), EW / E - 1.0))
+            sys.stdout.flush()
+    return out
 
 
 def plot(res, fn):
