@@ -336,6 +336,8 @@ class FixDEMFEM : public Fix {
   };
   std::vector<AbsorbAtom> absorb_list;    // this rank's band, rebuilt every post_force
   std::vector<double> absorb_fnode;       // the band's forces on all nodes [nn][ndof]
+  std::vector<int> absorb_nodes;          // the nodes of the band's elements (fixed)
+  std::vector<double> absorb_fband;       // their forces [absorb_nodes][ndof], summed over ranks
   double absorbed;                        // work of the absorbing forces, this rank's share
   void parse_absorb(int &, int, char **);
   double absorb_gamma_at(const double *) const;

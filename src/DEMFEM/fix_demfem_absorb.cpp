@@ -132,7 +132,9 @@ void FixDEMFEM::absorb_fine(const AbsorbAtom &b, double *s) const
 
 /* ----------------------------------------------------------------------
    post_force: the band's forces at the current (half-step) velocities: -g on the particles'
-   force and torque, +N_a g into absorb_fnode (all nodes, summed over ranks)
+   force and torque, +N_a g into absorb_fnode.  Only the nodes of the band's elements can
+   receive them, so only those are summed over ranks (a reduction of the band's size, not the
+   mesh's).
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::absorb_forces()
@@ -140,7 +142,8 @@ void FixDEMFEM::absorb_forces()
   double **f = atom->f;
   double **torque = atom->torque;
   absorb_band(absorb_list, false);
-  std::fill(absorb_fnode.begin(), absorb_fnode.end(), 0.0);
+  for (int a : absorb_nodes)    // the only nonzero rows
+    for (int c = 0; c < ndof; c++) absorb_fnode[(size_t) a * ndof + c] = 0.0;
   const int32_t *conn = demfem_mesh_connectivity(mesh);
   for (auto &b : absorb_list) {
     absorb_fine(b, b.s);
@@ -155,8 +158,14 @@ void FixDEMFEM::absorb_forces()
       for (int c = 0; c < ndof; c++) Fa[c] += b.N[a] * b.g[c];
     }
   }
-  MPI_Allreduce(MPI_IN_PLACE, absorb_fnode.data(), (int) absorb_fnode.size(), MPI_DOUBLE,
-                MPI_SUM, world);
+  for (size_t k = 0; k < absorb_nodes.size(); k++)
+    for (int c = 0; c < ndof; c++)
+      absorb_fband[k * ndof + c] = absorb_fnode[(size_t) absorb_nodes[k] * ndof + c];
+  MPI_Allreduce(MPI_IN_PLACE, absorb_fband.data(), (int) absorb_fband.size(), MPI_DOUBLE, MPI_SUM,
+                world);
+  for (size_t k = 0; k < absorb_nodes.size(); k++)
+    for (int c = 0; c < ndof; c++)
+      absorb_fnode[(size_t) absorb_nodes[k] * ndof + c] = absorb_fband[k * ndof + c];
 }
 
 /* ----------------------------------------------------------------------
@@ -218,6 +227,16 @@ void FixDEMFEM::absorb_setup()
   absorb_band(band, true);
   int n = (int) band.size(), all;
   MPI_Allreduce(&n, &all, 1, MPI_INT, MPI_SUM, world);
+  // the nodes of the band's elements, over all ranks (once: roles and X do not change)
+  std::vector<int> mine(nn, 0), any(nn);
+  const int32_t *conn = demfem_mesh_connectivity(mesh);
+  for (const auto &b : band)
+    for (int a = 0; a < npe; a++) mine[conn[(size_t) b.elem * npe + a]] = 1;
+  MPI_Allreduce(mine.data(), any.data(), nn, MPI_INT, MPI_MAX, world);
+  absorb_nodes.clear();
+  for (int a = 0; a < nn; a++)
+    if (any[a]) absorb_nodes.push_back(a);
+  absorb_fband.assign(absorb_nodes.size() * ndof, 0.0);
   if (comm->me == 0) {
     if (all == 0)
       error->warning(FLERR, "Fix demfem {}: the absorbing band (gamma > 0 for s > {} along "
