@@ -7,8 +7,10 @@ of the bed's discs, write_dump of in.punch), COUPLED_TAG.*.vtu (the last mesh du
 two logs log.TAG (loop times).  Prints the punch force rel. L2 over the curve (the coupled
 force interpolated at the DEM penetrations), the far-field displacements at 8 points
 (DEM: mean displacement of the discs whose reference position lies within a window of
-radius 3 around the point; coupled: the FE field there), their relative error
-sqrt(sum |u_c - u_d|^2 / sum |u_d|^2), the DEM's own left-right asymmetry, and the speedup:
+radius 3 around the point; coupled: the same mean over the coupled run's discs if it kept
+them all, else the FE field there), their relative error sqrt(sum |u_c - u_d|^2 / sum |u_d|^2),
+the DEM's own left-right asymmetry, on a large bed the same at 8 points twice as far out
+(far_field_rel_outer), and the speedup:
 the ratio of the CPU times of the two punch runs (LAMMPS's loop time times its "% CPU use", i.e.
 the wall time each would take on a core of its own; on a shared machine the wall times
 themselves vary by 4x between identical runs), with the wall-time ratio printed too.
@@ -21,8 +23,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 WINDOW = 3.0
-# far-field points relative to the punch centre on the surface, in punch widths b
-# (all at >= 3.25 b from it, outside the particle region of the coupled runs, rp <= 3 b)
+# far-field points relative to the punch centre on the mesh top, in punch widths b (at 3.25 b to
+# 5 b from it; outside the particle region for rp <= 3 b)
 POINTS_B = [(0.0, -3.5), (0.0, -4.25), (-3.5, -0.5), (3.5, -0.5),
             (-3.25, -2.0), (3.25, -2.0), (-4.0, -3.0), (4.0, -3.0)]
 
@@ -75,6 +77,41 @@ def interp(xy, u, p):
             + (1 - s) * t * node(0, 1) + s * t * node(1, 1))
 
 
+# the mirror pairs of POINTS_B, for the DEM's left-right asymmetry
+MIRROR = [(k, l) for k, p in enumerate(POINTS_B) for l, q in enumerate(POINTS_B)
+          if k < l and p[0] == -q[0] and p[1] == q[1] and p[0] != 0]
+
+
+def far_field(points, d, cd, xy, u):
+    """the rows (point, discs, DEM u, coupled u) and the errors at points: the error, the DEM's
+    left-right asymmetry over the mirror pairs and the error against the mirror-symmetrised DEM.
+    DEM u: the mean displacement of the discs whose reference position lies within WINDOW of the
+    point.  Coupled u: the same mean over the coupled run's discs if it kept every one of those
+    discs (a point inside its particle region), else the FE field at the point."""
+    ref = d[:, 1:3] - d[:, 3:5]
+    kept = set(cd[:, 0].astype(int))
+    rows = []
+    for p in points:
+        sel = np.linalg.norm(ref - p, axis=1) < WINDOW
+        ud = d[sel, 3:5].mean(axis=0)
+        ids = d[sel, 0].astype(int)
+        if kept.issuperset(ids):
+            uc = cd[np.isin(cd[:, 0].astype(int), ids), 3:5].mean(axis=0)
+        else:
+            uc = interp(xy, u, p)
+        rows.append((p, sel.sum(), ud, uc, kept.issuperset(ids)))
+    e = np.sqrt(sum(np.sum((r[3] - r[2]) ** 2) for r in rows) / sum(np.sum(r[2] ** 2) for r in rows))
+    asym = np.sqrt(sum(np.sum((rows[k][2] * [-1, 1] - rows[l][2]) ** 2) for k, l in MIRROR)
+                   / sum(np.sum(rows[k][2] ** 2 + rows[l][2] ** 2) for k, l in MIRROR))
+    num_s = den_s = 0.0
+    for k, l in MIRROR:
+        uk = 0.5 * (rows[k][2] + rows[l][2] * [-1, 1])
+        for m, um in ((k, uk), (l, uk * [-1, 1])):
+            num_s += np.sum((rows[m][3] - um) ** 2)
+            den_s += np.sum(um ** 2)
+    return rows, e, asym, np.sqrt(num_s / den_s)
+
+
 def main(argv):
     dem, cpl = argv[1], argv[2]
     b = float(argv[argv.index("--b") + 1]) if "--b" in argv else 8.0
@@ -86,44 +123,37 @@ def main(argv):
     e_force = np.linalg.norm(fci - fd[keep]) / np.linalg.norm(fd[keep])
 
     d = last_snapshot(dem + ".disp")
+    cd = last_snapshot(cpl + ".disp")
     ref = d[:, 1:3] - d[:, 3:5]
     c = 0.5 * (ref[:, 0].min() + ref[:, 0].max())
     xy, u = vtu(cpl)
     ytop = xy[:, 1].max()
-    num = den = 0.0
-    rows = []
-    for (a, h) in POINTS_B:
-        p = np.array([c + a * b, ytop + h * b])
-        sel = np.linalg.norm(ref - p, axis=1) < WINDOW
-        ud = d[sel, 3:5].mean(axis=0)
-        uc = interp(xy, u, p)
-        num += np.sum((uc - ud) ** 2)
-        den += np.sum(ud ** 2)
-        rows.append((p, sel.sum(), ud, uc))
-    e_far = np.sqrt(num / den)
-    (wdem, tdem), (wcpl, tcpl) = loop_time(dem), loop_time(cpl)
-    # the DEM's own left-right asymmetry (mirror pairs of points), a floor for the far field
-    mir = [(k, l) for k, p in enumerate(POINTS_B) for l, q in enumerate(POINTS_B)
-           if k < l and p[0] == -q[0] and p[1] == q[1] and p[0] != 0]
-    asym = np.sqrt(sum(np.sum((rows[k][2] * [-1, 1] - rows[l][2]) ** 2) for k, l in mir)
-                   / sum(np.sum(rows[k][2] ** 2 + rows[l][2] ** 2) for k, l in mir))
     print("force: %d points to penetration %.4g, DEM max %.5g, coupled max %.5g"
           % (keep.sum(), end, fd[keep].max(), fci.max()))
-    print("far field (window radius %g): point, discs, DEM u, coupled u" % WINDOW)
-    for p, n, ud, uc in rows:
-        print("  (%7.2f, %7.2f) %4d  (% .4e, % .4e)  (% .4e, % .4e)" % (p[0], p[1], n, ud[0], ud[1], uc[0], uc[1]))
-    # against the mirror-symmetrised DEM field (the continuum's problem is symmetric)
-    num_s = den_s = 0.0
-    for k, l in mir:
-        uk = 0.5 * (rows[k][2] + rows[l][2] * [-1, 1])
-        for m, um in ((k, uk), (l, uk * [-1, 1])):
-            num_s += np.sum((rows[m][3] - um) ** 2)
-            den_s += np.sum(um ** 2)
-    print("DEM left-right asymmetry of the far field (mirror pairs, relative): %.3g" % asym)
-    print("far field against the mirror-symmetrised DEM (off-axis points): %.3g" % np.sqrt(num_s / den_s))
+    # the default points, and on a bed at least twice as deep and wide as they reach, the same
+    # pattern at twice the distance (OUTER)
+    rings = [("", 1.0)]
+    reach = 2 * max(-h for a, h in POINTS_B) * b, 2 * max(a for a, h in POINTS_B) * b
+    if ytop - 2 * reach[0] > ref[:, 1].min() and 2 * reach[1] < 0.5 * (ref[:, 0].max() - ref[:, 0].min()):
+        rings.append(("_outer", 2.0))
+    errors = {}
+    for name, s in rings:
+        points = [np.array([c + s * a * b, ytop + s * h * b]) for a, h in POINTS_B]
+        rows, e_far, asym, e_sym = far_field(points, d, cd, xy, u)
+        errors[name] = e_far
+        print("far field%s (points at %g x the default distances, window radius %g): point, discs, "
+              "DEM u, coupled u (p: from the coupled run's discs, else the FE field)" % (name, s, WINDOW))
+        for p, n, ud, uc, fromp in rows:
+            print("  (%7.2f, %7.2f) %4d  (% .4e, % .4e)  (% .4e, % .4e) %s"
+                  % (p[0], p[1], n, ud[0], ud[1], uc[0], uc[1], "p" if fromp else ""))
+        print("far field%s: DEM left-right asymmetry (mirror pairs, relative) %.3g, error against the "
+              "mirror-symmetrised DEM (off-axis points) %.3g" % (name, asym, e_sym))
+        if name:
+            print("far_field_rel%s=%.4g" % (name, e_far))
+    (wdem, tdem), (wcpl, tcpl) = loop_time(dem), loop_time(cpl)
     print("punch run: DEM wall %.4g s (CPU %.4g s), coupled wall %.4g s (CPU %.4g s), wall ratio %.3g"
           % (wdem, tdem, wcpl, tcpl, wdem / wcpl))
-    print("force_rel_l2=%.4g far_field_rel=%.4g speedup=%.4g" % (e_force, e_far, tdem / tcpl))
+    print("force_rel_l2=%.4g far_field_rel=%.4g speedup=%.4g" % (e_force, errors[""], tdem / tcpl))
     if "--plot" in argv:
         import matplotlib
         matplotlib.use("Agg")
@@ -136,7 +166,7 @@ def main(argv):
         ax.legend()
         fig.tight_layout()
         fig.savefig(argv[argv.index("--plot") + 1], dpi=120)
-    return e_force, e_far, tdem / tcpl
+    return e_force, errors[""], tdem / tcpl
 
 
 if __name__ == "__main__":

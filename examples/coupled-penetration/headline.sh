@@ -1,30 +1,57 @@
 #!/usr/bin/env bash
 # The comparison of examples/coupled-penetration (README.md): builds the bed (in.bed, unless
-# data.bed<W> exists), runs the DEM reference and the coupled run of in.punch, and compares
-# them (compare.py).  Last line:
+# data.bed<W> exists), runs the DEM reference (in.punch, unless its output from an earlier call
+# is there) and the coupled run, and compares them (compare.py).  Last line:
 #   headline: dem_particles=<n> force_rel_l2=<e> far_field_rel=<f> speedup=<s>
 # Usage: bash headline.sh [W] [H] [extra in.punch -var options for the coupled run]
-# e.g. bash headline.sh 160 80 -var rp 32   (13440 discs; about 3.5 min of CPU with the bed)
-# (default W = 80, H = 40: 3392 discs; about 50 s of CPU with the bed, 77 s to 5 min of wall time
-# on the shared machine).  Run in a scratch
-# directory; DEMFEM_LMP names the LAMMPS binary (default: the in-tree build).
+#   bash headline.sh                                 80 x 40, 3392 discs, box mesh, rp = 24
+#   bash headline.sh 160 80 -var rp 32               13440 discs, box mesh
+#   bash headline.sh 620 310 -var rp 40 -var ramp 3  203484 discs, graded mesh with a hole
+# The mesh (MESH=box, graded or hole; default box for W < 320, else hole): box is in.punch's
+# (element width 2, graded in y only); graded and hole are mesh.py's, elements of 2 x 2 within
+# rp + 4 of the punch, growing by GROWTH (default 1.2) per element outside; hole leaves out the
+# elements inside the overlap's inner radius rp - ramp - 2, so that the discs there are plain
+# DEM discs.  The bed: in.bed with its defaults for H < 80; 30000 settling steps for H >= 80;
+# for W >= 320 (H >= 160) dt = 0.005 with 30000 settling and 12000 relaxation steps (dt = 0.002
+# would take 2.5 times as long).  Run in a scratch directory; DEMFEM_LMP names the LAMMPS
+# binary (default: the in-tree build).
 set -euo pipefail
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 LMP=${DEMFEM_LMP:-$HERE/../../build/intree/build/lmp}
+PY=/usr/bin/python3
 W=${1:-80}
 H=${2:-40}
 shift $(( $# < 2 ? $# : 2 ))
+MESH=${MESH:-$( [ "$W" -ge 320 ] && echo hole || echo box )}
+GROWTH=${GROWTH:-1.2}
+# rp and ramp as the coupled run gets them (in.punch's defaults unless given)
+rp=24 ramp=5
+args=("$@")
+for ((k = 0; k + 2 < ${#args[@]}; k++)); do
+  [ "${args[k]}" = -var ] && [ "${args[k+1]}" = rp ] && rp=${args[k+2]}
+  [ "${args[k]}" = -var ] && [ "${args[k+1]}" = ramp ] && ramp=${args[k+2]}
+done
 if [ ! -f data.bed$W ]; then
-  # (the deeper bed needs a longer fall: 30000 settling steps, as measured for 160 x 80)
-  "$LMP" -in "$HERE/in.bed" -var W $W -var H $H -var nsettle $(( H >= 80 ? 30000 : 20000 )) \
-    -var data data.bed$W -log log.bed$W -screen none
+  if [ "$W" -ge 320 ]; then bedvars="-var dt 0.005 -var nsettle 30000 -var nrelax 12000"
+  elif [ "$H" -ge 80 ]; then bedvars="-var nsettle 30000"
+  else bedvars=""; fi
+  "$LMP" -in "$HERE/in.bed" -var W $W -var H $H $bedvars -var data data.bed$W -log log.bed$W -screen none
 fi
-"$LMP" -in "$HERE/in.punch" -var data data.bed$W -var mode dem -var tag dem$W -log log.dem$W -screen none
-"$LMP" -in "$HERE/in.punch" -var data data.bed$W -var mode coupled -var tag cpl$W "$@" \
-  -log log.cpl$W -screen none
+if ! grep -q "^Total wall time" log.dem$W 2>/dev/null; then
+  "$LMP" -in "$HERE/in.punch" -var data data.bed$W -var mode dem -var tag dem$W -log log.dem$W -screen none
+fi
+tag=cpl${W}_rp${rp}_ramp${ramp}_$MESH
+meshvars=()
+if [ "$MESH" != box ]; then
+  hole=$( [ "$MESH" = hole ] && awk "BEGIN {print $rp - $ramp - 2}" || true )
+  $PY "$HERE/mesh.py" $tag.msh data.bed$W 8 $(awk "BEGIN {print $rp + 4}") 2 2 $GROWTH $hole
+  meshvars=(-var mesh gmsh -var meshfile $tag.msh)
+fi
+"$LMP" -in "$HERE/in.punch" -var data data.bed$W -var mode coupled -var tag $tag "${meshvars[@]}" "$@" \
+  -log log.$tag -screen none
 n=$(grep -m1 -o "[0-9]* atoms in group bed" log.dem$W | cut -d' ' -f1)
-out=$(/usr/bin/python3 "$HERE/compare.py" dem$W cpl$W --plot force$W.png)
+out=$($PY "$HERE/compare.py" dem$W $tag --plot force$W.png)
 echo "$out"
 eval "$(echo "$out" | tail -1 | sed 's/ /;/g')"
-grep -o "Q4 mesh, .*fit, [0-9]* free" log.cpl$W | head -1 || true
+grep -o "Q4 mesh, .*fit, [0-9]* free" log.$tag | head -1 || true
 echo "headline: dem_particles=$n force_rel_l2=$force_rel_l2 far_field_rel=$far_field_rel speedup=$speedup"

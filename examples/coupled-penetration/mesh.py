@@ -1,16 +1,22 @@
 """A graded Q4 mesh of the bed for in.punch (Gmsh MSH 2.2), optionally with a hole under the punch.
 
-usage: mesh.py out.msh W ybot ytop c core hx hy growth [hole_a hole_d]
+usage: mesh.py out.msh DATA b core hx hy growth [hole_r]
 
-Nodes on a tensor grid: along x, elements of width hx for |x - c| <= core, then growing by the
+The mesh covers the bed of the LAMMPS data file DATA (in.bed) as in.punch sees it: x from 0 to
+the box width W, y from 0.5 (the floor's centre line) to ytop, 0.01 above the highest disc top
+(in.punch's ymesh); the punch of width b sits at c = W/2 on the highest disc top under it, yc
+(in.punch's ysurf).  Nodes on a tensor grid: along x, elements of width hx for |x - c| <= core, then growing by the
 factor growth per element out to x = 0 and x = W; along y, elements of height hy for
 y >= ytop - core, then growing down to y = ybot (the last element on each side is stretched
-so that the grid ends exactly at the boundary).  With hole_a, hole_d the elements whose centre
-lies in |x - c| < hole_a, y > ytop - hole_d are left out: the discs there are outside the mesh
-(fix demfem: free particles with w = 1, integrated as plain DEM).  Physical groups: the lines
-xlo, xhi, ylo and the surface bed.
+so that the grid ends exactly at the boundary).  With hole_r, yc the elements whose four
+corners lie within hole_r of (c, yc) (the punch centre on the surface) are left out: the discs
+there are outside the mesh (fix demfem: free particles with w = 1, integrated as plain DEM), so
+hole_r must not exceed the inner radius of the overlap (in.punch: rp - ramp - 2), where the
+ghosts start.  Physical groups: the lines xlo, xhi, ylo and the surface bed.
 """
 import sys
+
+import numpy as np
 
 
 def graded(length, h, growth):
@@ -49,17 +55,35 @@ def axis(lo, hi, c, core, h, growth, two_sided):
     return coords
 
 
+def bed(path, b):
+    """W, ytop, c, yc of the bed in the data file (Atoms # sphere: id type diameter density x y z)"""
+    lines = open(path).read().split("\n")
+    W = next(float(l.split()[1]) for l in lines if l.endswith("xlo xhi"))
+    start = next(k for k, l in enumerate(lines) if l.startswith("Atoms")) + 2
+    atoms = []
+    for l in lines[start:]:
+        if not l.strip():
+            break
+        atoms.append(l.split())
+    a = np.array(atoms, float)
+    disc = a[a[:, 1] == 1]
+    top = disc[:, 5] + 0.5 * disc[:, 2]
+    c = 0.5 * W
+    return W, top.max() + 0.01, c, top[np.abs(disc[:, 4] - c) < 0.5 * b].max()
+
+
 def main(a):
-    out, W, ybot, ytop, c, core, hx, hy, growth = a[1], *map(float, a[2:10])
-    hole = tuple(map(float, a[10:12])) if len(a) > 11 else None
+    out, data, (b, core, hx, hy, growth) = a[1], a[2], map(float, a[3:8])
+    hole_r = float(a[8]) if len(a) > 8 else 0.0
+    W, ytop, c, yc = bed(data, b)
+    ybot = 0.5
     xs = axis(0.0, W, c, core, hx, growth, True)
     ys = axis(ybot, ytop, c, core, hy, growth, False)
     nx = len(xs)
     quads = []
     for j in range(len(ys) - 1):
         for i in range(nx - 1):
-            xc, yc = 0.5 * (xs[i] + xs[i + 1]), 0.5 * (ys[j] + ys[j + 1])
-            if hole and abs(xc - c) < hole[0] and yc > ytop - hole[1]:
+            if all((xs[i + a] - c) ** 2 + (ys[j + b] - yc) ** 2 < hole_r ** 2 for a in (0, 1) for b in (0, 1)):
                 continue
             n0 = j * nx + i + 1
             quads.append((n0, n0 + 1, n0 + 1 + nx, n0 + nx))
@@ -88,7 +112,7 @@ def main(a):
             f.write("%d 3 2 4 4 %d %d %d %d\n" % (k, *q))
         f.write("$EndElements\n")
     print("mesh %s: %d nodes, %d Q4 elements (%d x %d grid%s)"
-          % (out, len(used), len(quads), nx - 1, len(ys) - 1, ", with a hole" if hole else ""))
+          % (out, len(used), len(quads), nx - 1, len(ys) - 1, ", with a hole" if hole_r > 0 else ""))
 
 
 if __name__ == "__main__":
