@@ -1,6 +1,6 @@
 """Compare the coupled punch run with the DEM reference (examples/coupled-penetration).
 
-usage: compare.py DEM_TAG COUPLED_TAG [--plot file.png]
+usage: compare.py DEM_TAG COUPLED_TAG [--held DEM_HELD_TAG CPL_HELD_TAG] [--plot file.png]
 
 Reads TAG.force (penetration, punch force), DEM_TAG.disp (final positions and displacements
 of the bed's discs, write_dump of in.punch), COUPLED_TAG.*.vtu (the last mesh dump) and the
@@ -14,6 +14,10 @@ the DEM's own left-right asymmetry, on a large bed the same at 8 points twice as
 the ratio of the CPU times of the two punch runs (LAMMPS's loop time times its "% CPU use", i.e.
 the wall time each would take on a core of its own; on a shared machine the wall times
 themselves vary by 4x between identical runs), with the wall-time ratio printed too.
+With --held, the displacements of each run are those minus the run of the same model with the
+punch held (in.punch -var v 1e-8 -var depth 2.4e-7: the same 12000 steps): the response to the
+punch alone, without the bed's own motion (a large bed settled by in.bed is not at rest) or the
+coupled reference's drift; the held runs' own displacements at the points are printed.
 """
 import glob
 import re
@@ -124,12 +128,22 @@ def main(argv):
 
     d = last_snapshot(dem + ".disp")
     cd = last_snapshot(cpl + ".disp")
+    xy, u = vtu(cpl)
+    held = None
+    if "--held" in argv:
+        k = argv.index("--held")
+        held = (last_snapshot(argv[k + 1] + ".disp"), last_snapshot(argv[k + 2] + ".disp"), vtu(argv[k + 2]))
+        for a, h in ((d, held[0]), (cd, held[1])):
+            assert np.array_equal(a[:, 0], h[:, 0]), "a held run must have its punch run's discs"
+        assert np.array_equal(xy, held[2][0]), "the held coupled run must have the coupled run's mesh"
     ref = d[:, 1:3] - d[:, 3:5]
     c = 0.5 * (ref[:, 0].min() + ref[:, 0].max())
-    xy, u = vtu(cpl)
     ytop = xy[:, 1].max()
-    print("force: %d points to penetration %.4g, DEM max %.5g, coupled max %.5g"
-          % (keep.sum(), end, fd[keep].max(), fci.max()))
+    # the same up to the DEM's peak force (before the bed fails under the punch)
+    pk = np.argmax(fd[keep]) + 1
+    e_peak = np.linalg.norm(fci[:pk] - fd[keep][:pk]) / np.linalg.norm(fd[keep][:pk])
+    print("force: %d points to penetration %.4g, DEM max %.5g, coupled max %.5g; rel. L2 up to the DEM "
+          "peak (penetration %.4g) %.4g" % (keep.sum(), end, fd[keep].max(), fci.max(), pd[keep][pk - 1], e_peak))
     # the default points, and on a bed at least twice as deep and wide as they reach, the same
     # pattern at twice the distance (OUTER)
     rings = [("", 1.0)]
@@ -140,6 +154,18 @@ def main(argv):
     for name, s in rings:
         points = [np.array([c + s * a * b, ytop + s * h * b]) for a, h in POINTS_B]
         rows, e_far, asym, e_sym = far_field(points, d, cd, xy, u)
+        if held:
+            hrows = far_field(points, held[0], held[1], *held[2])[0]
+            print("far field%s of the held runs (DEM u, coupled u):" % name)
+            for r, h in zip(rows, hrows):
+                print("  (%7.2f, %7.2f)  (% .4e, % .4e)  (% .4e, % .4e)" % (*r[0], *h[2], *h[3]))
+            print("far field%s without the held runs subtracted: error %.4g" % (name, e_far))
+            dd, cc = d.copy(), cd.copy()
+            dd[:, 3:5] -= held[0][:, 3:5]
+            dd[:, 1:3] -= held[0][:, 3:5]  # the reference positions (x - u) stay those of the bed
+            cc[:, 3:5] -= held[1][:, 3:5]
+            cc[:, 1:3] -= held[1][:, 3:5]
+            rows, e_far, asym, e_sym = far_field(points, dd, cc, xy, u - held[2][1])
         errors[name] = e_far
         print("far field%s (points at %g x the default distances, window radius %g): point, discs, "
               "DEM u, coupled u (p: from the coupled run's discs, else the FE field)" % (name, s, WINDOW))

@@ -6,15 +6,15 @@
 # Usage: bash headline.sh [W] [H] [extra in.punch -var options for the coupled run]
 #   bash headline.sh                                 80 x 40, 3392 discs, box mesh, rp = 24
 #   bash headline.sh 160 80 -var rp 32               13440 discs, box mesh
-#   bash headline.sh 620 310 -var rp 40 -var ramp 3  203484 discs, graded mesh with a hole
+#   bash headline.sh 620 310 -var rp 40              202864 discs, graded mesh with a hole
 # The mesh (MESH=box, graded or hole; default box for W < 320, else hole): box is in.punch's
 # (element width 2, graded in y only); graded and hole are mesh.py's, elements of 2 x 2 within
 # rp + 4 of the punch, growing by GROWTH (default 1.2) per element outside; hole leaves out the
 # elements inside the overlap's inner radius rp - ramp - 2, so that the discs there are plain
 # DEM discs.  The bed: in.bed with its defaults for H < 80; 30000 settling steps for H >= 80;
 # for W >= 320 (H >= 160) dt = 0.005 with 30000 settling and 12000 relaxation steps (dt = 0.002
-# would take 2.5 times as long).  Run in a scratch directory; DEMFEM_LMP names the LAMMPS
-# binary (default: the in-tree build).
+# would take 2.5 times as long), and for H > 160 14000 more relaxation steps from the data file.
+# Run in a scratch directory; DEMFEM_LMP names the LAMMPS binary (default: the in-tree build).
 set -euo pipefail
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 LMP=${DEMFEM_LMP:-$HERE/../../build/intree/build/lmp}
@@ -36,11 +36,24 @@ if [ ! -f data.bed$W ]; then
   elif [ "$H" -ge 80 ]; then bedvars="-var nsettle 30000"
   else bedvars=""; fi
   "$LMP" -in "$HERE/in.bed" -var W $W -var H $H $bedvars -var data data.bed$W -log log.bed$W -screen none
+  if [ "$H" -gt 160 ]; then
+    # the deeper bed is still rebounding from the settling gravity: 14000 more relaxation steps
+    "$LMP" -in "$HERE/in.bed" -var nsettle 0 -var from data.bed$W -var dt 0.005 -var nrelax 14000 \
+      -var data data.bed$W -log log.bed${W}relax -screen none
+  fi
 fi
 if ! grep -q "^Total wall time" log.dem$W 2>/dev/null; then
   "$LMP" -in "$HERE/in.punch" -var data data.bed$W -var mode dem -var tag dem$W -log log.dem$W -screen none
 fi
 tag=cpl${W}_rp${rp}_ramp${ramp}_$MESH
+# the continuum's rho: in.punch's 0.85 (measured on the 80 x 40 bed), else the bed's own packing
+# fraction (the deep beds are denser: 0.861 at 320 x 160); K0 = 1 there (fix demfem's report of
+# the packing stress, sxx/syy = 1.01 at 320 x 160); an option given to headline.sh wins
+cvars=()
+if [ "$W" -ge 320 ]; then
+  cvars=(-var rho $($PY -c "import sys; sys.path.insert(0, '$HERE'); import mesh
+print('%.4f' % mesh.packing_fraction('data.bed$W'))") -var K0 1.0)
+fi
 meshvars=()
 if [ "$MESH" != box ]; then
   hole=$( [ "$MESH" = hole ] && awk "BEGIN {print $rp - $ramp - 2}" || true )
@@ -48,7 +61,7 @@ if [ "$MESH" != box ]; then
   meshvars=(-var mesh gmsh -var meshfile $tag.msh)
 fi
 "$LMP" -in "$HERE/in.punch" -var data data.bed$W -var mode coupled -var tag $tag "${meshvars[@]}" "$@" \
-  -log log.$tag -screen none
+  "${cvars[@]}" -log log.$tag -screen none
 n=$(grep -m1 -o "[0-9]* atoms in group bed" log.dem$W | cut -d' ' -f1)
 out=$($PY "$HERE/compare.py" dem$W $tag --plot force$W.png)
 echo "$out"

@@ -55,21 +55,30 @@ def axis(lo, hi, c, core, h, growth, two_sided):
     return coords
 
 
-def bed(path, b):
-    """W, ytop, c, yc of the bed in the data file (Atoms # sphere: id type diameter density x y z)"""
+def discs(path):
+    """W and the bed's discs (rows: id type diameter density x y z) of a data file (Atoms # sphere)"""
     lines = open(path).read().split("\n")
     W = next(float(l.split()[1]) for l in lines if l.endswith("xlo xhi"))
     start = next(k for k, l in enumerate(lines) if l.startswith("Atoms")) + 2
-    atoms = []
-    for l in lines[start:]:
-        if not l.strip():
-            break
-        atoms.append(l.split())
-    a = np.array(atoms, float)
-    disc = a[a[:, 1] == 1]
-    top = disc[:, 5] + 0.5 * disc[:, 2]
+    a = np.array([l.split() for l in lines[start:lines.index("", start)]], float)
+    return W, a[a[:, 1] == 1]
+
+
+def bed(path, b):
+    """W, ytop, c, yc of the bed in the data file"""
+    W, d = discs(path)
+    top = d[:, 5] + 0.5 * d[:, 2]
     c = 0.5 * W
-    return W, top.max() + 0.01, c, top[np.abs(disc[:, 4] - c) < 0.5 * b].max()
+    return W, top.max() + 0.01, c, top[np.abs(d[:, 4] - c) < 0.5 * b].max()
+
+
+def packing_fraction(path):
+    """the bed's packing fraction below its surface layer: of the discs with centres 5 to
+    ytop - 5 above the floor, over that band (the continuum's rho for in.punch)"""
+    W, d = discs(path)
+    lo, hi = 5.0, (d[:, 5] + 0.5 * d[:, 2]).max() - 5.0
+    sel = (d[:, 5] >= lo) & (d[:, 5] < hi)
+    return np.sum(np.pi / 4 * d[sel, 2] ** 2) / (W * (hi - lo))
 
 
 def main(a):
