@@ -10,7 +10,8 @@
 # The mesh (MESH=box, graded or hole; default box for W < 320, else hole): box is in.punch's
 # (element width 2, graded in y only); graded and hole are mesh.py's, elements of 2 x 2 within
 # rp + 4 of the punch, growing by GROWTH (default 1.2) per element outside; hole leaves out the
-# elements inside the overlap's inner radius rp - ramp - 2, so that the discs there are plain
+# elements within rp - ramp - 5 of the punch (an element diagonal inside the overlap's inner
+# radius rp - ramp - 2, so that every prescribed node has fit discs): the discs there are plain
 # DEM discs.  The bed: in.bed with its defaults for H < 80; 30000 settling steps for H >= 80;
 # for W >= 320 (H >= 160) dt = 0.005 with 30000 settling and 12000 relaxation steps (dt = 0.002
 # would take 2.5 times as long), and for H > 160 14000 more relaxation steps from the data file.
@@ -56,7 +57,7 @@ print('%.4f' % mesh.packing_fraction('data.bed$W'))") -var K0 1.0)
 fi
 meshvars=()
 if [ "$MESH" != box ]; then
-  hole=$( [ "$MESH" = hole ] && awk "BEGIN {print $rp - $ramp - 2}" || true )
+  hole=$( [ "$MESH" = hole ] && awk "BEGIN {print $rp - $ramp - 5}" || true )
   $PY "$HERE/mesh.py" $tag.msh data.bed$W 8 $(awk "BEGIN {print $rp + 4}") 2 2 $GROWTH $hole
   meshvars=(-var mesh gmsh -var meshfile $tag.msh)
 fi

@@ -5,14 +5,17 @@ usage: mesh.py out.msh DATA b core hx hy growth [hole_r]
 The mesh covers the bed of the LAMMPS data file DATA (in.bed) as in.punch sees it: x from 0 to
 the box width W, y from 0.5 (the floor's centre line) to ytop, 0.01 above the highest disc top
 (in.punch's ymesh); the punch of width b sits at c = W/2 on the highest disc top under it, yc
-(in.punch's ysurf).  Nodes on a tensor grid: along x, elements of width hx for |x - c| <= core, then growing by the
-factor growth per element out to x = 0 and x = W; along y, elements of height hy for
-y >= ytop - core, then growing down to y = ybot (the last element on each side is stretched
-so that the grid ends exactly at the boundary).  With hole_r, yc the elements whose four
-corners lie within hole_r of (c, yc) (the punch centre on the surface) are left out: the discs
-there are outside the mesh (fix demfem: free particles with w = 1, integrated as plain DEM), so
-hole_r must not exceed the inner radius of the overlap (in.punch: rp - ramp - 2), where the
-ghosts start.  Physical groups: the lines xlo, xhi, ylo and the surface bed.
+(in.punch's ysurf).  Nodes on a tensor grid: along x, elements of width hx for
+|x - c| <= core, then growing by the factor growth per element out to x = 0 and x = W; along y,
+elements of height hy for y >= ytop - core, then growing down to y = ybot (the last element on
+each side is stretched so that the grid ends exactly at the boundary).  With hole_r, the
+elements whose four corners lie within hole_r of (c, yc) (the punch centre on the surface) are
+left out: the discs there are outside the mesh (fix demfem: free particles with w = 1,
+integrated as plain DEM).  hole_r must lie inside the overlap's inner radius (in.punch:
+rp - ramp - 2, where the ghosts start) by about an element diagonal, so that the prescribed
+nodes at the hole's edge have fit particles under them.  The elements of the core that hold
+no disc centre (above the bed's rough surface) are left out too, for the same reason.
+Physical groups: the lines xlo, xhi, ylo and the surface bed.
 """
 import sys
 
@@ -86,13 +89,24 @@ def main(a):
     hole_r = float(a[8]) if len(a) > 8 else 0.0
     W, ytop, c, yc = bed(data, b)
     ybot = 0.5
+    centres = discs(data)[1][:, 4:6]
     xs = axis(0.0, W, c, core, hx, growth, True)
     ys = axis(ybot, ytop, c, core, hy, growth, False)
     nx = len(xs)
+    # disc centres per grid cell (the discs below ybot, outside the grid, are not counted)
+    count = np.zeros((len(ys) - 1, nx - 1), int)
+    row, col = np.searchsorted(ys, centres[:, 1]) - 1, np.searchsorted(xs, centres[:, 0]) - 1
+    inside = (row >= 0) & (col >= 0)
+    np.add.at(count, (row[inside], col[inside]), 1)
     quads = []
     for j in range(len(ys) - 1):
         for i in range(nx - 1):
             if all((xs[i + a] - c) ** 2 + (ys[j + b] - yc) ** 2 < hole_r ** 2 for a in (0, 1) for b in (0, 1)):
+                continue
+            # the empty elements of the core (above the bed's rough surface): under the particles
+            # their nodes would be prescribed by no fit particle (a singular fit)
+            centre = 0.5 * (xs[i] + xs[i + 1]) - c, 0.5 * (ys[j] + ys[j + 1]) - yc
+            if abs(centre[0]) < core and centre[1] > -core and count[j, i] == 0:
                 continue
             n0 = j * nx + i + 1
             quads.append((n0, n0 + 1, n0 + 1 + nx, n0 + nx))
