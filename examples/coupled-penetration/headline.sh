@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The comparison of examples/coupled-penetration (README.md): builds the bed (in.bed, unless
-# data.bed<W> exists), runs the DEM reference (in.punch, unless its output from an earlier call
-# is there) and the coupled run, and compares them (compare.py).  Last line:
+# data.bed<W> exists), runs the DEM reference and the coupled run (in.punch, each unless its
+# complete log from an earlier call is there: the coupled run's tag holds W, rp, ramp and the
+# mesh, not other options), and compares them (compare.py).  Last line:
 #   headline: dem_particles=<n> force_rel_l2=<e> far_field_rel=<f> speedup=<s>
 # Usage: bash headline.sh [W] [H] [extra in.punch -var options for the coupled run]
 #   bash headline.sh                                 80 x 40, 3392 discs, box mesh, rp = 24
@@ -61,8 +62,10 @@ if [ "$MESH" != box ]; then
   $PY "$HERE/mesh.py" $tag.msh data.bed$W 8 $(awk "BEGIN {print $rp + 4}") 2 2 $GROWTH $hole
   meshvars=(-var mesh gmsh -var meshfile $tag.msh)
 fi
-"$LMP" -in "$HERE/in.punch" -var data data.bed$W -var mode coupled -var tag $tag "${meshvars[@]}" "$@" \
-  "${cvars[@]}" -log log.$tag -screen none
+if ! grep -q "^Total wall time" log.$tag 2>/dev/null; then
+  "$LMP" -in "$HERE/in.punch" -var data data.bed$W -var mode coupled -var tag $tag "${meshvars[@]}" "$@" \
+    "${cvars[@]}" -log log.$tag -screen none
+fi
 n=$(grep -m1 -o "[0-9]* atoms in group bed" log.dem$W | cut -d' ' -f1)
 out=$($PY "$HERE/compare.py" dem$W $tag --plot force$W.png)
 echo "$out"
