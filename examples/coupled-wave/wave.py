@@ -12,8 +12,9 @@ to x = xend, no fix demfem).  Method (README):
   * incident spectrum: the reference field at step n1 (pulse inside the window, right-going);
     reflected spectrum: the difference field at step n2 (the reflection back inside the
     window, the transmitted pulse far in the continuum);
-  * spectrum.c (FFTW) gives the energy per wavenumber of each field, row by row;
-    R(k) = E_refl(k) / E_inc(k); band values at lambda/h = 2, 4, 8, 16 are energy ratios
+  * compute demfem/spectrum (in in.wave) gives the energy per wavenumber of u_x and v_x
+    binned on the atom columns; E_L(k) = E_v(k) + omega_L(k)^2 E_u(k) is the energy of the
+    longitudinal plane mode (README, "Method"); R(k) = E_refl(k) / E_inc(k); band values at lambda/h = 2, 4, 8, 16 are energy ratios
     summed over |ln(k/k0)| < 0.1.
 
   * absorbing band (fix demfem absorb G 1 0 0 s0-band s0): configurations with G > 0 also
@@ -41,7 +42,6 @@ KN, KT, M, I = 1000.0, 500.0, 1.0, 0.1  # in.wave's bonds, mass and sphere inert
 S0, XEND, XW = 100.0, 300.0, 95.0        # overlap start, far end, window end
 XLEFT, XL = -200.0, -190.0               # lattice start, left end of the reflection window
 N1, N2 = 800, 5000                       # snapshot steps (dt = 0.002)
-NPAD = 1024
 SQ3 = math.sqrt(3.0)
 C_L = math.sqrt(3.0 * (3.0 * KN + KT) / (8.0 * M))  # long-wave speed, lattice = continuum
 
@@ -157,39 +157,51 @@ class Field:
             self.vals[(col[k], row[k])] = np.array([d["xu"][k] - X[k], d["vx"][k], d["vy"][k], d["omegaz"][k]])
         self.nrows = row.max() + 1
 
-    def columns(self, xw, xl):
-        """column means of u_x, v_x for X < xw (columns x = c d/2, c = 0, 1, ...), and the
-        energy not in the plane longitudinal mode, 2 x its kinetic energy (v_x minus the
-        column mean, v_y, omega_z: mode-converted travelling waves, kinetic = potential)"""
+    def other_modes(self, xw, xl):
+        """the energy not in the plane longitudinal mode for xl <= X < xw, 2 x its kinetic
+        energy (v_x minus the column mean, v_y, omega_z: mode-converted travelling waves,
+        kinetic = potential; columns x = c d/2)"""
         cols = sorted({c for (c, r) in self.vals if 2 * xl <= c < 2 * xw})
         assert cols == list(range(cols[0], cols[0] + len(cols)))
-        uv = np.zeros((len(cols), 2))
         other = 0.0
-        for i, c in enumerate(cols):
+        for c in cols:
             a = np.array([self.vals[(c, r)] for r in range(self.nrows) if (c, r) in self.vals])
-            uv[i] = a[:, 0].mean(), a[:, 1].mean()
             other += M * ((a[:, 1] - a[:, 1].mean()) ** 2).sum() + M * (a[:, 2] ** 2).sum() + I * (a[:, 3] ** 2).sum()
-        self.mcol = M * self.nrows / 2
-        return uv, other
+        return other
 
 
-def spectrum(exe, field, name, mcol):
-    uv, other = field
-    fn = name + ".field"
-    with open(fn, "w") as f:
-        f.write("%d %d %.17g %.17g %.17g %.17g\n" % (uv.shape[0], NPAD, mcol, KN, KT, M))
-        for row in uv:
-            f.write("%.17g %.17g\n" % tuple(row))
-    subprocess.run([exe, fn, name + ".spec"], check=True)
-    s = np.loadtxt(name + ".spec")
-    return s[:, 1], s[:, 3], s[:, 4], other  # k, E_L, E_L,kin, E_other
+def write_reference(tag, s0):
+    """u_x and v_x of run `tag` at n2 as the atomfiles tag.u, tag.v (a count line, then
+    "ID value"), for the atoms x < s0, which every run of in.wave has with the same IDs"""
+    d0, d = read_dump("%s.0.dump" % tag), read_dump("%s.2.dump" % tag)
+    assert np.array_equal(d0["id"], d["id"])
+    sel = d0["xu"] < s0
+    for ext, val in (("u", d["xu"] - d0["xu"]), ("v", d["vx"])):
+        with open("%s.%s" % (tag, ext), "w") as f:
+            f.write("%d\n" % sel.sum())
+            for i, x in zip(d["id"][sel], val[sel]):
+                f.write("%d %.17g\n" % (i, x))
+
+
+def spectrum(fn, step):
+    """k, E_L and its kinetic part E_v from a fix ave/time file of compute demfem/spectrum
+    (columns k, E_u, E_v) at `step`"""
+    with open(fn) as f:
+        lines = [l.split() for l in f if not l.startswith("#")]
+    i = 0
+    while int(lines[i][0]) != step:
+        i += 1 + int(lines[i][1])
+    a = np.array(lines[i + 1:i + 1 + int(lines[i][1])], dtype=float)
+    k, Eu, Ev = a[:, 1], a[:, 2], a[:, 3]
+    return k, Ev + omega_vg(k)[0] ** 2 * Eu, Ev
 
 
 def omega_vg(k):
     """longitudinal plane mode of the lattice: omega(k), group velocity"""
     f = (2 * KN * (1 - np.cos(k)) + (KN + 3 * KT) * (1 - np.cos(k / 2))) / M
     fp = (2 * KN * np.sin(k) + 0.5 * (KN + 3 * KT) * np.sin(k / 2)) / M
-    return np.sqrt(f), fp / (2 * np.sqrt(f))
+    with np.errstate(divide="ignore", invalid="ignore"):  # k = 0: vg undefined, not used
+        return np.sqrt(f), fp / (2 * np.sqrt(f))
 
 
 def window_end(c):
@@ -237,18 +249,16 @@ def main():
         return None
     os.makedirs(args.outdir, exist_ok=True)
     os.chdir(args.outdir)
-    exe = os.path.abspath("spectrum")
-    subprocess.run(["cc", "-O2", "-o", exe, os.path.join(HERE, "spectrum.c"), "-lfftw3", "-lm"], check=True)
 
     configs = SWEEP if args.sweep else SHORT if args.short else FULL
     if args.only:
         configs = [c for c in configs if any(o in tag_of(c) for o in args.only.split(","))]
     dt = 0.002
     run_lmp(args.lmp, "ref", {"mode": "ref"}, "log.ref")
-    f1 = Field("ref", 1)
-    k, Ei, Eik, _ = spectrum(exe, f1.columns(XW, 0.0), "inc", f1.mcol)
-    _, Eleft, _, _ = spectrum(exe, f1.columns(0.0, XLEFT), "inc_left", f1.mcol)
+    k, Ei, Eik = spectrum("ref.inc.spec", N1)
+    _, Eleft, _ = spectrum("ref.left.spec", N1)
     ref2 = Field("ref", 2)
+    write_reference("ref", S0)
     E_thermo = thermo_energy("log.ref", N1)  # both halves of the pulse
     res = {"c_L": C_L, "E_inc_spectral": float(Ei.sum()), "E_left_spectral": float(Eleft.sum()),
            "E_thermo": E_thermo, "configs": {}}
@@ -261,10 +271,9 @@ def main():
     if not args.short and not args.sweep:
         # check of the pipeline: a mass step (m -> 4m at x >= s0) in the pure lattice;
         # long-wave impedance ratio 2, R -> (1/3)^2 = 1/9
-        run_lmp(args.lmp, "mstep", {"mode": "ref", "mfar": 4.0}, "log.mstep")
-        cf = Field("mstep", 2)
-        cf.vals = {key: cf.vals[key] - ref2.vals[key] for key in cf.vals if key[0] < 2 * XW}
-        _, Er, _, _ = spectrum(exe, cf.columns(XW, XL), "mstep", cf.mcol)
+        run_lmp(args.lmp, "mstep", {"mode": "ref", "mfar": 4.0, "refl": "ref", "rl": XL, "rr": XW},
+                "log.mstep")
+        _, Er, _ = spectrum("mstep.refl.spec", N2)
         res["mass_step"] = {lam: band(k, Er, Ei, 2 * math.pi / lam) for lam in (8, 16, 24, 32, 48, 64)}
         print("check, mass step m -> 4m (long-wave R = 1/9 = 0.1111): "
               + "  ".join("lambda %d d: %.4f" % (lam, v) for lam, v in res["mass_step"].items()))
@@ -272,11 +281,12 @@ def main():
     for c in configs:
         wprof, mass, h, W = c[:4]
         tag = tag_of(c)
-        run_lmp(args.lmp, tag, dict(mode="coupled", **lmp_vars(c)), "log." + tag)
-        cf = Field(tag, 2)
         xw = window_end(c)
+        run_lmp(args.lmp, tag, dict(mode="coupled", refl="ref", rl=XL, rr=xw, **lmp_vars(c)), "log." + tag)
+        kk, Er, Erk = spectrum(tag + ".refl.spec", N2)
+        cf = Field(tag, 2)
         cf.vals = {key: cf.vals[key] - ref2.vals[key] for key in cf.vals if key[0] < 2 * xw}
-        kk, Er, Erk, other = spectrum(exe, cf.columns(xw, XL), tag, cf.mcol)
+        other = cf.other_modes(xw, XL)
         assert np.allclose(kk, k)
         R, ok, oneway = {}, {}, {}
         for lh in BANDS:
@@ -353,16 +363,14 @@ def loss_runs(lmp, configs):
             n_end = int(math.ceil((t0 + 3 * tau + (s0 + c[3] + 6 * tau * vg) / vg) / dt / 50.0)) * 50
             tag = tag_of(c) + "_tone%d" % lh
             v = dict(lmp_vars(c), mode="coupled", src="tone", om0=om0, tau=tau, t0=t0, F0=0.05,
-                     xleft=-300.0, s0=s0, xend=500.0, n1=n_mid, n2=n_end)
+                     xleft=-300.0, s0=s0, xend=500.0, n1=n_mid, n2=n_end, wr=s0 - c[5] - 1.0, wl=-299.0)
             run_lmp(lmp, tag, v, "log." + tag)
             E = thermo_value("log." + tag, n_mid, ("f_cpl[6]", "f_cpl[14]"))
             W = thermo_value("log." + tag, n_end, ("f_cpl[14]",))
             EW = thermo_value("log." + tag, n_end, ("f_cpl[6]", "f_cpl[14]"))
             # the halves: spectral energy right of / left of the source at n_mid
-            f1 = Field(tag, 1)
-            exe = os.path.abspath("spectrum")
-            _, Er, _, _ = spectrum(exe, f1.columns(s0 - c[5] - 1.0, 0.0), tag + "_r", f1.mcol)
-            _, El, _, _ = spectrum(exe, f1.columns(0.0, -299.0), tag + "_l", f1.mcol)
+            _, Er, _ = spectrum(tag + ".inc.spec", n_mid)
+            _, El, _ = spectrum(tag + ".left.spec", n_mid)
             out[tag_of(c)][lh] = {"loss": W / (0.5 * E), "sym": float(Er.sum() / El.sum()),
                                   "balance": EW / E - 1.0, "W": W, "E": E}
             print("loss %s lambda=%dh: absorbed %.4e of the right-going half %.4e = %.3e; halves "
