@@ -183,6 +183,15 @@ def write_reference(tag, s0):
                 f.write("%d %.17g\n" % (i, x))
 
 
+def check_reference_ids(tag, s0):
+    """the atoms x < s0 of run `tag` have the IDs of the reference run (the difference in
+    in.wave subtracts per atom ID)"""
+    d, r = read_dump("%s.0.dump" % tag), read_dump("ref.0.dump")
+    pos = {i: (x, y) for i, x, y in zip(r["id"], r["xu"], r["yu"]) if x < s0}
+    mine = {i: (x, y) for i, x, y in zip(d["id"], d["xu"], d["yu"]) if x < s0}
+    assert pos == mine, "%s: atom IDs differ from the reference run's" % tag
+
+
 def spectrum(fn, step):
     """k, E_L and its kinetic part E_v from a fix ave/time file of compute demfem/spectrum
     (columns k, E_u, E_v) at `step`"""
@@ -273,6 +282,7 @@ def main():
         # long-wave impedance ratio 2, R -> (1/3)^2 = 1/9
         run_lmp(args.lmp, "mstep", {"mode": "ref", "mfar": 4.0, "refl": "ref", "rl": XL, "rr": XW},
                 "log.mstep")
+        check_reference_ids("mstep", S0)
         _, Er, _ = spectrum("mstep.refl.spec", N2)
         res["mass_step"] = {lam: band(k, Er, Ei, 2 * math.pi / lam) for lam in (8, 16, 24, 32, 48, 64)}
         print("check, mass step m -> 4m (long-wave R = 1/9 = 0.1111): "
@@ -283,6 +293,7 @@ def main():
         tag = tag_of(c)
         xw = window_end(c)
         run_lmp(args.lmp, tag, dict(mode="coupled", refl="ref", rl=XL, rr=xw, **lmp_vars(c)), "log." + tag)
+        check_reference_ids(tag, S0)
         kk, Er, Erk = spectrum(tag + ".refl.spec", N2)
         cf = Field(tag, 2)
         cf.vals = {key: cf.vals[key] - ref2.vals[key] for key in cf.vals if key[0] < 2 * xw}
