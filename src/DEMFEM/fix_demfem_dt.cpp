@@ -4,8 +4,10 @@
 
    Velocity Verlet is stable for dt < 2 / omega_max, omega_max^2 the largest
    eigenvalue of M^-1 K over the free DOFs x = (free particles, fit
-   particles, free nodes): M the mass the integrator inverts (M_eff, or its
-   row sums with `mass lumped`, and w m, w I of the other free particles), K
+   particles, free nodes): M the mass the integrator inverts (M_eff, or with
+   `mass lumped` its row sums, the rotational ones floored at the DOF's own
+   inertia (demfem_formulation.rst, section 9), and w m, w I of the other
+   free particles), K
    = B^T K_y B the stiffness of all DOFs pulled back through the slaving map
    (the weighted continuum stiffness K_c and the weighted contact stiffness of
    every particle, ghosts and fit particles included).  K is applied matrix
