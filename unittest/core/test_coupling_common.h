@@ -413,4 +413,25 @@ static inline void masses_free(masses *M)
   free(M->fm), free(M->fi), free(M->fw), free(M->gm), free(M->gi), free(M->gw), free(M->nm), free(M->ni);
 }
 
+/* dense M_eff (nx x nx) for class cls (0 translations, 1 rotations) */
+static inline double *tc_dense_meff(const tc_problem *p, const tc_dense_B *db, const masses *M, int cls)
+{
+  double *my = calloc((size_t)db->ny, 8), *Me = calloc((size_t)db->nx * db->nx, 8);
+  int nfit = p->nfit, ngh = p->nghost;
+  for (int i = 0; i < nfit; ++i) my[i] = M->fw[i] * (cls ? M->fi[i] : M->fm[i]);
+  for (int i = 0; i < ngh; ++i) my[nfit + i] = M->gw[i] * (cls ? M->gi[i] : M->gm[i]);
+  for (int a = 0; a < db->nf; ++a) my[nfit + ngh + a] = cls ? M->ni[db->fnode[a]] : M->nm[db->fnode[a]];
+  for (int j = 0; j < db->np; ++j) my[nfit + ngh + db->nf + j] = cls ? M->ni[db->pnode[j]] : M->nm[db->pnode[j]];
+  for (int r = 0; r < db->ny; ++r) {
+    const double *Br = db->B + (size_t)r * db->nx;
+    if (my[r] == 0.0) continue;
+    for (int i = 0; i < db->nx; ++i)
+      if (Br[i] != 0.0)
+        for (int j = 0; j < db->nx; ++j) Me[(size_t)i * db->nx + j] += Br[i] * my[r] * Br[j];
+  }
+  free(my);
+  return Me;
+}
+
+
 #endif

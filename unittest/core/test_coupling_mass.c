@@ -5,26 +5,6 @@
 #include "demfem_test.h"
 #include "test_coupling_common.h"
 
-/* dense M_eff (nx x nx) for class cls (0 translations, 1 rotations) */
-static double *dense_meff(const tc_problem *p, const tc_dense_B *db, const masses *M, int cls)
-{
-  double *my = calloc((size_t)db->ny, 8), *Me = calloc((size_t)db->nx * db->nx, 8);
-  int nfit = p->nfit, ngh = p->nghost;
-  for (int i = 0; i < nfit; ++i) my[i] = M->fw[i] * (cls ? M->fi[i] : M->fm[i]);
-  for (int i = 0; i < ngh; ++i) my[nfit + i] = M->gw[i] * (cls ? M->gi[i] : M->gm[i]);
-  for (int a = 0; a < db->nf; ++a) my[nfit + ngh + a] = cls ? M->ni[db->fnode[a]] : M->nm[db->fnode[a]];
-  for (int j = 0; j < db->np; ++j) my[nfit + ngh + db->nf + j] = cls ? M->ni[db->pnode[j]] : M->nm[db->pnode[j]];
-  for (int r = 0; r < db->ny; ++r) {
-    const double *Br = db->B + (size_t)r * db->nx;
-    if (my[r] == 0.0) continue;
-    for (int i = 0; i < db->nx; ++i)
-      if (Br[i] != 0.0)
-        for (int j = 0; j < db->nx; ++j) Me[(size_t)i * db->nx + j] += Br[i] * my[r] * Br[j];
-  }
-  free(my);
-  return Me;
-}
-
 static double get_x(const tc_problem *p, const tc_dense_B *db, const double *fit, const double *node, int i, int k)
 {
   return i < p->nfit ? fit[(size_t)i * p->ndof + k] : node[(size_t)db->fnode[i - p->nfit] * p->ndof + k];
@@ -58,7 +38,7 @@ static void test_case(int which, int step, int zero_x2)
   tc_dense_B db;
   tc_dense_B_build(&p, &db);
   const int nx = db.nx;
-  double *Me[2] = {dense_meff(&p, &db, &M, 0), nd > p.ntrans ? dense_meff(&p, &db, &M, 1) : NULL};
+  double *Me[2] = {tc_dense_meff(&p, &db, &M, 0), nd > p.ntrans ? tc_dense_meff(&p, &db, &M, 1) : NULL};
   size_t sq = (size_t)nfit * nd + 1, su = (size_t)nn * nd;
   double *rq = calloc(sq, 8), *ru = calloc(su, 8), *aq = calloc(sq, 8), *au = calloc(su, 8);
   for (size_t i = 0; i < sq; ++i) rq[i] = tc_randu();
@@ -205,7 +185,7 @@ static void test_lumped_negative_row(int which)
   tc_dense_B db;
   tc_dense_B_build(&p, &db);
   const int nx = db.nx;
-  double *Mt = dense_meff(&p, &db, &M, 0), *Mr = dense_meff(&p, &db, &M, 1);
+  double *Mt = tc_dense_meff(&p, &db, &M, 0), *Mr = tc_dense_meff(&p, &db, &M, 1);
   double minrow = 1e300, raised = 0.0;
   int nraised = 0;
   for (int i = 0; i < nx; ++i) {

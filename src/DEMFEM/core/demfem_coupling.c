@@ -795,9 +795,17 @@ static int precondition(demfem_coupling *c, mass_class *m, double *v)
  * Stops when the recursive residual |r - M a|_max <= PCG_TOL |r|_max, then checks
  * the true residual and, if it is above the tolerance, restarts from the
  * current iterate on it (iterative refinement, at most PCG_RESTARTS times).
+ * op_mass itself (its G solves) is exact only to round-off, so on a large or
+ * ill-conditioned system the true residual can stall above PCG_TOL: when a
+ * refinement pass no longer halves it and it is below PCG_FLOOR |r|_max, that
+ * round-off floor is accepted.
  * r (scaled in place), a in x-space, may not alias.  Fixed operation order: bitwise
- * reproducible. */
+ * reproducible.  (unittest/core/test_coupling_floor.c compiles this file with an
+ * unreachable PCG_TOL to test the floor.) */
+#ifndef PCG_TOL
 #define PCG_TOL 1e-14
+#endif
+#define PCG_FLOOR 1e-12
 #define PCG_MAXIT 1000
 #define PCG_RESTARTS 4
 
@@ -821,6 +829,7 @@ static demfem_code pcg(demfem_coupling *c, mass_class *m, const char *what, int 
 {
   const int32_t n = c->n_xc;
   int32_t it = 0;
+  double prev_true = INFINITY; /* the true residual of the previous pass */
   memcpy(r, b, (size_t)n * sizeof(double));
   for (int pass = 0; pass <= PCG_RESTARTS; ++pass) {
     double rz;
@@ -829,10 +838,11 @@ static demfem_code pcg(demfem_coupling *c, mass_class *m, const char *what, int 
       for (int32_t i = 0; i < n; ++i) r[i] = b[i] - q[i];
       rnorm = max_abs(r, n);
     }
-    if (rnorm <= stop) {
+    if (rnorm <= stop || (rnorm > 0.5 * prev_true && rnorm <= PCG_FLOOR * bnorm)) {
       m->last_iter = it > m->last_iter ? it : m->last_iter;
       return DEMFEM_OK;
     }
+    if (pass > 0) prev_true = rnorm;
     if (pass == PCG_RESTARTS) break;
     memcpy(z, r, (size_t)n * sizeof(double));
     if (!precondition(c, m, z)) return solve_failed(c, err);

@@ -144,8 +144,10 @@ demfem_code demfem_coupling_pullback(demfem_coupling *cpl, const double *fit_f,
  * Inertias are ignored when ndof == ntrans (may be NULL then).
  *
  * DEMFEM_MASS_CONSISTENT: exact M_eff, solved by conjugate gradients on the
- *   exact operator (as mass_apply) to a relative residual of 1e-14; not
- *   converging in 1000 iterations is DEMFEM_ERR_SINGULAR.  Only the fit
+ *   exact operator (as mass_apply) to a relative residual of 1e-14, or to the
+ *   round-off floor of the operator itself when that is higher (iterative
+ *   refinement no longer halves the true residual) and below 1e-12; not
+ *   converging otherwise is DEMFEM_ERR_SINGULAR.  Only the fit
  *   particles and the free nodes under fit particles or ghosts enter the
  *   iteration (M_eff is the nodes' own masses elsewhere).  Preconditioner:
  *   when prescribed nodes carry mass, M_eff itself through the LU factors of
