@@ -38,6 +38,7 @@ FixStyle(demfem,FixDEMFEM);
 
 #include <map>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -335,6 +336,9 @@ class FixDEMFEM : public Fix {
     double g[6];                 // the damping force (s at the force evaluation times cm, cI)
   };
   std::vector<AbsorbAtom> absorb_list;    // this rank's band, rebuilt every post_force
+  // element and shape functions of each band atom met so far, by tag: X does not change, so
+  // each atom is located once, not at every step (cleared when the roles are set)
+  std::unordered_map<tagint, AbsorbAtom> absorb_site;
   std::vector<double> absorb_fnode;       // the band's forces on all nodes [nn][ndof]
   std::vector<int> absorb_nodes;          // the nodes of the band's elements (fixed)
   std::vector<double> absorb_fband;       // their forces [absorb_nodes][ndof], summed over ranks

@@ -92,19 +92,25 @@ void FixDEMFEM::absorb_band(std::vector<AbsorbAtom> &band, bool check)
     const double gam = absorb_gamma_at(X);
     if (!(gam > 0.0)) continue;
     AbsorbAtom b;
-    double xi[3];
-    if (demfem_locate(loc, X, &b.elem, xi, nullptr) != DEMFEM_OK) {
-      if (tag[i] < outside) {
-        outside = tag[i];
-        msg = fmt::format("Fix demfem {}: the absorbing band reaches free particles outside the "
-                          "mesh (the first is atom {} at reference point ({}, {}, {}), gamma "
-                          "{}), where no FE velocity is defined; extend the mesh under the "
-                          "whole band or start the ramp of gamma (absorb s0) inside it",
-                          id, tag[i], X[0], X[1], X[2], gam);
+    const auto known = absorb_site.find(tag[i]);
+    if (known != absorb_site.end()) {
+      b = known->second;
+    } else {
+      double xi[3];
+      if (demfem_locate(loc, X, &b.elem, xi, nullptr) != DEMFEM_OK) {
+        if (tag[i] < outside) {
+          outside = tag[i];
+          msg = fmt::format("Fix demfem {}: the absorbing band reaches free particles outside "
+                            "the mesh (the first is atom {} at reference point ({}, {}, {}), "
+                            "gamma {}), where no FE velocity is defined; extend the mesh under "
+                            "the whole band or start the ramp of gamma (absorb s0) inside it",
+                            id, tag[i], X[0], X[1], X[2], gam);
+        }
+        continue;
       }
-      continue;
+      demfem_shape(type, xi, b.N, nullptr);
+      absorb_site[tag[i]] = b;
     }
-    demfem_shape(type, xi, b.N, nullptr);
     b.i = i;
     const double w = pa[i][PA_WEIGHT];
     b.cm = gam * w * rmass[i] / force->ftm2v;
@@ -223,6 +229,7 @@ double FixDEMFEM::absorb_fine_ke()
 void FixDEMFEM::absorb_setup()
 {
   absorb_fnode.assign((size_t) nn * ndof, 0.0);
+  absorb_site.clear();
   std::vector<AbsorbAtom> band;
   absorb_band(band, true);
   int n = (int) band.size(), all;
