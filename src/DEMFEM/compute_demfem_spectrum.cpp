@@ -114,29 +114,33 @@ ComputeDEMFEMSpectrum::Source ComputeDEMFEMSpectrum::parse(const std::string &ar
   return s;
 }
 
+// a compute or fix that a source names must give per-atom values, and a column exactly when
+// it gives an array (Compute and Fix have the same flags)
+template <typename Style>
+static void check_peratom(Error *error, const Style *style, const char *kind, const std::string &id,
+                          int index, const std::string &arg)
+{
+  if (!style->peratom_flag)
+    error->all(FLERR, "Compute demfem/spectrum: {} {} has no per-atom values", kind, id);
+  if (index == 0 && style->size_peratom_cols)
+    error->all(FLERR, "Compute demfem/spectrum: {} {} has a per-atom array: give a column, {}[i]",
+               kind, id, arg);
+  if (index > 0 && index > style->size_peratom_cols)
+    error->all(FLERR, "Compute demfem/spectrum: {}: {} {} has {} per-atom columns", arg, kind, id,
+               style->size_peratom_cols);
+}
+
 // find the compute, fix or variable of a per-atom source and check it gives per-atom values
 void ComputeDEMFEMSpectrum::resolve(Source &s)
 {
   if (s.kind == COMPUTE) {
     s.where = modify->find_compute(s.id);
     if (s.where < 0) error->all(FLERR, "Compute demfem/spectrum: compute ID {} of {} does not exist", s.id, s.arg);
-    const Compute *c = modify->compute[s.where];
-    if (!c->peratom_flag) error->all(FLERR, "Compute demfem/spectrum: compute {} has no per-atom values", s.id);
-    if (s.index == 0 && c->size_peratom_cols)
-      error->all(FLERR, "Compute demfem/spectrum: compute {} has a per-atom array: give a column, {}[i]", s.id, s.arg);
-    if (s.index > 0 && s.index > c->size_peratom_cols)
-      error->all(FLERR, "Compute demfem/spectrum: {}: compute {} has {} per-atom columns", s.arg, s.id,
-                 c->size_peratom_cols);
+    check_peratom(error, modify->compute[s.where], "compute", s.id, s.index, s.arg);
   } else if (s.kind == FIX) {
     s.where = modify->find_fix(s.id);
     if (s.where < 0) error->all(FLERR, "Compute demfem/spectrum: fix ID {} of {} does not exist", s.id, s.arg);
-    const Fix *f = modify->fix[s.where];
-    if (!f->peratom_flag) error->all(FLERR, "Compute demfem/spectrum: fix {} has no per-atom values", s.id);
-    if (s.index == 0 && f->size_peratom_cols)
-      error->all(FLERR, "Compute demfem/spectrum: fix {} has a per-atom array: give a column, {}[i]", s.id, s.arg);
-    if (s.index > 0 && s.index > f->size_peratom_cols)
-      error->all(FLERR, "Compute demfem/spectrum: {}: fix {} has {} per-atom columns", s.arg, s.id,
-                 f->size_peratom_cols);
+    check_peratom(error, modify->fix[s.where], "fix", s.id, s.index, s.arg);
   } else if (s.kind == VARIABLE) {
     s.where = input->variable->find(s.id.c_str());
     if (s.where < 0) error->all(FLERR, "Compute demfem/spectrum: variable {} does not exist", s.id);
