@@ -286,6 +286,8 @@ demfem_code demfem_wfe_cut_weights(const demfem_mesh *mesh, int32_t e, int order
   int nq;
   demfem_code rc = demfem_quadrature(type, order, &nq, xi, wq, err);
   if (rc) return rc;
+  double V[DEMFEM_MAX_QP][27], A[27 * 27] = {0}, r[27], y0[DEMFEM_MAX_QP];
+  if (nq < monomials(type, xi, V[0])) return DEMFEM_OK; /* too few points to match the moments */
 
   /* the reference element with s at its corners, cut into the pieces where w is one polynomial */
   double b[27] = {0};
@@ -315,7 +317,6 @@ demfem_code demfem_wfe_cut_weights(const demfem_mesh *mesh, int32_t e, int order
   /* y_q = c_q wq_q closest to the pointwise values (in the wq-weighted norm) such that
    * sum_q y_q p_k(xi_q) = b_k for every monomial: y = y0 + D V (V^T D V)^-1 (b - V^T y0),
    * D = diag(wq) */
-  double V[DEMFEM_MAX_QP][27], A[27 * 27] = {0}, r[27], y0[DEMFEM_MAX_QP];
   int nk = 0;
   for (int q = 0; q < nq; ++q) {
     const double *x = xi + dim * q;
@@ -332,7 +333,6 @@ demfem_code demfem_wfe_cut_weights(const demfem_mesh *mesh, int32_t e, int order
     }
     y0[q] = (1.0 - demfem_weight_profile_eval(profile, sq, s0, s1)) * wq[q];
   }
-  if (nq < nk) return DEMFEM_OK;
   for (int k = 0; k < nk; ++k) {
     r[k] = b[k];
     for (int q = 0; q < nq; ++q) r[k] -= V[q][k] * y0[q];
