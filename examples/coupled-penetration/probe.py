@@ -2,8 +2,8 @@
 
 usage: probe.py TAG rho dg H
 Reads TAG.disp (in.punch -var mode dem -var g <g+dg> -var visc 0.5 with the punch held: the bed
-relaxed under the extra gravity dg), bins the vertical displacement of the discs by reference
-height, and fits the uniaxial-strain column u_y = -(rho dg / M)(H y' - y'^2/2), y' = y - 0.5
+relaxed under the extra gravity dg; 2d, or 3d from examples/coupled-penetration-3d, whose dump
+has the z columns too), bins the vertical displacement of the particles by reference height, and fits the uniaxial-strain column u_y = -(rho dg / M)(H y' - y'^2/2), y' = y - 0.5
 (the floor top), H the bed depth above the floor (least squares over the bins below the
 surface layer).  Prints M, and the fit residual.
 """
@@ -15,8 +15,9 @@ from compare import last_snapshot  # (compare.py, next to this script)
 
 tag, rho, dg, H = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
 d = last_snapshot(tag + ".disp")
-y = d[:, 2] - d[:, 4] - 0.5
-uy = d[:, 4]
+dim = (d.shape[1] - 1) // 2  # columns: id, position, displacement
+uy = d[:, 2 + dim]
+y = d[:, 2] - uy - 0.5
 edges = np.arange(0.0, H - 2.0 + 1e-9, 2.0)
 yc, ub = [], []
 for a, b in zip(edges[:-1], edges[1:]):
