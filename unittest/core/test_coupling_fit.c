@@ -194,6 +194,10 @@ static void test_singular(void)
     CHECK(rc == DEMFEM_ERR_ARG);
     rc = demfem_coupling_create(4, 3, 4, role, &fit, NULL, &c, &err);
     CHECK(rc == DEMFEM_ERR_ARG);
+    col[0] = 0; /* a valid N_fit, but 6 rotations: the mass solve takes at most 3 components at once */
+    rc = demfem_coupling_create(4, 7, 1, role, &fit, NULL, &c, &err);
+    CHECK(rc == DEMFEM_ERR_ARG && strstr(err.message, "1 translations and 6 rotations (at most 3 of each)") != NULL);
+    CHECK(c == NULL);
   }
 }
 

@@ -76,7 +76,7 @@ static void test_case(int which, int step, int zero_x2)
     /* solve */
     CHECK(demfem_coupling_mass_solve(c, rq, ru, aq, au, &err) == DEMFEM_OK);
     const int iters = demfem_coupling_mass_iterations(c);
-    if (opt == 0) { /* the PCG solve is bitwise reproducible (fix demfem runs it on every rank) */
+    if (opt == 0) { /* the consistent solve is bitwise reproducible (fix demfem runs it on every rank) */
       double *aq2 = calloc(sq, 8), *au2 = calloc(su, 8);
       CHECK(demfem_coupling_mass_solve(c, rq, ru, aq2, au2, &err) == DEMFEM_OK);
       CHECK(memcmp(aq, aq2, sq * 8) == 0 && memcmp(au, au2, su * 8) == 0);
@@ -115,7 +115,7 @@ static void test_case(int which, int step, int zero_x2)
            "(|M x| %.2f); |a - dense solve| = %.2e (|a| %.2f)",
            tc_case_name(which), zero_x2 ? " (massless free nodes at x = 2)" : "", step ? "step" : "linear", opt ? "lumped" : "consistent", nx,
            demfem_coupling_num_active_prescribed(c), offd / diag, eop, mop, esol, msol);
-    if (opt == 0) printf("; |M_eff a - r| = %.2e, PCG iterations %d", eres, iters);
+    if (opt == 0) printf("; |M_eff a - r| = %.2e, iterations %d", eres, iters);
     printf("\n");
     CHECK(eop < 1e-13 * mop);
     CHECK(esol < 1e-12 * msol);

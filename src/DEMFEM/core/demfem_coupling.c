@@ -14,6 +14,10 @@
  * and C (free columns, by free position); N_ghost into gP and gF likewise.
  * With K x = A^T (q - C d) (n_p), the slaved DOFs are
  *   p = G^-1 K x,      g = gF d + gP p.
+ * The components of one class (translations, rotations) share their mass, so
+ * the mass operators and solves take all of them at once ("columns", at most
+ * NCOL_MAX): one pass over the matrices and one multi-column G or KKT solve for
+ * all the columns.
  */
 #include "demfem_coupling.h"
 #include "demfem_threads.h"
@@ -55,14 +59,21 @@ typedef struct mass_class {
   klu_symbolic *ks;
   klu_numeric *kn;
   int32_t nk; /* its size, n_xc + 2 n_p */
-  double *kb; /* [nk] right-hand side and solution */
+  double *kb; /* [ncol_max][nk] right-hand sides and solutions, column-major */
   int32_t k;    /* active prescribed nodes (reported only) */
   int32_t last_iter; /* PCG iterations of the last consistent solve (max over components) */
   /* lumped */
   double *lump; /* [n_x] row sums */
 } mass_class;
 
-#define NTX 6 /* x-space scratch: r, a of mass_solve; PCG residual, z, p, M p */
+#define NCOL_MAX 3 /* components in a class: 3 translations or 3 rotations in 3d */
+#ifdef __GNUC__
+#define ALWAYS_INLINE __attribute__((always_inline))
+#else
+#define ALWAYS_INLINE
+#endif
+/* x-space scratch [n_x]: per column b, a and the residual of mass_solve; z, p, M p of PCG */
+#define NTX (3 * NCOL_MAX + 3)
 
 struct demfem_coupling {
   int32_t n_nodes, n_fit, n_ghost, n_p, n_f, n_x;
@@ -76,10 +87,11 @@ struct demfem_coupling {
   klu_common kc;
   solver_t G;
   /* scratch */
-  double *s_fr, *s_bw, *s_bp, *s_wp, *s_wt, *s_wr, *s_wp2;
+  int ncol_max; /* the larger class: max(ntrans, ndof - ntrans) */
   double *s_pn; /* [ndof][n_p] column-major, multi-component G solves */
   double *s_nd; /* [ndof] */
-  double *t_q[3], *t_d[3], *t_p[3], *t_g[3], *t_x[NTX];
+  double *t_p, *t_g; /* [ncol_max][n_p], [ncol_max][n_ghost]: op_mass */
+  double *t_x[NTX];
   int mass_set;
   demfem_mass_option option;
   int ncls;
@@ -299,79 +311,116 @@ static int transpose_csr(const csr_t *m, int32_t n_rows, int32_t n_cols, csr_t *
 }
 
 /* ------------------------------------------------------------------------ */
-/* Scalar operators.                                                          */
+/* Mass operators, for ncol columns of one class: x[k], out[k] the x-space    */
+/* vectors of column k (pointers: a solve drops its converged columns).      */
 
-/* p = G^-1 A^T (q - C d). */
-static int op_fit(demfem_coupling *c, const double *q, const double *d, double *p)
+/* p = G^-1 A^T (q - C d), p column-major [ncol][n_p]. */
+ALWAYS_INLINE static inline int op_fit_n(demfem_coupling *c, const int ncol, const double *const *xp, double *p)
 {
-  double *r = c->s_fr;
-  for (int32_t j = 0; j < c->n_p; ++j) p[j] = 0.0;
-  for (int32_t i = 0; i < c->n_fit; ++i) {
-    double v = q[i];
-    for (int32_t e = c->C.ptr[i]; e < c->C.ptr[i + 1]; ++e) v -= c->C.val[e] * d[c->C.col[e]];
-    r[i] = v;
-    for (int32_t e = c->A.ptr[i]; e < c->A.ptr[i + 1]; ++e) p[c->A.col[e]] += c->A.val[e] * v;
-  }
-  return solver_solve(&c->cm, &c->G, p);
-}
-
-/* g = gF d + gP p. */
-static void op_ghost(const demfem_coupling *c, const double *d, const double *p, double *g)
-{
-  for (int32_t i = 0; i < c->n_ghost; ++i) {
-    double v = 0.0;
-    for (int32_t e = c->gF.ptr[i]; e < c->gF.ptr[i + 1]; ++e) v += c->gF.val[e] * d[c->gF.col[e]];
-    for (int32_t e = c->gP.ptr[i]; e < c->gP.ptr[i + 1]; ++e) v += c->gP.val[e] * p[c->gP.col[e]];
-    g[i] = v;
-  }
-}
-
-/* (xq, xd) = B^T (fq, fg, fd, fp):  z = G^-1 (fp + gP^T fg), w = A z,
- * xq = fq + w,  xd = fd + gF^T fg - C^T w, on the first n_fc free nodes.
- * fg may be NULL. */
-static int op_bt(demfem_coupling *c, const double *fq, const double *fg, const double *fd,
-                 const double *fp, double *xq, double *xd)
-{
-  double *z = c->s_bp, *w = c->s_bw;
-  for (int32_t j = 0; j < c->n_p; ++j) z[j] = fp ? fp[j] : 0.0;
-  for (int32_t a = 0; a < c->n_fc; ++a) xd[a] = fd ? fd[a] : 0.0;
-  if (fg)
-    for (int32_t i = 0; i < c->n_ghost; ++i) {
-      for (int32_t e = c->gP.ptr[i]; e < c->gP.ptr[i + 1]; ++e) z[c->gP.col[e]] += c->gP.val[e] * fg[i];
-      for (int32_t e = c->gF.ptr[i]; e < c->gF.ptr[i + 1]; ++e) xd[c->gF.col[e]] += c->gF.val[e] * fg[i];
+  const double *x[NCOL_MAX];
+  for (int k = 0; k < ncol; ++k) x[k] = xp[k];
+  const int32_t nf = c->n_fit, np = c->n_p;
+  memset(p, 0, (size_t)ncol * (size_t)np * sizeof(double));
+  for (int32_t i = 0; i < nf; ++i) {
+    double v[NCOL_MAX];
+    for (int k = 0; k < ncol; ++k) v[k] = x[k][i];
+    for (int32_t e = c->C.ptr[i]; e < c->C.ptr[i + 1]; ++e) {
+      const double cv = c->C.val[e];
+      const int32_t a = nf + c->C.col[e];
+      for (int k = 0; k < ncol; ++k) v[k] -= cv * x[k][a];
     }
-  if (!solver_solve(&c->cm, &c->G, z)) return 0;
-  for (int32_t i = 0; i < c->n_fit; ++i) {
-    double v = 0.0;
-    for (int32_t e = c->A.ptr[i]; e < c->A.ptr[i + 1]; ++e) v += c->A.val[e] * z[c->A.col[e]];
-    w[i] = v;
-    xq[i] = (fq ? fq[i] : 0.0) + v;
-    for (int32_t e = c->C.ptr[i]; e < c->C.ptr[i + 1]; ++e) xd[c->C.col[e]] -= c->C.val[e] * v;
+    for (int32_t e = c->A.ptr[i]; e < c->A.ptr[i + 1]; ++e) {
+      const double av = c->A.val[e];
+      double *pj = p + c->A.col[e];
+      for (int k = 0; k < ncol; ++k) pj[(size_t)k * np] += av * v[k];
+    }
+  }
+  return solver_solve_n(&c->cm, &c->G, p, ncol);
+}
+
+/* out = M_eff x = B^T M_w B x for one class on the coupled prefix [n_xc] (no
+ * aliasing): p = G^-1 K x, g = gF d + gP p; then with the weighted masses
+ * z = G^-1 (m_p p + gP^T m_g g) (in p), w = A z,
+ * out_q = m_q q + w,  out_d = m_d d + gF^T m_g g - C^T w.
+ * Inlined for each column count (op_mass_n), so that the loops over the
+ * columns unroll. */
+ALWAYS_INLINE static inline int op_mass_ncol(demfem_coupling *c, const mass_class *m, const int ncol,
+                                             const double *const *xp, double *const *outp)
+{
+  const double *x[NCOL_MAX];
+  double *out[NCOL_MAX];
+  for (int k = 0; k < ncol; ++k) x[k] = xp[k], out[k] = outp[k];
+  const int32_t nf = c->n_fit, np = c->n_p, ng = c->n_ghost;
+  double *p = c->t_p, *g = c->t_g;
+  if (!op_fit_n(c, ncol, x, p)) return 0;
+  for (int32_t i = 0; i < ng; ++i) {
+    double v[NCOL_MAX];
+    for (int k = 0; k < ncol; ++k) v[k] = 0.0;
+    for (int32_t e = c->gF.ptr[i]; e < c->gF.ptr[i + 1]; ++e) {
+      const double gv = c->gF.val[e];
+      const int32_t a = nf + c->gF.col[e];
+      for (int k = 0; k < ncol; ++k) v[k] += gv * x[k][a];
+    }
+    for (int32_t e = c->gP.ptr[i]; e < c->gP.ptr[i + 1]; ++e) {
+      const double gv = c->gP.val[e];
+      const double *pj = p + c->gP.col[e];
+      for (int k = 0; k < ncol; ++k) v[k] += gv * pj[(size_t)k * np];
+    }
+    for (int k = 0; k < ncol; ++k) g[(size_t)k * ng + i] = m->mg[i] * v[k];
+  }
+  for (int k = 0; k < ncol; ++k) {
+    for (int32_t j = 0; j < np; ++j) p[(size_t)k * np + j] *= m->md[c->pnode[j]];
+    for (int32_t a = 0; a < c->n_fc; ++a) out[k][nf + a] = m->md[c->fnode[a]] * x[k][nf + a];
+  }
+  for (int32_t i = 0; i < ng; ++i) {
+    for (int32_t e = c->gP.ptr[i]; e < c->gP.ptr[i + 1]; ++e) {
+      const double gv = c->gP.val[e];
+      double *pj = p + c->gP.col[e];
+      for (int k = 0; k < ncol; ++k) pj[(size_t)k * np] += gv * g[(size_t)k * ng + i];
+    }
+    for (int32_t e = c->gF.ptr[i]; e < c->gF.ptr[i + 1]; ++e) {
+      const double gv = c->gF.val[e];
+      const int32_t a = nf + c->gF.col[e];
+      for (int k = 0; k < ncol; ++k) out[k][a] += gv * g[(size_t)k * ng + i];
+    }
+  }
+  if (!solver_solve_n(&c->cm, &c->G, p, ncol)) return 0;
+  for (int32_t i = 0; i < nf; ++i) {
+    double w[NCOL_MAX];
+    for (int k = 0; k < ncol; ++k) w[k] = 0.0;
+    for (int32_t e = c->A.ptr[i]; e < c->A.ptr[i + 1]; ++e) {
+      const double av = c->A.val[e];
+      const double *zj = p + c->A.col[e];
+      for (int k = 0; k < ncol; ++k) w[k] += av * zj[(size_t)k * np];
+    }
+    for (int k = 0; k < ncol; ++k) out[k][i] = m->mq[i] * x[k][i] + w[k];
+    for (int32_t e = c->C.ptr[i]; e < c->C.ptr[i + 1]; ++e) {
+      const double cv = c->C.val[e];
+      const int32_t a = nf + c->C.col[e];
+      for (int k = 0; k < ncol; ++k) out[k][a] -= cv * w[k];
+    }
   }
   return 1;
 }
 
-/* out = M_eff x = B^T M_w B x for one class on the coupled prefix (x, out
- * [n_xc], no aliasing). */
-static int op_mass(demfem_coupling *c, const mass_class *m, const double *x, double *out)
+static int op_mass_n(demfem_coupling *c, const mass_class *m, int ncol, const double *const *x,
+                     double *const *out)
 {
-  const double *xq = x, *xd = x + c->n_fit;
-  double *p = c->t_p[2], *g = c->t_g[2], *fq = c->t_q[2], *fd = c->t_d[2];
-  if (!op_fit(c, xq, xd, p)) return 0;
-  op_ghost(c, xd, p, g);
-  for (int32_t i = 0; i < c->n_fit; ++i) fq[i] = m->mq[i] * xq[i];
-  for (int32_t a = 0; a < c->n_fc; ++a) fd[a] = m->md[c->fnode[a]] * xd[a];
-  for (int32_t j = 0; j < c->n_p; ++j) p[j] *= m->md[c->pnode[j]];
-  for (int32_t i = 0; i < c->n_ghost; ++i) g[i] *= m->mg[i];
-  return op_bt(c, fq, g, fd, p, out, out + c->n_fit);
+  switch (ncol) {
+  case 1: return op_mass_ncol(c, m, 1, x, out);
+  case 2: return op_mass_ncol(c, m, 2, x, out);
+  default: return op_mass_ncol(c, m, 3, x, out);
+  }
 }
 
-/* out = M_eff x on the whole x-space [n_x]: op_mass, and the own masses of
+/* out = M_eff x on the whole x-space [n_x]: op_mass_n, and the own masses of
  * the uncoupled free nodes. */
-static int op_mass_all(demfem_coupling *c, const mass_class *m, const double *x, double *out)
+static int op_mass_all_n(demfem_coupling *c, const mass_class *m, int ncol, const double *const *x,
+                         double *const *out)
 {
-  for (int32_t a = c->n_fc; a < c->n_f; ++a) out[c->n_fit + a] = m->md[c->fnode[a]] * x[c->n_fit + a];
-  return op_mass(c, m, x, out);
+  for (int k = 0; k < ncol; ++k)
+    for (int32_t a = c->n_fc; a < c->n_f; ++a) out[k][c->n_fit + a] = m->md[c->fnode[a]] * x[k][c->n_fit + a];
+  return op_mass_n(c, m, ncol, x, out);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -390,6 +439,9 @@ demfem_code demfem_coupling_create(int32_t n_nodes, int ndof, int ntrans, const 
   if (n_nodes < 0 || ndof < 1 || ntrans < 1 || ntrans > ndof)
     return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling: bad sizes n_nodes = %d, ndof = %d, ntrans = %d", n_nodes,
                             ndof, ntrans);
+  if (ntrans > NCOL_MAX || ndof - ntrans > NCOL_MAX)
+    return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling: %d translations and %d rotations (at most %d of each)",
+                            ntrans, ndof - ntrans, NCOL_MAX);
   if (n_nodes > 0 && !node_role) return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling: node_role is NULL");
   for (int32_t a = 0; a < n_nodes; ++a)
     if (node_role[a] != DEMFEM_NODE_FREE && node_role[a] != DEMFEM_NODE_PRESCRIBED)
@@ -440,24 +492,12 @@ demfem_code demfem_coupling_create(int32_t n_nodes, int ndof, int ntrans, const 
   if (!transpose_csr(&c->gP, c->n_ghost, c->n_p, &c->gPt)) goto oom;
 
   /* scratch */
-  c->s_fr = xcalloc((size_t)c->n_fit, sizeof(double));
-  c->s_bw = xcalloc((size_t)c->n_fit, sizeof(double));
-  c->s_wt = xcalloc((size_t)c->n_fit, sizeof(double));
-  c->s_wr = xcalloc((size_t)c->n_fit, sizeof(double));
-  c->s_bp = xcalloc((size_t)c->n_p, sizeof(double));
-  c->s_wp = xcalloc((size_t)c->n_p, sizeof(double));
-  c->s_wp2 = xcalloc((size_t)c->n_p, sizeof(double));
+  c->ncol_max = ntrans > ndof - ntrans ? ntrans : ndof - ntrans;
   c->s_pn = xcalloc((size_t)c->n_p * (size_t)ndof, sizeof(double));
   c->s_nd = xcalloc((size_t)ndof, sizeof(double));
-  if (!c->s_fr || !c->s_bw || !c->s_wt || !c->s_wr || !c->s_bp || !c->s_wp || !c->s_wp2 || !c->s_pn || !c->s_nd)
-    goto oom;
-  for (int s = 0; s < 3; ++s) {
-    c->t_q[s] = xcalloc((size_t)c->n_fit, sizeof(double));
-    c->t_d[s] = xcalloc((size_t)c->n_f, sizeof(double));
-    c->t_p[s] = xcalloc((size_t)c->n_p, sizeof(double));
-    c->t_g[s] = xcalloc((size_t)c->n_ghost, sizeof(double));
-    if (!c->t_q[s] || !c->t_d[s] || !c->t_p[s] || !c->t_g[s]) goto oom;
-  }
+  c->t_p = xcalloc((size_t)c->n_p * (size_t)c->ncol_max, sizeof(double));
+  c->t_g = xcalloc((size_t)c->n_ghost * (size_t)c->ncol_max, sizeof(double));
+  if (!c->s_pn || !c->s_nd || !c->t_p || !c->t_g) goto oom;
   for (int s = 0; s < NTX; ++s)
     if (!(c->t_x[s] = xcalloc((size_t)c->n_x, sizeof(double)))) goto oom;
 
@@ -478,6 +518,11 @@ demfem_code demfem_coupling_create(int32_t n_nodes, int ndof, int ntrans, const 
   cholmod_start(&c->cm);
   c->cm_started = 1;
   klu_defaults(&c->kc);
+  /* KKT pivots within 0.1 of the column's largest (KLU's default 1e-3 prefers
+   * the diagonal): less growth, so one refinement pass of the mass solve, not
+   * two, reaches 1e-14 (97 % of the solves on examples/coupled-penetration;
+   * 1.0 makes the factors 4x larger) */
+  c->kc.tol = 0.1;
   c->cm.print = 0;
   c->cm.error_handler = NULL;
   c->cm.supernodal = CHOLMOD_SIMPLICIAL;
@@ -570,21 +615,10 @@ void demfem_coupling_destroy(demfem_coupling *c)
   free(c->fnode);
   free(c->fpos);
   free(c->pcount);
-  free(c->s_fr);
-  free(c->s_bw);
-  free(c->s_bp);
-  free(c->s_wp);
-  free(c->s_wt);
-  free(c->s_wr);
-  free(c->s_wp2);
   free(c->s_pn);
   free(c->s_nd);
-  for (int s = 0; s < 3; ++s) {
-    free(c->t_q[s]);
-    free(c->t_d[s]);
-    free(c->t_p[s]);
-    free(c->t_g[s]);
-  }
+  free(c->t_p);
+  free(c->t_g);
   for (int s = 0; s < NTX; ++s) free(c->t_x[s]);
   free(c);
 }
@@ -742,14 +776,16 @@ demfem_code demfem_coupling_pullback(demfem_coupling *c, const double *fit_f,
  *   M_st = S^T M_w T = gF^T m_g gP,   M_tt = T^T M_w T = m_p + gP^T m_g gP.
  * Only the k "active" prescribed nodes (with mass, or under a ghost with
  * mass) have nonzero columns in M_st, M_tt, so M_eff - M_ss has rank <= 2k.
- * M_eff is never formed (G^-1 is dense): the consistent solve is conjugate
- * gradients on op_mass (B, M_w, B^T: sparse products and two G solves) on
- * the coupled prefix of x.  With k > 0 it is preconditioned by the LU
- * factors of the sparse KKT system of M_eff (kkt_setup), an exact inverse up
- * to round-off, so it takes 1-2 iterations; PCG on the exact operator keeps
- * the 1e-14 residual whatever the factors' round-off.  With k = 0, M_eff =
- * M_ss, preconditioned by itself (diagonal, plus the CHOLMOD-factored block
- * of free nodes under ghosts with mass): one iteration.                     */
+ * M_eff is never formed (G^-1 is dense).  With k > 0 the consistent solve is
+ * iterative refinement with the LU factors of the sparse KKT system of M_eff
+ * (kkt_setup), an exact inverse up to round-off: a += KKT^-1 r, then the true
+ * residual r = b - M_eff a by op_mass_n (B, M_w, B^T: sparse products and two
+ * G solves), on the coupled prefix of x, for all the columns of a class at
+ * once; one pass, sometimes two.  Should refinement stall (factors too
+ * inaccurate), the column goes on by conjugate gradients preconditioned by the
+ * same factors.  With k = 0, M_eff = M_ss: PCG preconditioned by M_ss itself
+ * (diagonal, plus the CHOLMOD-factored block of free nodes under ghosts with
+ * mass), one iteration.                                                      */
 
 static double own_mass(const demfem_coupling *c, const mass_class *m, int32_t i)
 {
@@ -764,15 +800,16 @@ static void name_dof(const demfem_coupling *c, int32_t i, char *buf, size_t size
     snprintf(buf, size, "free node %d", c->fnode[i - c->n_fit]);
 }
 
-/* v = M_eff^-1 v in place on the coupled prefix [n_xc], by the LU factors of
- * the KKT system (kkt_setup): exact up to round-off */
-static int kkt_solve(demfem_coupling *c, mass_class *m, double *v)
+/* m->kb[k] = M_eff^-1 r[k] on the coupled prefix, for ncol columns, by the
+ * LU factors of the KKT system (kkt_setup): exact up to round-off */
+static int kkt_solve_n(demfem_coupling *c, mass_class *m, int ncol, const double *const *r)
 {
-  memcpy(m->kb, v, (size_t)c->n_xc * sizeof(double));
-  memset(m->kb + c->n_xc, 0, (size_t)(m->nk - c->n_xc) * sizeof(double));
-  if (!klu_solve(m->ks, m->kn, m->nk, 1, m->kb, &c->kc)) return 0;
-  memcpy(v, m->kb, (size_t)c->n_xc * sizeof(double));
-  return 1;
+  for (int k = 0; k < ncol; ++k) {
+    double *kb = m->kb + (size_t)k * m->nk;
+    memcpy(kb, r[k], (size_t)c->n_xc * sizeof(double));
+    memset(kb + c->n_xc, 0, (size_t)(m->nk - c->n_xc) * sizeof(double));
+  }
+  return klu_solve(m->ks, m->kn, m->nk, ncol, m->kb, &c->kc);
 }
 
 /* v = P^-1 v in place on the coupled prefix [n_xc], P the PCG preconditioner:
@@ -780,7 +817,11 @@ static int kkt_solve(demfem_coupling *c, mass_class *m, double *v)
  * outside the ghost-coupled block, CHOLMOD inside) */
 static int precondition(demfem_coupling *c, mass_class *m, double *v)
 {
-  if (m->kn) return kkt_solve(c, m, v);
+  if (m->kn) {
+    if (!kkt_solve_n(c, m, 1, (const double *const *)&v)) return 0;
+    memcpy(v, m->kb, (size_t)c->n_xc * sizeof(double));
+    return 1;
+  }
   for (int32_t j = 0; j < m->nc; ++j) m->cw[j] = v[m->cx[j]];
   for (int32_t i = 0; i < c->n_xc; ++i) v[i] *= m->minv[i];
   if (m->nc == 0) return 1;
@@ -789,25 +830,24 @@ static int precondition(demfem_coupling *c, mass_class *m, double *v)
   return 1;
 }
 
-/* a = M_eff^-1 r (consistent) for one class by preconditioned conjugate
- * gradients on the coupled prefix: M_eff applied exactly (op_mass),
- * preconditioner precondition.
- * Stops when the recursive residual |r - M a|_max <= PCG_TOL |r|_max, then checks
- * the true residual and, if it is above the tolerance, restarts from the
- * current iterate on it (iterative refinement, at most PCG_RESTARTS times).
- * op_mass itself (its G solves) is exact only to round-off, so on a large or
- * ill-conditioned system the true residual can stall above PCG_TOL: when a
- * refinement pass no longer halves it and it is below PCG_FLOOR |r|_max, that
- * round-off floor is accepted.
- * r (scaled in place), a in x-space, may not alias.  Fixed operation order: bitwise
- * reproducible.  (unittest/core/test_coupling_floor.c compiles this file with an
- * unreachable PCG_TOL to test the floor.) */
+/* Stopping rule of the consistent solve, on the true residual |b - M a|_max:
+ * at most PCG_TOL |b|_max; or, since op_mass_n itself (its G solves) is exact
+ * only to round-off and on a large or ill-conditioned system the true residual
+ * can stall above PCG_TOL, the round-off floor: a pass (refinement, or a PCG
+ * restart) that no longer halves it, below PCG_FLOOR |b|_max.  Fixed operation
+ * order: bitwise reproducible.  (unittest/core/test_coupling_floor.c compiles
+ * this file with an unreachable PCG_TOL to test the floor.) */
 #ifndef PCG_TOL
 #define PCG_TOL 1e-14
 #endif
 #define PCG_FLOOR 1e-12
 #define PCG_MAXIT 1000
 #define PCG_RESTARTS 4
+/* refinement passes before PCG takes over (unittest/core/test_coupling_pcg.c
+ * compiles this file with 0, to test PCG with the KKT preconditioner) */
+#ifndef REFINE_PASSES
+#define REFINE_PASSES 4
+#endif
 
 static double max_abs(const double *u, int32_t n)
 {
@@ -823,26 +863,41 @@ static double dot_x(const double *u, const double *v, int32_t n)
   return s;
 }
 
+/* u *= 2^e, exact: a multiplication when 2^e is a normal double, else ldexp */
+static void scale_pow2(double *u, int32_t n, int e)
+{
+  if (e > -1022 && e < 1024) {
+    const double s = ldexp(1.0, e);
+    for (int32_t i = 0; i < n; ++i) u[i] *= s;
+  } else {
+    for (int32_t i = 0; i < n; ++i) u[i] = ldexp(u[i], e);
+  }
+}
+
+/* One column of a = M_eff^-1 b by preconditioned conjugate gradients on the
+ * coupled prefix, from the iterate x with its true residual r = b - M x (norm
+ * rnorm, the previous pass's prev_true); z, p, q work.  Stops when the
+ * recursive residual is at most stop, then checks the true residual and, if
+ * it is above, restarts from the current iterate on it (at most PCG_RESTARTS
+ * times); the floor rule above.  Adds its iterations to *iters. */
 static demfem_code pcg(demfem_coupling *c, mass_class *m, const char *what, int comp, const double *b,
                        double *x, double *r, double *z, double *p, double *q, double bnorm, double stop,
-                       double rnorm, demfem_error *err)
+                       double rnorm, double prev_true, int32_t *iters, demfem_error *err)
 {
   const int32_t n = c->n_xc;
   int32_t it = 0;
-  double prev_true = INFINITY; /* the true residual of the previous pass */
-  memcpy(r, b, (size_t)n * sizeof(double));
   for (int pass = 0; pass <= PCG_RESTARTS; ++pass) {
     double rz;
     if (pass > 0) { /* true residual r = b - M x */
-      if (!op_mass(c, m, x, q)) return solve_failed(c, err);
+      if (!op_mass_n(c, m, 1, (const double *const *)&x, &q)) return solve_failed(c, err);
       for (int32_t i = 0; i < n; ++i) r[i] = b[i] - q[i];
       rnorm = max_abs(r, n);
     }
     if (rnorm <= stop || (rnorm > 0.5 * prev_true && rnorm <= PCG_FLOOR * bnorm)) {
-      m->last_iter = it > m->last_iter ? it : m->last_iter;
+      *iters += it;
       return DEMFEM_OK;
     }
-    if (pass > 0) prev_true = rnorm;
+    prev_true = rnorm;
     if (pass == PCG_RESTARTS) break;
     memcpy(z, r, (size_t)n * sizeof(double));
     if (!precondition(c, m, z)) return solve_failed(c, err);
@@ -850,7 +905,7 @@ static demfem_code pcg(demfem_coupling *c, mass_class *m, const char *what, int 
     rz = dot_x(r, z, n);
     while (rnorm > stop && it < PCG_MAXIT) {
       double pq, alpha, rz1;
-      if (!op_mass(c, m, p, q)) return solve_failed(c, err);
+      if (!op_mass_n(c, m, 1, (const double *const *)&p, &q)) return solve_failed(c, err);
       pq = dot_x(p, q, n);
       if (!(pq > 0.0) || !(rz > 0.0))
         return demfem_error_set(err, DEMFEM_ERR_SINGULAR,
@@ -880,34 +935,82 @@ static demfem_code pcg(demfem_coupling *c, mass_class *m, const char *what, int 
                           what, comp, it, rnorm / bnorm, PCG_TOL);
 }
 
-static demfem_code solve_consistent(demfem_coupling *c, mass_class *m, const char *what, int comp,
-                                    double *b, double *x, demfem_error *err)
+/* x[k] = M_eff^-1 b[k] (consistent) for the ncol columns of one class, the
+ * first being component comp0; b[k] is scaled in place, x-space [n_x]. */
+static demfem_code solve_consistent(demfem_coupling *c, mass_class *m, const char *what, int comp0, int ncol,
+                                    double *const *b, double *const *x, double *const *r, demfem_error *err)
 {
-  const int32_t n = c->n_x;
-  double *r = c->t_x[2], *z = c->t_x[3], *p = c->t_x[4], *q = c->t_x[5];
-  double bnorm = max_abs(b, n), stop, rnorm;
-  int bexp;
-  demfem_code rc;
-  for (int32_t i = 0; i < n; ++i) x[i] = 0.0;
+  const int32_t n = c->n_x, nxc = c->n_xc;
+  double *z = c->t_x[3 * NCOL_MAX], *p = c->t_x[3 * NCOL_MAX + 1], *q = c->t_x[3 * NCOL_MAX + 2];
+  double bnorm[NCOL_MAX], rnorm[NCOL_MAX], prev[NCOL_MAX];
+  int bexp[NCOL_MAX], ref[NCOL_MAX], nr = 0, cg[NCOL_MAX], ncg = 0; /* columns refined, and by PCG */
+  int32_t iters[NCOL_MAX];
   m->last_iter = 0;
-  if (bnorm == 0.0) return DEMFEM_OK;
-  if (m->diagonal) { /* M_eff = M_ss = diag(own masses): a division, no iteration */
-    for (int32_t i = 0; i < n; ++i) x[i] = b[i] * m->minv[i];
-    return DEMFEM_OK;
+  for (int k = 0; k < ncol; ++k) {
+    bnorm[k] = max_abs(b[k], n);
+    iters[k] = 0;
+    for (int32_t i = 0; i < n; ++i) x[k][i] = 0.0;
+    if (bnorm[k] == 0.0) continue;
+    if (m->diagonal) { /* M_eff = M_ss = diag(own masses): a division, no iteration */
+      for (int32_t i = 0; i < n; ++i) x[k][i] = b[k][i] * m->minv[i];
+      continue;
+    }
+    /* M_eff is diagonal beyond the coupled prefix */
+    for (int32_t i = nxc; i < n; ++i) x[k][i] = b[k][i] * m->minv[i];
+    /* scale b by a power of two (exact) to |b|_max in [0.5, 1): tiny right-hand
+     * sides (a wave front's precursor) would otherwise underflow in the products;
+     * the tolerance is relative to the whole b */
+    frexp(bnorm[k], &bexp[k]);
+    scale_pow2(b[k], nxc, -bexp[k]);
+    bnorm[k] = ldexp(bnorm[k], -bexp[k]);
+    rnorm[k] = max_abs(b[k], nxc);
+    prev[k] = INFINITY;
+    memcpy(r[k], b[k], (size_t)nxc * sizeof(double));
+    if (m->kn)
+      ref[nr++] = k;
+    else
+      cg[ncg++] = k;
   }
-  /* M_eff is diagonal beyond the coupled prefix */
-  for (int32_t i = c->n_xc; i < n; ++i) x[i] = b[i] * m->minv[i];
-  /* scale b by a power of two (exact) to |b|_max in [0.5, 1): tiny right-hand
-   * sides (a wave front's precursor) would otherwise underflow in the dot
-   * products; the tolerance is relative to the whole b */
-  frexp(bnorm, &bexp);
-  for (int32_t i = 0; i < c->n_xc; ++i) b[i] = ldexp(b[i], -bexp);
-  bnorm = ldexp(bnorm, -bexp);
-  rnorm = max_abs(b, c->n_xc);
-  stop = PCG_TOL * bnorm;
-  rc = pcg(c, m, what, comp, b, x, r, z, p, q, bnorm, stop, rnorm, err);
-  for (int32_t i = 0; i < c->n_xc; ++i) x[i] = ldexp(x[i], bexp);
-  return rc;
+  for (int pass = 0; nr > 0; ++pass) {
+    const double *rr[NCOL_MAX];
+    double *xx[NCOL_MAX], *qq[NCOL_MAX];
+    int keep = 0;
+    if (pass == REFINE_PASSES) { /* not converged by refinement: PCG from here */
+      for (int j = 0; j < nr; ++j) cg[ncg++] = ref[j];
+      break;
+    }
+    for (int j = 0; j < nr; ++j) rr[j] = r[ref[j]], xx[j] = x[ref[j]], qq[j] = r[ref[j]];
+    if (!kkt_solve_n(c, m, nr, rr)) return solve_failed(c, err);
+    for (int j = 0; j < nr; ++j)
+      for (int32_t i = 0; i < nxc; ++i) xx[j][i] += m->kb[(size_t)j * m->nk + i];
+    if (!op_mass_n(c, m, nr, (const double *const *)xx, qq)) return solve_failed(c, err);
+    for (int j = 0; j < nr; ++j) {
+      const int k = ref[j];
+      double *rk = r[k];
+      for (int32_t i = 0; i < nxc; ++i) rk[i] = b[k][i] - rk[i];
+      prev[k] = rnorm[k];
+      rnorm[k] = max_abs(rk, nxc);
+      ++iters[k];
+      if (rnorm[k] <= PCG_TOL * bnorm[k] || (rnorm[k] > 0.5 * prev[k] && rnorm[k] <= PCG_FLOOR * bnorm[k]))
+        continue; /* converged, or on the round-off floor */
+      if (rnorm[k] > 0.5 * prev[k])
+        cg[ncg++] = k; /* refinement stalls (inaccurate factors): PCG from here */
+      else
+        ref[keep++] = k;
+    }
+    nr = keep;
+  }
+  for (int j = 0; j < ncg; ++j) {
+    const int k = cg[j];
+    demfem_code rc = pcg(c, m, what, comp0 + k, b[k], x[k], r[k], z, p, q, bnorm[k], PCG_TOL * bnorm[k], rnorm[k],
+                         prev[k], &iters[k], err);
+    if (rc != DEMFEM_OK) return rc;
+  }
+  for (int k = 0; k < ncol; ++k) {
+    if (iters[k] > m->last_iter) m->last_iter = iters[k];
+    if (bnorm[k] > 0.0 && !m->diagonal) scale_pow2(x[k], nxc, bexp[k]);
+  }
+  return DEMFEM_OK;
 }
 
 /* The KKT system of M_eff a = r (doc/src/demfem_formulation.rst, section 9):
@@ -942,7 +1045,7 @@ static demfem_code kkt_setup(demfem_coupling *c, mass_class *m, demfem_error *er
     nz += 2 * la * (1 + lc) + 2 * la * la;
   }
   T = cholmod_allocate_triplet((size_t)m->nk, (size_t)m->nk, nz, 0, CHOLMOD_REAL, &c->cm);
-  m->kb = xcalloc((size_t)m->nk, sizeof(double));
+  m->kb = xcalloc((size_t)m->nk * (size_t)c->ncol_max, sizeof(double));
   if (!T || !m->kb) {
     if (T) cholmod_free_triplet(&T, &c->cm);
     return demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling: out of memory (KKT system)");
@@ -1009,7 +1112,7 @@ static demfem_code class_setup(demfem_coupling *c, mass_class *m, int rotations,
     m->lump = xcalloc((size_t)c->n_x, sizeof(double));
     if (!m->lump) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling: out of memory");
     for (int32_t i = 0; i < c->n_x; ++i) c->t_x[0][i] = 1.0;
-    if (!op_mass_all(c, m, c->t_x[0], m->lump)) return solve_failed(c, err);
+    if (!op_mass_all_n(c, m, 1, (const double *const *)c->t_x, &m->lump)) return solve_failed(c, err);
     if (rotations) { /* no row below the diagonal of M_ss (section 9) */
       double *dss = c->t_x[1];
       for (int32_t i = 0; i < c->n_x; ++i) dss[i] = own_mass(c, m, i);
@@ -1192,19 +1295,31 @@ int32_t demfem_coupling_num_active_prescribed(const demfem_coupling *c)
   return k;
 }
 
-static void gather_x(const demfem_coupling *c, const double *fit, const double *node, int k, double *x)
+/* The columns of class l: components k0 .. k0 + *ncol - 1. */
+static int class_columns(const demfem_coupling *c, int l, int *ncol)
 {
-  const int nd = c->ndof;
-  for (int32_t i = 0; i < c->n_fit; ++i) x[i] = fit[(size_t)i * nd + k];
-  for (int32_t a = 0; a < c->n_f; ++a) x[c->n_fit + a] = node[(size_t)c->fnode[a] * nd + k];
+  *ncol = l ? c->ndof - c->ntrans : c->ntrans;
+  return l ? c->ntrans : 0;
 }
 
-static void scatter_x(const demfem_coupling *c, const double *x, int k, double *fit, double *node)
+static void gather_x(const demfem_coupling *c, const double *fit, const double *node, int k0, int ncol,
+                     double *const *x)
 {
   const int nd = c->ndof;
-  for (int32_t i = 0; i < c->n_fit; ++i) fit[(size_t)i * nd + k] = x[i];
-  for (int32_t a = 0; a < c->n_f; ++a) node[(size_t)c->fnode[a] * nd + k] = x[c->n_fit + a];
-  for (int32_t j = 0; j < c->n_p; ++j) node[(size_t)c->pnode[j] * nd + k] = 0.0;
+  for (int k = 0; k < ncol; ++k) {
+    for (int32_t i = 0; i < c->n_fit; ++i) x[k][i] = fit[(size_t)i * nd + k0 + k];
+    for (int32_t a = 0; a < c->n_f; ++a) x[k][c->n_fit + a] = node[(size_t)c->fnode[a] * nd + k0 + k];
+  }
+}
+
+static void scatter_x(const demfem_coupling *c, double *const *x, int k0, int ncol, double *fit, double *node)
+{
+  const int nd = c->ndof;
+  for (int k = 0; k < ncol; ++k) {
+    for (int32_t i = 0; i < c->n_fit; ++i) fit[(size_t)i * nd + k0 + k] = x[k][i];
+    for (int32_t a = 0; a < c->n_f; ++a) node[(size_t)c->fnode[a] * nd + k0 + k] = x[k][c->n_fit + a];
+    for (int32_t j = 0; j < c->n_p; ++j) node[(size_t)c->pnode[j] * nd + k0 + k] = 0.0;
+  }
 }
 
 demfem_code demfem_coupling_mass_solve(demfem_coupling *c, const double *fit_r,
@@ -1215,18 +1330,20 @@ demfem_code demfem_coupling_mass_solve(demfem_coupling *c, const double *fit_r,
     return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling_mass_solve: NULL argument");
   if (!c->mass_set) return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling_mass_solve: no mass set");
   int32_t iter = 0;
-  for (int k = 0; k < c->ndof; ++k) {
-    mass_class *m = &c->cls[k < c->ntrans ? 0 : 1];
-    double *r = c->t_x[0], *a = c->t_x[1];
-    gather_x(c, fit_r, node_r, k, r);
+  double *const *b = c->t_x, *const *a = c->t_x + NCOL_MAX, *const *r = c->t_x + 2 * NCOL_MAX;
+  for (int l = 0; l < c->ncls; ++l) {
+    mass_class *m = &c->cls[l];
+    int ncol, k0 = class_columns(c, l, &ncol);
+    gather_x(c, fit_r, node_r, k0, ncol, b);
     if (c->option == DEMFEM_MASS_LUMPED) {
-      for (int32_t i = 0; i < c->n_x; ++i) a[i] = r[i] / m->lump[i];
+      for (int k = 0; k < ncol; ++k)
+        for (int32_t i = 0; i < c->n_x; ++i) a[k][i] = b[k][i] / m->lump[i];
     } else {
-      demfem_code rc = solve_consistent(c, m, k < c->ntrans ? "mass" : "rotational inertia", k, r, a, err);
+      demfem_code rc = solve_consistent(c, m, l ? "rotational inertia" : "mass", k0, ncol, b, a, r, err);
       if (rc != DEMFEM_OK) return rc;
       if (m->last_iter > iter) iter = m->last_iter;
     }
-    scatter_x(c, a, k, fit_a, node_a);
+    scatter_x(c, a, k0, ncol, fit_a, node_a);
   }
   c->last_iter = iter;
   return DEMFEM_OK;
@@ -1239,12 +1356,12 @@ demfem_code demfem_coupling_mass_apply(demfem_coupling *c, const double *fit_x,
   if (!c || (c->n_fit && (!fit_x || !fit_r)) || (c->n_nodes && (!node_x || !node_r)))
     return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling_mass_apply: NULL argument");
   if (!c->mass_set) return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling_mass_apply: no mass set");
-  for (int k = 0; k < c->ndof; ++k) {
-    const mass_class *m = &c->cls[k < c->ntrans ? 0 : 1];
-    double *x = c->t_x[0], *r = c->t_x[1];
-    gather_x(c, fit_x, node_x, k, x);
-    if (!op_mass_all(c, m, x, r)) return solve_failed(c, err);
-    scatter_x(c, r, k, fit_r, node_r);
+  double *const *x = c->t_x, *const *r = c->t_x + NCOL_MAX;
+  for (int l = 0; l < c->ncls; ++l) {
+    int ncol, k0 = class_columns(c, l, &ncol);
+    gather_x(c, fit_x, node_x, k0, ncol, x);
+    if (!op_mass_all_n(c, &c->cls[l], ncol, (const double *const *)x, r)) return solve_failed(c, err);
+    scatter_x(c, r, k0, ncol, fit_r, node_r);
   }
   return DEMFEM_OK;
 }

@@ -7,8 +7,8 @@
  *
  * Degrees of freedom.  Every node and every particle carries `ndof` scalar
  * components, of which the first `ntrans` are translations and the rest
- * rotations (2d: ndof = 3, ntrans = 2: ux, uy, phi_z;  3d: ndof = 6,
- * ntrans = 3;  a 1d bar: ndof = ntrans = 1).  All components use the same
+ * rotations, at most 3 of each (2d: ndof = 3, ntrans = 2: ux, uy, phi_z;
+ * 3d: ndof = 6, ntrans = 3;  a 1d bar: ndof = ntrans = 1).  All components use the same
  * scalar shape functions N_a, so every operator below is one scalar operator
  * applied component by component.
  *
@@ -76,7 +76,8 @@ typedef struct demfem_coupling demfem_coupling;
 #define DEMFEM_COUPLING_PIVOT_TOL 1e-12
 
 /* Create the operators.
- *   n_nodes, ndof (>= 1), ntrans (1 <= ntrans <= ndof)
+ *   n_nodes, ndof (>= 1), ntrans (1 <= ntrans <= ndof, ntrans and ndof - ntrans
+ *                         at most 3)
  *   node_role[n_nodes]    DEMFEM_NODE_FREE or DEMFEM_NODE_PRESCRIBED
  *   N_fit                 n_fit rows (may have 0 rows when there is no
  *                         prescribed node); must be NULL or 0 rows only if
@@ -143,19 +144,22 @@ demfem_code demfem_coupling_pullback(demfem_coupling *cpl, const double *fit_f,
  *     integrates int N_a (1 - w) rho dV); prescribed rows are used too.
  * Inertias are ignored when ndof == ntrans (may be NULL then).
  *
- * DEMFEM_MASS_CONSISTENT: exact M_eff, solved by conjugate gradients on the
- *   exact operator (as mass_apply) to a relative residual of 1e-14, or to the
- *   round-off floor of the operator itself when that is higher (iterative
- *   refinement no longer halves the true residual) and below 1e-12; not
- *   converging otherwise is DEMFEM_ERR_SINGULAR.  Only the fit
- *   particles and the free nodes under fit particles or ghosts enter the
- *   iteration (M_eff is the nodes' own masses elsewhere).  Preconditioner:
- *   when prescribed nodes carry mass, M_eff itself through the LU factors of
- *   its sparse KKT system (KLU, factored here once; 1-2 iterations), else the
- *   part M_ss of M_eff that does not go through the fit (diagonal plus the
- *   sparse block of free nodes under massive ghosts, CHOLMOD).  Cost per
- *   iteration linear in fit + ghosts + those nodes; setup and memory those of
- *   sparse factorizations of mesh-like graphs.
+ * DEMFEM_MASS_CONSISTENT: exact M_eff, solved on the exact operator (as
+ *   mass_apply) to a relative residual of 1e-14, or to the round-off floor of
+ *   the operator itself when that is higher (a pass no longer halves the true
+ *   residual) and below 1e-12; not converging otherwise is
+ *   DEMFEM_ERR_SINGULAR.  Only the fit particles and the free nodes under fit
+ *   particles or ghosts enter the solve (M_eff is the nodes' own masses
+ *   elsewhere).  When prescribed nodes carry mass: iterative refinement with
+ *   the LU factors of the sparse KKT system of M_eff (KLU, factored here once;
+ *   an inverse up to round-off: 1-2 passes), all the components of a class
+ *   (translations, rotations) at once, and conjugate gradients preconditioned
+ *   by those factors for a component that refinement does not converge; else
+ *   conjugate gradients preconditioned by the part M_ss of M_eff that does not
+ *   go through the fit (diagonal plus the sparse block of free nodes under
+ *   massive ghosts, CHOLMOD).  Cost per pass or iteration linear in fit +
+ *   ghosts + those nodes; setup and memory those of sparse factorizations of
+ *   mesh-like graphs.
  *   Every fit particle and free node must have a positive
  *   effective mass of its own (own weighted mass, plus ghosts in its support);
  *   otherwise DEMFEM_ERR_SINGULAR naming the DOF.
@@ -185,8 +189,9 @@ int demfem_coupling_mass_solve_is_diagonal(const demfem_coupling *cpl);
  * rank of M_eff - M_ss is at most 2 x this, per component). */
 int32_t demfem_coupling_num_active_prescribed(const demfem_coupling *cpl);
 
-/* Conjugate-gradient iterations of the last demfem_coupling_mass_solve
- * (max over components; 0 for lumped, diagonal M_eff or zero right-hand sides). */
+/* Iterations of the last demfem_coupling_mass_solve: refinement passes plus
+ * conjugate-gradient iterations (max over components; 0 for lumped, diagonal
+ * M_eff or zero right-hand sides). */
 int32_t demfem_coupling_mass_iterations(const demfem_coupling *cpl);
 
 /* Solve M a = r for the free DOFs, M = M_eff (consistent) or its row sums
