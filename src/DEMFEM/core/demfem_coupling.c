@@ -61,7 +61,7 @@ typedef struct mass_class {
   int32_t nk; /* its size, n_xc + 2 n_p */
   double *kb; /* [ncol_max][nk] right-hand sides and solutions, column-major */
   int32_t k;    /* active prescribed nodes (reported only) */
-  int32_t last_iter; /* PCG iterations of the last consistent solve (max over components) */
+  int32_t last_iter; /* iterations (refinement passes + PCG) of the last consistent solve, max over columns */
   /* lumped */
   double *lump; /* [n_x] row sums */
 } mass_class;
@@ -96,7 +96,7 @@ struct demfem_coupling {
   demfem_mass_option option;
   int ncls;
   mass_class cls[2];
-  int32_t last_iter; /* PCG iterations of the last mass_solve (max over components) */
+  int32_t last_iter; /* iterations of the last mass_solve (max over components) */
 };
 
 /* ------------------------------------------------------------------------ */
