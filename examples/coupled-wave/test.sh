@@ -9,16 +9,16 @@
 #      doc/src/demfem_formulation.rst, section 15.4);
 #   4. lambda = 4h: linear + consistent reflects less than linear + lumped and than step
 #      (doc/src/demfem_formulation.rst, sections 9 and 15.4);
-#   5. the absorbing band (linear + consistent, absorb): R(2h) below a quarter of the undamped
-#      one and below 0.15, R(8h) < 2e-3, the loss of tone pulses at lambda = 8h and 16h < 1e-2
-#      (measured: README, "Absorbing band"), and with consistent mass the energy balance
+#   5. the absorbing band (linear + consistent, the tuned band: absorb 1.75 with ramp step over
+#      80 d; README, "Ramp shape"): the issue's targets R(2h) <= 0.05, R(8h) <= 5e-3 and a loss
+#      of tone pulses <= 0.5% at lambda = 8h and 16h, and with consistent mass the energy balance
 #      E + absorbed work closes to 1e-3 of E (section 10.1: the O(dt^2) error of the explicit
 #      scheme, 1.3e-4 measured; lumped conserves another energy).
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 LMP=${DEMFEM_LMP:-lmp}
 PY=${DEMFEM_PYTHON:-/usr/bin/python3}
-"$PY" "$HERE/wave.py" --short --loss --lmp "$LMP" --table table.md
+"$PY" "$HERE/wave.py" --short --loss --ramp step --lmp "$LMP" --table table.md
 cat table.md
 "$PY" - wave_results.json <<'PY'
 import json, sys
@@ -44,12 +44,11 @@ for b in ("2", "8"):
     print("reflection damped lambda=%sh: %.3e" % (b, d["R"][b]))
 for b in ("8", "16"):
     print("loss damped lambda=%sh: %.3e" % (b, r["loss"][dtag][b]["loss"]))
-check(d["valid"]["2"] and d["R"]["2"] < min(0.15, 0.25 * lc["R"]["2"]),
-      "damped: R(2h) = %.3f < min(0.15, undamped %.3f / 4)" % (d["R"]["2"], lc["R"]["2"]))
-check(d["valid"]["8"] and d["R"]["8"] < 2e-3, "damped: R(8h) = %.2e < 2e-3" % d["R"]["8"])
+check(d["valid"]["2"] and d["R"]["2"] <= 0.05, "damped: R(2h) = %.3f <= 0.05" % d["R"]["2"])
+check(d["valid"]["8"] and d["R"]["8"] <= 5e-3, "damped: R(8h) = %.2e <= 5e-3" % d["R"]["8"])
 for b in ("8", "16"):
     L = r["loss"][dtag][b]
-    check(L["loss"] < 1e-2, "damped: loss at %sh = %.2e < 1e-2" % (b, L["loss"]))
+    check(L["loss"] <= 5e-3, "damped: loss at %sh = %.2e <= 5e-3" % (b, L["loss"]))
     if b == "8":  # at 16h the right window cuts the pulse's front (README)
         check(abs(L["sym"] - 1) < 1e-3, "tone %sh: the two halves of the pulse agree, %.5f" % (b, L["sym"]))
 for name, x in c.items():  # lumped conserves another energy (formulation, section 10)

@@ -24,9 +24,11 @@ to x = xend, no fix demfem).  Method (README):
     absorbed work over the right-going half of the pulse energy is the loss of that band
     (the source radiates the same energy to each side; both halves are checked);
   * --sweep: R and the loss over a grid of G and band widths (README, "Tuning").
+  * --ramp: the shape of the band's ramp of gamma (cubic, linear, step); --damped G:b,...:
+    only those bands (linear weight, consistent mass, h = 2, W = 20; README, "Ramp shape").
 
-Usage: wave.py [--short] [--sweep] [--loss] [--lmp LMP] [--outdir DIR] [--plot file.png]
-               [--table file.md]
+Usage: wave.py [--short] [--sweep] [--loss] [--ramp SHAPE] [--damped G:b,...] [--lmp LMP]
+               [--outdir DIR] [--plot file.png] [--table file.md]
 """
 import argparse
 import json
@@ -46,7 +48,9 @@ SQ3 = math.sqrt(3.0)
 C_L = math.sqrt(3.0 * (3.0 * KN + KT) / (8.0 * M))  # long-wave speed, lattice = continuum
 
 # (wprof, mass, h, W[, absorb gamma, band, mesh under the particles]); band and under in d
-ABSORB_G, ABSORB_BAND = 3.5, 80.0  # the tuned band (README, "Tuning")
+RAMP = "cubic"  # the band's ramp shape (--ramp; fix demfem absorb ... ramp)
+TUNED = {"cubic": (3.5, 80.0), "step": (1.75, 80.0)}  # the tuned bands (README, "Tuning", "Ramp shape")
+ABSORB_G, ABSORB_BAND = TUNED[RAMP]
 DAMPED = [
     ("linear", "consistent", 2.0, 20.0, ABSORB_G, ABSORB_BAND),
     ("linear", "consistent", 2.0, 20.0, 0.0, ABSORB_BAND, ABSORB_BAND + 2.0),  # same mesh, G = 0
@@ -87,6 +91,8 @@ def tag_of(c):
     t = "%s_%s_h%g_W%g" % c[:4]
     if len(c) > 4:
         t += "_G%g_b%g" % c[4:6]
+        if RAMP != "cubic" and c[4] > 0:
+            t += "_" + RAMP
     if len(c) > 6:
         t += "_u%g" % c[6]
     return t
@@ -95,7 +101,7 @@ def tag_of(c):
 def lmp_vars(c):
     v = {"wprof": c[0], "mass": c[1], "h": c[2], "W": c[3]}
     if len(c) > 4:
-        v.update(absorb=c[4], band=c[5])
+        v.update(absorb=c[4], band=c[5], ramp=RAMP)
     if len(c) > 6:
         v["under"] = c[6]
     return v
@@ -244,12 +250,17 @@ def main():
                     help="another overlap start, continuum end and snapshot step (wider bands)")
     ap.add_argument("--only", help="only the configurations whose tag contains one of these "
                     "comma-separated strings")
+    ap.add_argument("--ramp", default="cubic", choices=("cubic", "linear", "step"),
+                    help="the band's ramp shape; with --short the tuned band of that shape")
+    ap.add_argument("--damped", help="only the bands G:b,G:b,... (linear, consistent, h = 2, W = 20)")
     ap.add_argument("--lmp", default=os.environ.get("DEMFEM_LMP", "lmp"))
     ap.add_argument("--outdir", default=".")
     ap.add_argument("--plot")
     ap.add_argument("--table")
     ap.add_argument("--replot", help="only redraw the plot from this wave_results.json")
     args = ap.parse_args()
+    global RAMP
+    RAMP = args.ramp
     if args.geometry:
         global S0, XEND, N2
         S0, XEND, N2 = args.geometry[0], args.geometry[1], int(args.geometry[2])
@@ -259,9 +270,14 @@ def main():
     os.makedirs(args.outdir, exist_ok=True)
     os.chdir(args.outdir)
 
+    if args.short and RAMP in TUNED:
+        SHORT[-1] = DAMPED[0][:4] + TUNED[RAMP]
     configs = SWEEP if args.sweep else SHORT if args.short else FULL
     if args.only:
         configs = [c for c in configs if any(o in tag_of(c) for o in args.only.split(","))]
+    if args.damped:
+        configs = [("linear", "consistent", 2.0, 20.0) + tuple(float(x) for x in gb.split(":"))
+                   for gb in args.damped.split(",")]
     dt = 0.002
     run_lmp(args.lmp, "ref", {"mode": "ref"}, "log.ref")
     k, Ei, Eik = spectrum("ref.inc.spec", N1)
@@ -277,7 +293,7 @@ def main():
           % (N1, Ei.sum(), Eleft.sum(), E_thermo, res["energy_check"],
              " ".join("%.3f" % (band(k, Eik, Ei, 2 * math.pi / lam)) for lam in (4, 8, 16, 32))))
 
-    if not args.short and not args.sweep:
+    if not args.short and not args.sweep and not args.damped:
         # check of the pipeline: a mass step (m -> 4m at x >= s0) in the pure lattice;
         # long-wave impedance ratio 2, R -> (1/3)^2 = 1/9
         run_lmp(args.lmp, "mstep", {"mode": "ref", "mfar": 4.0, "refl": "ref", "rl": XL, "rr": XW},
@@ -314,6 +330,7 @@ def main():
         res["configs"][tag] = {"wprof": wprof, "mass": mass, "h": h, "W": W, "R": R, "valid": ok,
                                "absorb": c[4] if len(c) > 4 else 0.0,
                                "band": c[5] if len(c) > 4 else 0.0,
+                               "ramp": RAMP,
                                "under": c[6] if len(c) > 6 else None,
                                "balance": EW2 / E1 - 1.0, "absorbed": absorbed / float(Ei.sum()),
                                "oneway": oneway, "R_total": tot, "R_other": totc, "k": k.tolist(),
@@ -335,7 +352,8 @@ def main():
                     + " | broadband | other modes | absorbed | balance |\n")
             f.write("|---" * (8 + len(BANDS) + 3) + "|\n")
             for tag, r in res["configs"].items():
-                btxt = ("%g" % r["band"]) if r["absorb"] > 0 else (
+                btxt = ("%g" % r["band"] + ("" if r.get("ramp", "cubic") == "cubic" else
+                                            " " + r["ramp"])) if r["absorb"] > 0 else (
                     "(mesh %g)" % r["under"] if r["under"] else "-")
                 f.write("| %s | %s | %g | %g | %g | %g | %s | " % (
                     r["wprof"], r["mass"], r["h"], r["W"], r["W"] / r["h"], r["absorb"], btxt)

@@ -327,6 +327,9 @@ class FixDEMFEM : public Fix {
   // absorb_gamma at s1 (absorb_gamma = 0: off); Rayleigh damping of v - v^h of free particles
   static constexpr double ABSORB_GAMMA_DT = 0.5;    // warn above this gamma dt
   double absorb_gamma, absorb_dir[3], absorb_s0, absorb_s1;
+  // the ramp's shape p(t), gamma = absorb_gamma p(t), t = (X.n - s0)/(s1 - s0) in (0, 1)
+  enum AbsorbRamp { RAMP_CUBIC, RAMP_LINEAR, RAMP_STEP };
+  int absorb_ramp;
   struct AbsorbAtom {
     int i;                       // local atom index (valid from post_force to the next step)
     int32_t elem;                // the element that contains X

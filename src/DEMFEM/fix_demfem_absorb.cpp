@@ -34,8 +34,11 @@
 using namespace LAMMPS_NS;
 
 /* ----------------------------------------------------------------------
-   absorb G dx dy dz s0 s1: gamma = G p(t), t = (X.n - s0)/(s1 - s0), p = t^2 (3 - 2t) on
-   [0, 1], 0 before, 1 after; G = 0 is off, as without the keyword
+   absorb G dx dy dz s0 s1 [ramp cubic|linear|step]: gamma = G p(t), t = (X.n - s0)/(s1 - s0),
+   p = t^2 (3 - 2t) (cubic, the default), t (linear) or 1 (step) on (0, 1), 0 before, 1 after;
+   G = 0 is off, as without the keyword.  At the band's small gamma/omega the step's onset
+   reflects little ((gamma/4 omega)^2), and damping the short waves from the band's start
+   reflects less than a slow onset (examples/coupled-wave, "Ramp shape").
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::parse_absorb(int &iarg, int narg, char **arg)
@@ -58,6 +61,19 @@ void FixDEMFEM::parse_absorb(int &iarg, int narg, char **arg)
     error->all(FLERR, "Fix demfem: absorb needs s0 < s1 (the ramp of gamma from 0 to its "
                "maximum), not s0 = {}, s1 = {}", absorb_s0, absorb_s1);
   iarg += 7;
+  if (iarg < narg && strcmp(arg[iarg], "ramp") == 0) {
+    if (iarg + 2 > narg) error->all(FLERR, "Fix demfem: absorb ramp needs a shape");
+    const std::string shape = arg[iarg + 1];
+    if (shape == "cubic")
+      absorb_ramp = RAMP_CUBIC;
+    else if (shape == "linear")
+      absorb_ramp = RAMP_LINEAR;
+    else if (shape == "step")
+      absorb_ramp = RAMP_STEP;
+    else
+      error->all(FLERR, "Fix demfem: absorb ramp must be cubic, linear or step, not {}", shape);
+    iarg += 2;
+  }
 }
 
 double FixDEMFEM::absorb_gamma_at(const double *X) const
@@ -66,7 +82,11 @@ double FixDEMFEM::absorb_gamma_at(const double *X) const
   const double t = (s - absorb_s0) / (absorb_s1 - absorb_s0);
   if (t <= 0.0) return 0.0;
   if (t >= 1.0) return absorb_gamma;
-  return absorb_gamma * t * t * (3.0 - 2.0 * t);
+  switch (absorb_ramp) {
+    case RAMP_LINEAR: return absorb_gamma * t;
+    case RAMP_STEP: return absorb_gamma;
+    default: return absorb_gamma * t * t * (3.0 - 2.0 * t);
+  }
 }
 
 /* ----------------------------------------------------------------------

@@ -52,6 +52,7 @@ void FixDEMFEM::parse_args(int narg, char **arg)
   absorb_gamma = 0.0;
   absorb_dir[0] = 1.0, absorb_dir[1] = absorb_dir[2] = 0.0;
   absorb_s0 = 0.0, absorb_s1 = 1.0;
+  absorb_ramp = RAMP_CUBIC;
   mass_option = DEMFEM_MASS_CONSISTENT;
   quad_order = 2;
   wprofile = -1;

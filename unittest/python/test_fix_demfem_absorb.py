@@ -19,7 +19,9 @@ gamma = G t^2 (3 - 2t), t = (x - 8)/12.
    work there), i.e. the Verlet error, not the bookkeeping.
 3. 2 MPI ranks give the same energies and absorbed work as 1 (to round-off); the absorbed work
    survives write_restart / read_restart.
-4. Bad input: clear errors.
+4. Each ramp shape (cubic, linear, step): a linear field books no work, and the power of the
+   forces is -2R with that ramp's gamma.
+5. Bad input: clear errors.
 """
 
 import math
@@ -81,14 +83,16 @@ run          {n}
 """
 
 
-def gamma_of(x):
+def gamma_of(x, ramp="cubic"):
     t = np.clip((x - S0) / (S1 - S0), 0.0, 1.0)
-    return G * t * t * (3 - 2 * t)
+    p = {"cubic": t * t * (3 - 2 * t), "linear": t, "step": 1.0 * (t > 0)}[ramp]
+    return G * p
 
 
-def fine_ke_here(lmp):
+def fine_ke_here(lmp, ramp=None):
     """1/2 sum w (m |v - v^h|^2 + I |omega - omega^h|^2) over the free particles with gamma > 0,
-    v^h the bilinear interpolation of the nodal velocities (node rows of the local array)."""
+    v^h the bilinear interpolation of the nodal velocities (node rows of the local array);
+    with a ramp shape, each term times gamma (the Rayleigh dissipation function R)."""
     n = lmp.get_natoms()
     v = np.array(lmp.numpy.extract_atom("v")[:n], dtype=float)
     om = np.array(lmp.numpy.extract_atom("omega")[:n], dtype=float)
@@ -115,7 +119,8 @@ def fine_ke_here(lmp):
                 vh += wx * wy * Vn[k]
                 ph += wx * wy * Pn[k]
         w, m, I = pa[i, 1], 1.0, 0.4 * 0.25
-        ke += 0.5 * w * (m * ((v[i, :2] - vh) ** 2).sum() + I * (om[i, 2] - ph) ** 2)
+        g = gamma_of(X[0], ramp) if ramp else 1.0
+        ke += 0.5 * g * w * (m * ((v[i, :2] - vh) ** 2).sum() + I * (om[i, 2] - ph) ** 2)
         count += 1
     return ke, count
 
@@ -159,6 +164,47 @@ class TestLinearFieldsUndamped(unittest.TestCase):
         lmp.command("run 1")
         self.assertGreater(vec(13), 0.1 * G * 0.002 * fine)
         lmp.close()
+
+
+@unittest.skipIf(lammps is None, "lammps Python module not found")
+class TestRamps(unittest.TestCase):
+    """For each ramp shape: a linear velocity field books no work in one step, and from random
+    velocities the power of the band's forces is -2R (R the Rayleigh function with gamma of
+    that ramp): over one short step (the lattice near rest, so contact forces are O(dt)) the
+    absorbed work is dt 2R to O(dt) relative, here 1e-4, and far from 2R dt with another
+    shape's gamma."""
+
+    def test_power(self):
+        dtime, shapes = 1e-5, ("cubic", "linear", "step")
+        for ramp in shapes:
+            lmp = new_lmp()
+            lmp.commands_string(SETUP.format(H=H, absorb=ABSORB + " ramp " + ramp, dt=dtime))
+            vec = lambda k: lmp.extract_fix("cpl", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, k)  # noqa: E731
+            lmp.command("run 0")
+            lmp.command("fix_modify cpl vaffine 3e-3 -2e-3 5e-3 -1e-3 0.01 -0.02")
+            lmp.command("run 0")
+            ke = vec(0) + vec(1)
+            lmp.command("run 1")
+            W_lin = vec(13)
+            lmp.command("fix_modify cpl vaffine 0 0 0 0 0 0")
+            lmp.command("velocity all create 1e-4 4711 dist gaussian mom no rot no")
+            lmp.command("run 0")
+            R = {s: fine_ke_here(lmp, s) for s in shapes}   # R with each shape's gamma
+            lmp.command("run 1")
+            W = vec(13) - W_lin
+            lmp.close()
+            ratio = {s: W / (dtime * 2 * R[s][0]) for s in shapes}
+            print("ramp %s: linear field, work in one step %.1e (gamma dt KE %.1e); random: "
+                  "work in one step / (dt 2R) with the gamma of %s (%d band particles)"
+                  % (ramp, W_lin, G * dtime * ke, ", ".join("%s %.6f" % kv for kv in ratio.items()),
+                     R[ramp][1]))
+            self.assertLess(abs(W_lin), 1e-14 * G * dtime * ke)
+            self.assertGreater(R[ramp][1], 40)
+            for s in shapes:
+                if s == ramp:
+                    self.assertAlmostEqual(ratio[s], 1.0, delta=1e-3)
+                else:
+                    self.assertGreater(abs(ratio[s] - 1.0), 1e-2)
 
 
 def balance(dtime, n, absorb=ABSORB, nprocs=1, extra=""):
@@ -239,6 +285,8 @@ class TestErrors(unittest.TestCase):
         ("absorb 20 0 0 0 8 20", "absorb direction must be nonzero"),
         ("absorb 20 1 0 0 20 8", "absorb needs s0 < s1"),
         ("absorb 20 1 0 0 2 20", "the absorbing band reaches free particles outside the mesh"),
+        ("absorb 20 1 0 0 8 20 ramp", "absorb ramp needs a shape"),
+        ("absorb 20 1 0 0 8 20 ramp cosine", "absorb ramp must be cubic, linear or step, not cosine"),
     ]
 
     def setUp(self):
