@@ -241,4 +241,11 @@ if(DEMFEM_INTREE_BINARY_DIR)
     add_test(NAME examples.${name} COMMAND bash ${src} WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/examples/${name})
     set_tests_properties(examples.${name} PROPERTIES LABELS examples ENVIRONMENT "${DEMFEM_TEST_ENV}")
   endforeach()
+  # examples/coupled-wave has a second test: the spurious heating after an impact
+  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/examples/coupled-wave-impact)
+  add_test(NAME examples.coupled-wave-impact
+           COMMAND bash ${DEMFEM_ROOT}/examples/coupled-wave/test_impact.sh
+           WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/examples/coupled-wave-impact)
+  set_tests_properties(examples.coupled-wave-impact PROPERTIES LABELS examples
+                       ENVIRONMENT "${DEMFEM_TEST_ENV}")
 endif()

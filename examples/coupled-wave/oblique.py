@@ -23,10 +23,10 @@ S0, NRUN, EVERY, DT = 100.0, 3000, 250, 0.002
 
 
 def run(lmp, tag, extra):
+    """one run of in.oblique; extra: its variables, over this script's s0, nrun and every"""
     cmd = [lmp, "-in", os.path.join(HERE, "in.oblique"), "-nocite", "-screen", "none",
-           "-log", "log." + tag, "-var", "tag", tag, "-var", "s0", str(S0), "-var", "nrun",
-           str(NRUN), "-var", "every", str(EVERY)]
-    for k, v in extra.items():
+           "-log", "log." + tag, "-var", "tag", tag]
+    for k, v in dict({"s0": S0, "nrun": NRUN, "every": EVERY}, **extra).items():
         cmd += ["-var", k, str(v)]
     pre = os.environ.get("DEMFEM_TEST_LOAD_PLUGIN")
     if pre:
@@ -36,18 +36,19 @@ def run(lmp, tag, extra):
     subprocess.run(cmd, check=True)
 
 
-def frames(tag):
-    """per step: dict reference-position key -> (vx, vy, omegaz), keyed by the step-0 position"""
+def frames(tag, nrun=NRUN, every=EVERY):
+    """per step: dict reference-position key -> (vx, vy, omegaz), keyed by the step-0 position;
+    and key -> step-0 (x, y)"""
     out = {}
     key0 = None
-    for n in range(0, NRUN + 1, EVERY):
+    for n in range(0, nrun + 1, every):
         with open("%s.%d.dump" % (tag, n)) as f:
             lines = f.readlines()
         i = next(k for k, l in enumerate(lines) if l.startswith("ITEM: ATOMS"))
         a = np.loadtxt(lines[i + 1:])
         if key0 is None:
             key0 = [(int(round(2 * x)), int(round(y * 4))) for x, y in a[:, 1:3]]
-            X0 = a[:, 1].copy()
+            X0 = a[:, 1:3].copy()
         out[n] = dict(zip(key0, a[:, 3:6]))
     return out, dict(zip(key0, X0))
 
@@ -84,7 +85,7 @@ def main():
         for n in sorted(cpl):
             e = 0.0
             for k, v in cpl[n].items():
-                if X[k] < xw:
+                if X[k][0] < xw:
                     d = v - ref[n][k]
                     e += M * (d[0] ** 2 + d[1] ** 2) + I * d[2] ** 2
             W = thermo("log." + tag, n, ("f_cpl[14]",))
@@ -111,12 +112,16 @@ def main():
             ax.semilogy(s[:, 0], np.maximum(s[:, 1], 1e-8), label="reflected, " + l)
         s = np.array(res[list(res)[1]])
         ax.semilogy(s[:, 0], np.maximum(s[:, 2], 1e-8), "--", label="absorbed work")
-        ax.set_xlabel("time")
-        ax.set_ylabel("energy / pulse energy")
-        ax.legend(fontsize=8)
-        ax.grid(True, which="both", alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(args.plot, dpi=60)
+        finish_plot(fig, ax, "energy / pulse energy", args.plot)
+
+
+def finish_plot(fig, ax, ylabel, fn):
+    ax.set_xlabel("time")
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(fn, dpi=60)
 
 
 if __name__ == "__main__":
