@@ -138,26 +138,28 @@ def main():
     with open(args.json, "w") as f:
         json.dump(res, f)
     labels = list(res["runs"])
-    if args.table:
+    if args.table:   # K_f of the DEM run and the heating of each coupled run; then K the same way
         with open(args.table, "w") as f:
-            f.write("| t | " + " | ".join("K_f %s" % l for l in labels) + " | " +
-                    " | ".join("heating %s" % l for l in labels[1:]) + " | K DEM | " +
-                    " | ".join("K %s" % l for l in labels[1:]) + " |\n")
-            f.write("|---" * (3 * len(labels)) + "|\n")
-            for i, t in enumerate(res["t"]):
-                if i % 2:
-                    continue
-                kf = [res["runs"][l]["Kf"][i] for l in labels]
-                f.write("| %.1f | " % t + " | ".join("%.2e" % x for x in kf) + " | " +
-                        " | ".join("%.2e" % (x - kf[0]) for x in kf[1:]) + " | " +
-                        " | ".join("%.2e" % res["runs"][l]["K"][i] for l in labels) + " |\n")
+            for key, name in (("Kf", "K_f"), ("K", "K")):
+                f.write("| t | %s DEM | " % name + " | ".join("%s − %s DEM, %s" % (name, name, l)
+                                                          for l in labels[1:]) + " |\n")
+                f.write("|---" * (len(labels) + 1) + "|\n")
+                for i, t in enumerate(res["t"]):
+                    if i % 2 == 0:
+                        x = [res["runs"][l][key][i] for l in labels]
+                        f.write("| %.1f | %.2e | " % (t, x[0]) +
+                                " | ".join("%.2e" % (y - x[0]) for y in x[1:]) + " |\n")
+                f.write("\n")
     if args.plot:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(figsize=(6, 4))
-        for l in labels:
-            ax.semilogy(res["t"], np.maximum(res["runs"][l]["Kf"], 1e-8), label="K_f, " + l)
+        dem = np.array(res["runs"]["DEM"]["Kf"])
+        ax.semilogy(res["t"], np.maximum(dem, 1e-6), "k", label="K_f, DEM")
+        for l in labels[1:]:
+            ax.semilogy(res["t"], np.maximum(np.array(res["runs"][l]["Kf"]) - dem, 1e-6),
+                        label="spurious heating, " + l)
         oblique.finish_plot(fig, ax, "fine-scale kinetic energy (x < %g) / pulse energy" % XW,
                             args.plot)
 
