@@ -9,8 +9,8 @@
 #   2. the spurious heating, K_f(coupled) - K_f(DEM) averaged over 9 <= t <= 10, against the
 #      fine-scale kinetic energy that the DEM run carried out of the region (its peak minus its
 #      value then): below 5% with the band and above 5% without it.  5% is the issue's target for
-#      the reflection of waves the mesh cannot carry, R(lambda = 2h) <= 0.05 (measured: 2% with
-#      the band, 16% without).
+#      the reflection of waves the mesh cannot carry, R(lambda = 2h) <= 0.05 (measured: 2.1% with
+#      the band, 18% without; causality 1.3e-10).
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 LMP=${DEMFEM_LMP:-lmp}
