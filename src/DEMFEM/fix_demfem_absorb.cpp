@@ -37,8 +37,9 @@ using namespace LAMMPS_NS;
    absorb G dx dy dz s0 s1 [ramp cubic|linear|step]: gamma = G p(t), t = (X.n - s0)/(s1 - s0),
    p = t^2 (3 - 2t) (cubic, the default), t (linear) or 1 (step) on (0, 1), 0 before, 1 after;
    G = 0 is off, as without the keyword.  At the band's small gamma/omega the step's onset
-   reflects little ((gamma/4 omega)^2), and damping the short waves from the band's start
-   reflects less than a slow onset (examples/coupled-wave, "Ramp shape").
+   reflects little ((gamma/4 omega)^2), and in 1d damping the short waves from the band's start
+   reflects less than a slow onset; in 2d the step heats its neighbourhood a little more
+   (examples/coupled-wave, "Ramp shape", "Spurious heating"): cubic stays the default.
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::parse_absorb(int &iarg, int narg, char **arg)
