@@ -20,6 +20,7 @@ punch alone, without the bed's own motion (a large bed settled by in.bed is not 
 coupled reference's drift; the held runs' own displacements at the points are printed.
 """
 import glob
+import os
 import re
 import sys
 import xml.etree.ElementTree as ET
@@ -47,9 +48,9 @@ def force(tag):
 
 
 def loop_time(tag):
-    """wall and CPU seconds of the last run (the punch) of log.TAG; the CPU time is the wall
+    """wall and CPU seconds of the last run (the punch) of log.TAG (DIR/log.TAG for DIR/TAG); the CPU time is the wall
     time LAMMPS reports times its "% CPU use": the wall time on a core of its own"""
-    text = open("log." + tag).read()
+    text = open(os.path.join(os.path.dirname(tag), "log." + os.path.basename(tag))).read()
     wall = float(re.findall(r"Loop time of (\S+) on", text)[-1])
     cpu = float(re.findall(r"(\S+)% CPU use", text)[-1]) / 100
     return wall, wall * cpu
@@ -86,9 +87,32 @@ MIRROR = [(k, l) for k, p in enumerate(POINTS_B) for l, q in enumerate(POINTS_B)
           if k < l and p[0] == -q[0] and p[1] == q[1] and p[0] != 0]
 
 
+def rel(a, b):
+    """the relative error of a against b: sqrt(sum |a - b|^2 / sum |b|^2)"""
+    return np.sqrt(np.sum((np.asarray(a) - b) ** 2) / np.sum(np.asarray(b) ** 2))
+
+
+def symmetrised(u):
+    """the displacements u at POINTS_B averaged with their mirror images (x -> -x): on the axis
+    ux = 0, at a mirror pair the mean of one and the other's mirror image"""
+    u = np.asarray(u, float)
+    s = u * [0, 1]
+    for k, l in MIRROR:
+        s[k] = 0.5 * (u[k] + u[l] * [-1, 1])
+        s[l] = s[k] * [-1, 1]
+    return s
+
+
+def asymmetry(u):
+    """the left-right asymmetry of the displacements u at POINTS_B over the mirror pairs"""
+    return np.sqrt(sum(np.sum((u[k] * [-1, 1] - u[l]) ** 2) for k, l in MIRROR)
+                   / sum(np.sum(u[k] ** 2 + u[l] ** 2) for k, l in MIRROR))
+
+
 def far_field(points, d, cd, xy, u):
     """the rows (point, discs, DEM u, coupled u) and the errors at points: the error, the DEM's
-    left-right asymmetry over the mirror pairs and the error against the mirror-symmetrised DEM.
+    left-right asymmetry over the mirror pairs and the error against the mirror-symmetrised DEM
+    (at the off-axis points).
     DEM u: the mean displacement of the discs whose reference position lies within WINDOW of the
     point.  Coupled u: the same mean over the coupled run's discs if it kept every one of those
     discs (a point inside its particle region), else the FE field at the point."""
@@ -104,16 +128,36 @@ def far_field(points, d, cd, xy, u):
         else:
             uc = interp(xy, u, p)
         rows.append((p, sel.sum(), ud, uc, kept.issuperset(ids)))
-    e = np.sqrt(sum(np.sum((r[3] - r[2]) ** 2) for r in rows) / sum(np.sum(r[2] ** 2) for r in rows))
-    asym = np.sqrt(sum(np.sum((rows[k][2] * [-1, 1] - rows[l][2]) ** 2) for k, l in MIRROR)
-                   / sum(np.sum(rows[k][2] ** 2 + rows[l][2] ** 2) for k, l in MIRROR))
-    num_s = den_s = 0.0
-    for k, l in MIRROR:
-        uk = 0.5 * (rows[k][2] + rows[l][2] * [-1, 1])
-        for m, um in ((k, uk), (l, uk * [-1, 1])):
-            num_s += np.sum((rows[m][3] - um) ** 2)
-            den_s += np.sum(um ** 2)
-    return rows, e, asym, np.sqrt(num_s / den_s)
+    ud, uc = np.array([r[2] for r in rows]), np.array([r[3] for r in rows])
+    off = [m for pair in MIRROR for m in pair]
+    return rows, rel(uc, ud), asymmetry(ud), rel(uc[off], symmetrised(ud)[off])
+
+
+def force_errors(pd, fd, pc, fc):
+    """the rel. L2 of the force curve (pc, fc) against (pd, fd), the first taken at the
+    penetrations pd up to the end of the shorter curve: over the whole curve and up to the peak
+    of fd; and that range (the mask of pd), the first curve there, the peak's index + 1"""
+    end = min(pd[-1], pc[-1])
+    keep = pd <= end + 1e-12
+    fci = np.interp(pd[keep], pc, fc)
+    pk = np.argmax(fd[keep]) + 1
+    return rel(fci, fd[keep]), rel(fci[:pk], fd[keep][:pk]), keep, fci, pk
+
+
+def rings(ref, ytop, b):
+    """the far-field point sets: the default points, and on a bed at least twice as deep and wide
+    as they reach (reference positions ref, mesh top ytop) the same pattern at twice the distance
+    (OUTER): (name, scale)"""
+    out = [("", 1.0)]
+    reach = 2 * max(-h for a, h in POINTS_B) * b, 2 * max(a for a, h in POINTS_B) * b
+    if ytop - 2 * reach[0] > ref[:, 1].min() and 2 * reach[1] < 0.5 * (ref[:, 0].max() - ref[:, 0].min()):
+        out.append(("_outer", 2.0))
+    return out
+
+
+def points(c, ytop, b, s):
+    """POINTS_B at s times their distances from the punch centre c on the mesh top ytop"""
+    return [np.array([c + s * a * b, ytop + s * h * b]) for a, h in POINTS_B]
 
 
 def main(argv):
@@ -121,10 +165,8 @@ def main(argv):
     b = float(argv[argv.index("--b") + 1]) if "--b" in argv else 8.0
     pd, fd = force(dem)
     pc, fc = force(cpl)
+    e_force, e_peak, keep, fci, pk = force_errors(pd, fd, pc, fc)
     end = min(pd[-1], pc[-1])
-    keep = pd <= end + 1e-12
-    fci = np.interp(pd[keep], pc, fc)
-    e_force = np.linalg.norm(fci - fd[keep]) / np.linalg.norm(fd[keep])
 
     d = last_snapshot(dem + ".disp")
     cd = last_snapshot(cpl + ".disp")
@@ -139,23 +181,14 @@ def main(argv):
     ref = d[:, 1:3] - d[:, 3:5]
     c = 0.5 * (ref[:, 0].min() + ref[:, 0].max())
     ytop = xy[:, 1].max()
-    # the same up to the DEM's peak force (before the bed fails under the punch)
-    pk = np.argmax(fd[keep]) + 1
-    e_peak = np.linalg.norm(fci[:pk] - fd[keep][:pk]) / np.linalg.norm(fd[keep][:pk])
     print("force: %d points to penetration %.4g, DEM max %.5g, coupled max %.5g; rel. L2 up to the DEM "
           "peak (penetration %.4g) %.4g" % (keep.sum(), end, fd[keep].max(), fci.max(), pd[keep][pk - 1], e_peak))
-    # the default points, and on a bed at least twice as deep and wide as they reach, the same
-    # pattern at twice the distance (OUTER)
-    rings = [("", 1.0)]
-    reach = 2 * max(-h for a, h in POINTS_B) * b, 2 * max(a for a, h in POINTS_B) * b
-    if ytop - 2 * reach[0] > ref[:, 1].min() and 2 * reach[1] < 0.5 * (ref[:, 0].max() - ref[:, 0].min()):
-        rings.append(("_outer", 2.0))
     errors = {}
-    for name, s in rings:
-        points = [np.array([c + s * a * b, ytop + s * h * b]) for a, h in POINTS_B]
-        rows, e_far, asym, e_sym = far_field(points, d, cd, xy, u)
+    for name, s in rings(ref, ytop, b):
+        pts = points(c, ytop, b, s)
+        rows, e_far, asym, e_sym = far_field(pts, d, cd, xy, u)
         if held:
-            hrows = far_field(points, held[0], held[1], *held[2])[0]
+            hrows = far_field(pts, held[0], held[1], *held[2])[0]
             print("far field%s of the held runs (DEM u, coupled u):" % name)
             for r, h in zip(rows, hrows):
                 print("  (%7.2f, %7.2f)  (% .4e, % .4e)  (% .4e, % .4e)" % (*r[0], *h[2], *h[3]))
@@ -165,7 +198,7 @@ def main(argv):
             dd[:, 1:3] -= held[0][:, 3:5]  # the reference positions (x - u) stay those of the bed
             cc[:, 3:5] -= held[1][:, 3:5]
             cc[:, 1:3] -= held[1][:, 3:5]
-            rows, e_far, asym, e_sym = far_field(points, dd, cc, xy, u - held[2][1])
+            rows, e_far, asym, e_sym = far_field(pts, dd, cc, xy, u - held[2][1])
         errors[name] = e_far
         print("far field%s (points at %g x the default distances, window radius %g): point, discs, "
               "DEM u, coupled u (p: from the coupled run's discs, else the FE field)" % (name, s, WINDOW))
