@@ -1,6 +1,6 @@
 """The comparison of compare.py over an ensemble of beds (examples/coupled-penetration, README.md).
 
-usage: ensemble.py DEM_TAG CPL_TAG DIR... [--b b]
+usage: ensemble.py DEM_TAG CPL_TAG DIR... [--b b] [--plot file.png]
 Each DIR holds one bed's DEM run DEM_TAG and coupled run CPL_TAG (headline.sh's files: TAG.force,
 TAG.disp, log.TAG, CPL_TAG.*.vtu).  Prints, with compare.py's metrics (force rel. L2 over the
 curve and up to the reference's peak, far-field error at the default and the outer points):
@@ -10,9 +10,12 @@ curve and up to the reference's peak, far-field error at the default and the out
   - the coupled ensemble mean against the DEM ensemble mean: the force curves averaged at the
     same penetrations, the far-field displacements averaged per point, as they are and
     mirror-symmetrised (x -> -x) on both sides.
-The last line: ensemble: beds=<n> force_rel_l2=<e> far_field_rel=<f> far_field_rel_sym=<fs> ...
-speedup=<s>: the means against each other (far field as they are and symmetrised, at each point
-set), and the median speedup.
+--plot: the force curves of every bed (DEM solid, coupled dashed) and the two means.
+  - paired: each coupled run against its own bed, pooled over the beds, split into the part common
+    to the beds (systematic) and the scatter around it.
+The last line: ensemble: beds=<n> paired_force=... force_rel_l2=<e> far_field_rel=<f>
+far_field_rel_sym=<fs> ... speedup=<s>: the paired errors, the means against each other (far field
+as they are and symmetrised, at each point set), and the median speedup.
 """
 import os
 import sys
@@ -44,6 +47,16 @@ def shift(u):
     return (u - symmetrised(u))[:, 0].mean()
 
 
+def paired(c, d):
+    """the relative error of the runs c against the runs d of the same beds (first axis), pooled:
+    sqrt(sum |c - d|^2 / sum |d|^2); and its two parts, the mean over the beds of c - d (the
+    systematic part; with n beds it holds 1/n of the scatter) and the scatter around that mean"""
+    diff, den = c - d, np.sum(d ** 2)
+    bias = diff.mean(0)
+    return (np.sqrt(np.sum(diff ** 2) / den), np.sqrt(len(d) * np.sum(bias ** 2) / den),
+            np.sqrt(np.sum((diff - bias) ** 2) / den))
+
+
 def stats(x):
     """median [min, max]"""
     return "%.3g [%.3g, %.3g]" % (np.median(x), np.min(x), np.max(x))
@@ -51,7 +64,7 @@ def stats(x):
 
 def main(argv):
     b = float(argv[argv.index("--b") + 1]) if "--b" in argv else 8.0
-    args = [a for k, a in enumerate(argv[1:], 1) if a != "--b" and argv[k - 1] != "--b"]
+    args = [a for k, a in enumerate(argv[1:], 1) if a[:2] != "--" and argv[k - 1][:2] != "--"]
     dem, cpl, dirs = args[0], args[1], args[2:]
     beds = [bed(p, dem, cpl, b) for p in dirs]
     names = [n for n in beds[0][2] if all(n in x[2] for x in beds)]
@@ -111,6 +124,13 @@ def main(argv):
           % (stats([force_errors(p, fc[j], p, fc[i])[0] for i, j in pair]),
              ", ".join("far field%s %s" % (m, stats([rel(uc[m][i], uc[m][j]) for i, j in pair])) for m in names)))
 
+    print("paired (each coupled run against its own bed, pooled over the beds): total = the systematic "
+          "part (the mean over the beds of coupled - DEM) (+) the scatter around it, in quadrature")
+    for m, c, d in [("force", fc, fd)] + [("far field" + m, uc[m], ud[m]) for m in names]:
+        t, sy, sc = paired(c, d)
+        out["paired_" + m.replace(" ", "_")] = t
+        print("  %-17s total %.3g = systematic %.3g (+) scatter %.3g; the systematic part less the scatter's "
+              "share in it (scatter / sqrt(n - 1)): %.3g" % (m, t, sy, sc, np.sqrt(max(0.0, sy ** 2 - sc ** 2 / (n - 1)))))
     print("each coupled run against the DEM mean: force %s, %s"
           % (stats([force_errors(p, fd.mean(0), p, fc[k])[0] for k in range(n)]),
              ", ".join("far field%s %s (symm. %s)"
@@ -131,8 +151,23 @@ def main(argv):
         for k in range(len(dm)):
             print("    %2d  (% .4f, % .4f) (%.4f, %.4f)  (% .4f, % .4f) (%.4f, %.4f)  (% .4f, % .4f) (% .4f, % .4f)"
                   % (k, *dm[k], *ud[m][:, k].std(0, ddof=1), *cm[k], *uc[m][:, k].std(0, ddof=1), *ds[k], *cs[k]))
+    if "--plot" in argv:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for k in range(n):
+            line = ax.plot(p / b, fd[k], lw=0.8, label="DEM, %s" % dirs[k])[0]
+            ax.plot(p / b, fc[k], "--", lw=0.8, color=line.get_color())
+        ax.plot(p / b, fd.mean(0), "k", lw=2, label="DEM mean")
+        ax.plot(p / b, fc.mean(0), "k--", lw=2, label="coupled mean (dashed: coupled)")
+        ax.set_xlabel("penetration / punch width")
+        ax.set_ylabel("punch force (per unit thickness)")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(argv[argv.index("--plot") + 1], dpi=120)
     out["speedup"] = np.median([x[3] for x in beds])
-    print("ensemble: beds=%d %s" % (n, " ".join("%s=%.4g" % kv for kv in out.items() if "pair" not in kv[0])))
+    print("ensemble: beds=%d %s" % (n, " ".join("%s=%.4g" % kv for kv in out.items() if "dem_pair" not in kv[0])))
     return out
 
 

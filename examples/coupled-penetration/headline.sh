@@ -37,7 +37,7 @@ if [ -n "${SEEDS:-}" ]; then
     dirs+=(seed$s)
   done
   tag=$(sed -n 's/^tag=//p' seed${SEEDS%% *}/headline.out)
-  out=$($PY "$HERE/ensemble.py" dem$W $tag "${dirs[@]}")
+  out=$($PY "$HERE/ensemble.py" dem$W $tag "${dirs[@]}" --plot force${W}ensemble.png)
   echo "$out"
   eval "$(echo "$out" | tail -1 | sed 's/^ensemble: //; s/ /;/g')"
   n=$(grep -m1 -o "[0-9]* atoms in group bed" seed${SEEDS%% *}/log.dem$W | cut -d' ' -f1)
