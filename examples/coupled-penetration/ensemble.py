@@ -1,6 +1,6 @@
 """The comparison of compare.py over an ensemble of beds (examples/coupled-penetration, README.md).
 
-usage: ensemble.py DEM_TAG CPL_TAG DIR... [--b b] [--plot file.png]
+usage: ensemble.py DEM_TAG CPL_TAG DIR... [--b b] [--plot file.png] [--held SUBDIR]
 Each DIR holds one bed's DEM run DEM_TAG and coupled run CPL_TAG (headline.sh's files: TAG.force,
 TAG.disp, log.TAG, CPL_TAG.*.vtu).  Prints, with compare.py's metrics (force rel. L2 over the
 curve and up to the reference's peak, far-field error at the default and the outer points):
@@ -10,6 +10,9 @@ curve and up to the reference's peak, far-field error at the default and the out
   - the coupled ensemble mean against the DEM ensemble mean: the force curves averaged at the
     same penetrations, the far-field displacements averaged per point, as they are and
     mirror-symmetrised (x -> -x) on both sides.
+--held SUBDIR: each coupled run's far field less that of the coupled run DIR/SUBDIR/CPL_TAG of the
+same bed with the punch held (in.punch -var v 1e-8 -var depth 2.4e-7): without the drift of the
+coupled reference (the DEM beds' own motion is not subtracted).
 --plot: the force curves of every bed (DEM solid, coupled dashed) and the two means.
   - paired: each coupled run against its own bed, pooled over the beds, split into the part common
     to the beds (systematic) and the scatter around it.
@@ -26,17 +29,23 @@ from compare import (asymmetry, far_field, force, force_errors, last_snapshot, l
                      symmetrised, vtu)
 
 
-def bed(path, dem, cpl, b):
-    """one bed's force curves and far-field displacements (per point set: DEM u, coupled u)"""
+def bed(path, dem, cpl, b, held=None):
+    """one bed's force curves and far-field displacements (per point set: DEM u, coupled u; with
+    held, the coupled u less that of the coupled run path/held/CPL_TAG, the punch held)"""
     t = lambda tag: os.path.join(path, tag)
     d, cd = last_snapshot(t(dem) + ".disp"), last_snapshot(t(cpl) + ".disp")
     xy, u = vtu(t(cpl))
+    if held:
+        hd, (hxy, hu) = last_snapshot(t(os.path.join(held, cpl)) + ".disp"), vtu(t(os.path.join(held, cpl)))
+        assert np.array_equal(cd[:, 0], hd[:, 0]) and np.array_equal(xy, hxy), "the held run must have the same discs and mesh"
     ref = d[:, 1:3] - d[:, 3:5]
     c, ytop = 0.5 * (ref[:, 0].min() + ref[:, 0].max()), xy[:, 1].max()
     far = {}
     for name, s in rings(ref, ytop, b):
         rows = far_field(points(c, ytop, b, s), d, cd, xy, u)[0]
         far[name] = np.array([r[2] for r in rows]), np.array([r[3] for r in rows])
+        if held:
+            far[name][1][:] -= [r[3] for r in far_field(points(c, ytop, b, s), d, hd, hxy, hu)[0]]
     speedup = loop_time(t(dem))[1] / loop_time(t(cpl))[1]
     return force(t(dem)), force(t(cpl)), far, speedup
 
@@ -66,7 +75,8 @@ def main(argv):
     b = float(argv[argv.index("--b") + 1]) if "--b" in argv else 8.0
     args = [a for k, a in enumerate(argv[1:], 1) if a[:2] != "--" and argv[k - 1][:2] != "--"]
     dem, cpl, dirs = args[0], args[1], args[2:]
-    beds = [bed(p, dem, cpl, b) for p in dirs]
+    held = argv[argv.index("--held") + 1] if "--held" in argv else None
+    beds = [bed(p, dem, cpl, b, held) for p in dirs]
     names = [n for n in beds[0][2] if all(n in x[2] for x in beds)]
     # the curves at the penetrations of the first DEM run, up to the shortest curve's end
     p = beds[0][0][0]
