@@ -7,6 +7,8 @@ curve and up to the reference's peak, far-field error at the default and the out
   - per bed: the coupled run against its own DEM bed, and the speedup;
   - the DEM-vs-DEM spread, the noise floor of a comparison with one realisation: every DEM bed
     against every other, and against the mean of the other beds (leave one out);
+  - paired: each coupled run against its own bed, pooled over the beds, split into the part
+    common to the beds (systematic) and the scatter around it;
   - the coupled ensemble mean against the DEM ensemble mean: the force curves averaged at the
     same penetrations, the far-field displacements averaged per point, as they are and
     mirror-symmetrised (x -> -x) on both sides.
@@ -14,8 +16,6 @@ curve and up to the reference's peak, far-field error at the default and the out
 same bed with the punch held (in.punch -var v 1e-8 -var depth 2.4e-7): without the drift of the
 coupled reference (the DEM beds' own motion is not subtracted).
 --plot: the force curves of every bed (DEM solid, coupled dashed) and the two means.
-  - paired: each coupled run against its own bed, pooled over the beds, split into the part common
-    to the beds (systematic) and the scatter around it.
 The last line: ensemble: beds=<n> paired_force=... force_rel_l2=<e> far_field_rel=<f>
 far_field_rel_sym=<fs> ... speedup=<s>: the paired errors, the means against each other (far field
 as they are and symmetrised, at each point set), and the median speedup.
