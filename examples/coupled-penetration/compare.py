@@ -214,18 +214,24 @@ def main(argv):
           % (wdem, tdem, wcpl, tcpl, wdem / wcpl))
     print("force_rel_l2=%.4g far_field_rel=%.4g speedup=%.4g" % (e_force, errors[""], tdem / tcpl))
     if "--plot" in argv:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(figsize=(5, 3.6))
-        ax.plot(pd / b, fd, label="DEM (%s)" % dem)
-        ax.plot(pc / b, fc, "--", label="coupled (%s)" % cpl)
-        ax.set_xlabel("penetration / punch width")
-        ax.set_ylabel("punch force (per unit thickness)")
-        ax.legend()
-        fig.tight_layout()
-        fig.savefig(argv[argv.index("--plot") + 1], dpi=120)
+        plot_force(argv[argv.index("--plot") + 1], b, (pd, fd, dem), (pc, fc, cpl),
+                   "penetration / punch width", "punch force (per unit thickness)")
     return e_force, errors[""], tdem / tcpl
+
+
+def plot_force(path, b, dem, cpl, xlabel, ylabel):
+    """the two force curves (penetration, force, tag) against the penetration in punch widths"""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    ax.plot(dem[0] / b, dem[1], label="DEM (%s)" % dem[2])
+    ax.plot(cpl[0] / b, cpl[1], "--", label="coupled (%s)" % cpl[2])
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from compare import POINTS_B, force, last_snapshot, loop_time  # (compare.py, next to this script)
+from compare import POINTS_B, force, force_errors, last_snapshot, loop_time, plot_force  # (compare.py, next to this script)
 
 WINDOW = 2.0
 
@@ -74,12 +74,8 @@ def main(argv):
     b = float(argv[argv.index("--b") + 1]) if "--b" in argv else 4.0
     pd, fd = force(dem)
     pc, fc = force(cpl)
+    e_force, e_peak, keep, fci, pk = force_errors(pd, fd, pc, fc)
     end = min(pd[-1], pc[-1])
-    keep = pd <= end + 1e-12
-    fci = np.interp(pd[keep], pc, fc)
-    e_force = np.linalg.norm(fci - fd[keep]) / np.linalg.norm(fd[keep])
-    pk = np.argmax(fd[keep]) + 1
-    e_peak = np.linalg.norm(fci[:pk] - fd[keep][:pk]) / np.linalg.norm(fd[keep][:pk])
     print("force: %d points to penetration %.4g, DEM max %.5g, coupled max %.5g; rel. L2 up to the DEM "
           "peak (penetration %.4g) %.4g" % (keep.sum(), end, fd[keep].max(), fci.max(), pd[keep][pk - 1], e_peak))
     d = last_snapshot(dem + ".disp")
@@ -116,17 +112,8 @@ def main(argv):
           % (wdem, tdem, wcpl, tcpl, wdem / wcpl))
     print("force_rel_l2=%.4g far_field_rel=%.4g speedup=%.4g" % (e_force, e_far, tdem / tcpl))
     if "--plot" in argv:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(figsize=(5, 3.6))
-        ax.plot(pd / b, fd, label="DEM (%s)" % dem)
-        ax.plot(pc / b, fc, "--", label="coupled (%s)" % cpl)
-        ax.set_xlabel("penetration / punch diameter")
-        ax.set_ylabel("punch force")
-        ax.legend()
-        fig.tight_layout()
-        fig.savefig(argv[argv.index("--plot") + 1], dpi=120)
+        plot_force(argv[argv.index("--plot") + 1], b, (pd, fd, dem), (pc, fc, cpl),
+                   "penetration / punch diameter", "punch force")
     return e_force, e_far, tdem / tcpl
 
 
