@@ -4,13 +4,14 @@
    global outputs.  See fix_demfem.h for the other files of the class.
 
    Parallel scheme (doc/src/demfem_formulation.rst, section 13): the
-   mesh and the nodal state are replicated; the ghost and fit particles own
-   one "slot" each in global arrays, assigned once by sorted atom ID.  Every
-   step each rank writes the slots of the atoms it owns, MPI_Allreduce(SUM)
-   completes the arrays (each slot has exactly one nonzero contributor, so the
-   sum is exact), every rank then applies the coupling operators and updates
-   the FE state redundantly (bitwise the same on every rank), and writes back
-   only its own atoms.
+   continuum is distributed (owner computes, fix_demfem_dist.cpp); the
+   coupling zone is replicated.  The ghost and fit particles own one "slot"
+   each in global arrays, assigned once by sorted atom ID.  Every step each
+   rank writes the slots of the atoms it owns and the forces of the zone's
+   nodes it owns, MPI_Allreduce(SUM) completes the arrays (each entry has
+   exactly one nonzero contributor, so the sum is exact), every rank then
+   applies the coupling operators and updates the zone redundantly (bitwise
+   the same on every rank), and writes back only its own atoms.
 ------------------------------------------------------------------------- */
 
 #include "fix_demfem.h"
@@ -38,6 +39,7 @@
 #include "demfem_held.h"
 #include "demfem_locate.h"
 #include "demfem_mesh.h"
+#include "demfem_partition.h"
 #include "demfem_weighted_fe.h"
 
 #include <cmath>
@@ -67,7 +69,8 @@ const char cite_fix_demfem[] =
 
 FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
     Fix(lmp, narg, arg), mesh(nullptr), fe(nullptr), wfe(nullptr), loc(nullptr), cpl(nullptr),
-    held(nullptr), pa(nullptr), role(nullptr), slot(nullptr)
+    held(nullptr), part(nullptr), lmesh(nullptr), lwfe(nullptr), pa(nullptr), role(nullptr),
+    slot(nullptr)
 {
   if (lmp->citeme) lmp->citeme->add(cite_fix_demfem);
   if (narg < 4) error->all(FLERR, "Illegal fix demfem command: too few arguments");
@@ -81,6 +84,9 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   weight_index = -1;
   e_strain = e_ext = dissipated = ke_prev = absorbed = 0.0;
   built = restart_nodal = 0;
+  nowned = 0;
+  nodal_synced = 1;
+  for (double &e : e_local) e = 0.0;
   restart_found_elsewhere = 0;
   dt_crit = dt_crit_resid = dt_crit_cost = 0.0;
   dt_lanczos_iter = 0;
@@ -98,7 +104,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   nn = demfem_mesh_num_nodes(mesh);
   npe = demfem_elem_num_nodes(demfem_mesh_elem_type(mesh));
   const size_t nd = (size_t) nn * ndof;
-  for (auto *v : {&U, &V, &A, &Fint, &Fext, &Fnode, &Fx, &Mw, &Vw, &bc_val}) v->assign(nd, 0.0);
+  for (auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &bc_val}) v->assign(nd, 0.0);
   node_role.assign(nn, DEMFEM_NODE_FREE);
   dof_hold.assign(nd, HOLD_NONE);
 
@@ -165,6 +171,9 @@ FixDEMFEM::~FixDEMFEM()
   memory->destroy(slot);
   demfem_held_destroy(held);
   demfem_coupling_destroy(cpl);
+  demfem_wfe_destroy(lwfe);
+  demfem_mesh_destroy(lmesh);
+  demfem_partition_destroy(part);
   demfem_locator_destroy(loc);
   demfem_wfe_destroy(wfe);
   demfem_fe_destroy(fe);
@@ -323,6 +332,7 @@ void FixDEMFEM::setup(int vflag) try
   check_critical_dt();
   if (absorb_gamma > 0.0) absorb_check_dt();
   post_force(vflag);
+  gather_nodal();
   refresh_local_array();
   if (balance_pending) report_balance();
   balance_pending = 0;
@@ -362,12 +372,16 @@ void FixDEMFEM::initial_integrate(int /*vflag*/)
     for (int d = 0; d < 3; d++) pa[i][PA_THETA + d] += dtv * omega[i][d];
   }
 
-  for (size_t k = 0; k < U.size(); k++) {
-    if (node_role[k / ndof] == DEMFEM_NODE_PRESCRIBED) continue;
-    if (dof_hold[k] == HOLD_NONE) V[k] = dfac * V[k] + dtf * A[k];
-    if (dof_hold[k] != HOLD_VALUE) U[k] += dtv * V[k];
+  nodal_synced = 0;
+  for (int a : int_nodes) {
+    if (node_role[a] == DEMFEM_NODE_PRESCRIBED) continue;
+    for (size_t k = (size_t) a * ndof; k < (size_t) (a + 1) * ndof; k++) {
+      if (dof_hold[k] == HOLD_NONE) V[k] = dfac * V[k] + dtf * A[k];
+      if (dof_hold[k] != HOLD_VALUE) U[k] += dtv * V[k];
+    }
   }
   apply_bc_values();
+  exchange_halo(U);
   refit_positions();
   refit_velocities();
   absorb_book();
@@ -390,9 +404,10 @@ void FixDEMFEM::post_force(int /*vflag*/)
   weight_gravity();
   if (absorb_gamma > 0.0) absorb_forces();
   pull_back(absorb_gamma > 0.0 ? absorb_fnode.data() : nullptr);
-  demfem_error err;
-  if (demfem_held_mass_solve(held, fit_fx.data(), Fx.data(), fit_a.data(), A.data(), &err))
-    lib_error("effective mass solve", err.message);
+  std::string why;
+  if (!zone_mass_solve(fit_fx.data(), Fx.data(), fit_a.data(), A.data(), false, &why))
+    lib_error("effective mass solve", why.c_str());
+  nodal_synced = 0;
 
   for (int i = 0; i < nlocal; i++) {
     if (role[i] == ROLE_GHOST) {
@@ -437,9 +452,10 @@ void FixDEMFEM::final_integrate()
     }
     if (dim == 2) v[i][2] = omega[i][0] = omega[i][1] = 0.0;
   }
-  for (size_t k = 0; k < U.size(); k++) {
-    if (node_role[k / ndof] == DEMFEM_NODE_PRESCRIBED) continue;
-    if (dof_hold[k] == HOLD_NONE) V[k] = (V[k] + dtf * A[k]) * dnorm;
+  for (int a : int_nodes) {
+    if (node_role[a] == DEMFEM_NODE_PRESCRIBED) continue;
+    for (size_t k = (size_t) a * ndof; k < (size_t) (a + 1) * ndof; k++)
+      if (dof_hold[k] == HOLD_NONE) V[k] = (V[k] + dtf * A[k]) * dnorm;
   }
   apply_bc_values();
   refit_velocities();
@@ -482,11 +498,15 @@ double FixDEMFEM::particle_ke()
   return all * force->mvv2e;
 }
 
-double FixDEMFEM::fe_ke() const
+// over the owned nodes, summed over the ranks
+double FixDEMFEM::fe_ke()
 {
-  double ke = 0.0;
-  for (size_t k = 0; k < V.size(); k++) ke += Mw[k] * V[k] * V[k];
-  return 0.5 * ke * force->mvv2e;
+  double ke = 0.0, all;
+  for (int l = 0; l < nowned; l++)
+    for (size_t k = (size_t) lnode[l] * ndof; k < (size_t) (lnode[l] + 1) * ndof; k++)
+      ke += Mw[k] * V[k] * V[k];
+  MPI_Allreduce(&ke, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+  return 0.5 * all * force->mvv2e;
 }
 
 /* ----------------------------------------------------------------------
@@ -513,11 +533,13 @@ double FixDEMFEM::pair_energy()
 
 double FixDEMFEM::compute_scalar()
 {
+  continuum_energies();
   return e_strain + e_ext + gravity_share_energy();
 }
 
 double FixDEMFEM::compute_vector(int n) try
 {
+  if (n == 2 || n == 4 || n == 5) continuum_energies();
   switch (n) {
     case 0: return particle_ke();
     case 1: return fe_ke();
@@ -567,10 +589,12 @@ void FixDEMFEM::node_row(int a, double *row) const
       if (dof_hold[o + d] != HOLD_NONE) row[18] = 2.0;
 }
 
-// rows and columns out of range read as 0 (29Sep2021's library passes them on unchecked)
+// rows and columns out of range read as 0 (29Sep2021's library passes them on unchecked); the
+// first read after the nodal state changed gathers it (all ranks read global arrays together)
 double FixDEMFEM::compute_array(int a, int c)
 {
   if (a < 0 || a >= nn || c < 0 || c >= NARRCOL) return 0.0;
+  gather_nodal();
   double row[NARRCOL];
   node_row(a, row);
   return row[c];

@@ -20,6 +20,8 @@
                               state
      fix_demfem_dt.cpp        the critical time step of the coupled system
      fix_demfem_absorb.cpp    the absorbing band: damping of the fine-scale motion
+     fix_demfem_dist.cpp      the distributed continuum: the mesh partition, the
+                              local elements, the coupling zone, the halo exchange
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -48,6 +50,7 @@ struct demfem_wfe;
 struct demfem_locator;
 struct demfem_coupling;
 struct demfem_held;
+struct demfem_partition;
 
 namespace LAMMPS_NS {
 
@@ -247,7 +250,7 @@ class FixDEMFEM : public Fix {
   bool linear_stress_fit(const double *, const double *, const std::vector<int> &, double *) const;
   bool equilibrate_gradient(double *, const double[3][3]) const;
   std::string gradient_text(const double *) const;
-  void update_body_loads();
+  void update_body_loads(bool = false);
   void weight_gravity();
   double gravity_share_energy();
   void setup_reference();
@@ -255,7 +258,7 @@ class FixDEMFEM : public Fix {
   void report_balance();
 
   // ---- nodal state [nn][ndof]
-  std::vector<double> U, V, A, Fint, Fext, Fnode, Fx, Mw;
+  std::vector<double> U, V, A, Fext, Fnode, Fx, Mw;
   std::vector<double> Vw;    // int (1 - w) N_a dV, per DOF (body force densities)
   std::vector<int> node_role;    // DEMFEM_NODE_FREE / PRESCRIBED
   std::vector<int> dof_hold;     // HOLD_* per nodal DOF
@@ -281,8 +284,45 @@ class FixDEMFEM : public Fix {
   void refit_positions();
   void refit_velocities();
   void apply_bc_values();
-  void compute_node_force();
+  void compute_node_force(const double *);
   void pull_back(const double * = nullptr);
+
+  // ---- the distributed continuum (fix_demfem_dist.cpp; demfem_formulation.rst, section 13).
+  // Nodal arrays are indexed by global node; valid are the entries of this rank's local
+  // nodes and of Z (every step), and all entries after gather_nodal (output, between runs).
+  demfem_partition *part;    // owner computes: the held elements and nodes, exchange lists
+  demfem_mesh *lmesh;        // the held elements in the local numbering (none: null)
+  demfem_wfe *lwfe;          // their weighted FE model: the internal force of each step
+  std::vector<int> lnode;    // [local nodes] global id: the owned nodes, then the halo
+  int nowned;
+  std::vector<int> int_nodes;    // the nodes this rank integrates: owned outside Z, then Z
+  std::vector<double> Uloc, Floc;
+  // the coupling zone Z (replicated): prescribed nodes, every node of an element that holds a
+  // ghost or fit particle, the absorbing band's nodes; cpl and held are in its numbering
+  std::vector<int> znode;    // [nz] global ids, increasing
+  std::vector<int> zof;      // [nn] position in Z, or -1
+  std::vector<int> zown;     // positions in Z of the nodes this rank owns
+  std::vector<double> zu, zr;    // [nz][ndof] scratch
+  std::vector<size_t> held_dofs;    // every held node DOF (global)
+  std::vector<int> halo_off;        // [2 nbr + 1]: send then receive offsets (nodes)
+  std::vector<double> halo_buf;
+  int nodal_synced;    // all entries valid (gather_nodal since the last change)
+  double e_local[3];   // this rank's strain, load-potential and F0.U sums
+
+  void setup_partition();
+  void setup_zone(const std::vector<int32_t> &, const std::vector<int32_t> &);
+  void make_local_model(const std::vector<double> &);
+  void check_continuum_mass() const;
+  void exchange_halo(std::vector<double> &);
+  void gather_nodal();
+  void to_zone(const double *, double *) const;
+  void from_zone(const double *, double *) const;
+  double diagonal_acceleration(size_t, double) const;
+  bool zone_mass_solve(const double *, const double *, double *, double *, bool, std::string *);
+  std::string zone_message(const char *) const;
+  void zone_error(const char *, const char *);
+  void continuum_energies();
+  void report_partition();
 
   // ---- per-atom state
   double **pa;
@@ -298,13 +338,13 @@ class FixDEMFEM : public Fix {
 
   // ---- integration, energies
   double dtv, dtf;
-  double e_strain, e_ext, dissipated, ke_prev;
+  double e_strain, e_ext, dissipated, ke_prev;    // e_strain, e_ext: continuum_energies()
   int built, restart_nodal;
   double dt_crit;
   void check_integrators();
   int atoms_shared_with(const Fix *) const;
   double particle_ke();
-  double fe_ke() const;
+  double fe_ke();
   double pair_energy();
 
   // ---- the critical time step of the coupled system (fix_demfem_dt.cpp)

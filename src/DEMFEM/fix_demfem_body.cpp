@@ -183,7 +183,7 @@ void FixDEMFEM::init_body()
    which is the weighted lumped mass times (g + b/rho, k/(rho j))
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::update_body_loads()
+void FixDEMFEM::update_body_loads(bool all)
 {
   if (!gravity_fix && !have_body) return;
   if (Fbody.size() != U.size()) Fbody.assign(U.size(), 0.0);
@@ -200,11 +200,18 @@ void FixDEMFEM::update_body_loads()
       if (body_var[k] >= 0) body_val[k] = input->variable->compute_equal(body_var[k]);
     modify->addstep_compute(update->ntimestep + 1);
   }
-  // M_a g + V_a b: the weighted lumped mass and nodal volume (the density may vary)
-  for (size_t k = 0; k < Fbody.size(); k++) {
-    const size_t d = k % ndof;
-    Fbody[k] = Vw[k] * body_val[d] + (d < (size_t) dim ? Mw[k] * gvec[d] : 0.0);
-  }
+  // M_a g + V_a b: the weighted lumped mass and nodal volume (the density may vary); on the
+  // owned nodes, or on all (the balance check of the reference)
+  auto node = [&](int a) {
+    for (int d = 0; d < ndof; d++) {
+      const size_t k = (size_t) a * ndof + d;
+      Fbody[k] = Vw[k] * body_val[d] + (d < dim ? Mw[k] * gvec[d] : 0.0);
+    }
+  };
+  if (all)
+    for (int a = 0; a < nn; a++) node(a);
+  else
+    for (int l = 0; l < nowned; l++) node(lnode[l]);
 }
 
 /* ----------------------------------------------------------------------
@@ -797,7 +804,7 @@ void FixDEMFEM::report_balance()
 void FixDEMFEM::setup_reference()
 {
   if (!balance_pending) return;
-  update_body_loads();
+  update_body_loads(true);
   setup_prestress();
   check_prestress_balance();
 }

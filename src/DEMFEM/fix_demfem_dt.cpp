@@ -156,13 +156,8 @@ bool FixDEMFEM::dt_mass_solve(const std::vector<double> &r, std::vector<double> 
     const double wI = wm * inertia_factor * radius[i] * radius[i];
     for (int d = 0; d < ndof; d++) ai[d] = ri[d] / (d < dim ? wm : wI);
   }
-  demfem_error err;
-  if (demfem_held_mass_solve(held, r.data() + dt_offset_fit(), r.data() + dt_offset_node(),
-                             a.data() + dt_offset_fit(), a.data() + dt_offset_node(), &err)) {
-    why = err.message;
-    return false;
-  }
-  return true;
+  return zone_mass_solve(r.data() + dt_offset_fit(), r.data() + dt_offset_node(),
+                         a.data() + dt_offset_fit(), a.data() + dt_offset_node(), true, &why);
 }
 
 /* ----------------------------------------------------------------------
@@ -182,8 +177,10 @@ void FixDEMFEM::dt_stiffness(const std::vector<double> &xvec, std::vector<double
   // y = B x: prescribed nodes and ghosts
   std::vector<double> &U1 = dt_work_u, gq(nG + 1);
   std::copy(xvec.begin() + dt_offset_node(), xvec.end(), U1.begin());
-  if (demfem_coupling_apply(cpl, xvec.data() + dt_offset_fit(), U1.data(), gq.data(), &err))
-    lib_error("critical time step: B x", err.message);
+  to_zone(U1.data(), zu.data());
+  if (demfem_coupling_apply(cpl, xvec.data() + dt_offset_fit(), zu.data(), gq.data(), &err))
+    zone_error("critical time step: B x", err.message);
+  from_zone(zu.data(), U1.data());
 
   // per-atom displacement and rotation, and the scale of the difference step
   std::vector<double> d((size_t) nlocal * 6, 0.0);
@@ -258,9 +255,13 @@ void FixDEMFEM::dt_stiffness(const std::vector<double> &xvec, std::vector<double
   MPI_Allreduce(buf.data(), sum.data(), (int) (nF + nG), MPI_DOUBLE, MPI_SUM, world);
   std::vector<double> &Kc = dt_work_f;
   demfem_wfe_force(wfe, U1.data(), Kc.data(), nullptr);
-  if (demfem_coupling_pullback(cpl, sum.data(), sum.data() + nF, Kc.data(),
-                               kx.data() + dt_offset_fit(), kx.data() + dt_offset_node(), &err))
-    lib_error("critical time step: pull-back", err.message);
+  double *kn = kx.data() + dt_offset_node();
+  std::copy(Kc.begin(), Kc.end(), kn);    // outside Z: B is the identity
+  to_zone(Kc.data(), zr.data());
+  if (demfem_coupling_pullback(cpl, sum.data(), sum.data() + nF, zr.data(),
+                               kx.data() + dt_offset_fit(), zu.data(), &err))
+    zone_error("critical time step: pull-back", err.message);
+  from_zone(zu.data(), kn);
   for (size_t k = 0; k < U.size(); k++)
     if (dof_hold[k] != HOLD_NONE) kx[dt_offset_node() + k] = 0.0;
 }

@@ -151,6 +151,8 @@ void FixDEMFEM::min_post_force(int /*vflag*/)
   const int nlocal = atom->nlocal;
 
   pull_back();
+  nodal_synced = 0;
+  gather_nodal();    // the extra DOFs are global: every rank needs every free node's force
   for (int i = 0; i < nlocal; i++) {
     if (role[i] == ROLE_GHOST) {
       for (int d = 0; d < 3; d++) f[i][d] = torque[i][d] = 0.0;

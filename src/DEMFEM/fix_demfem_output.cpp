@@ -13,6 +13,7 @@
 #include "error.h"
 #include "exceptions.h"
 #include "memory.h"
+#include "output.h"
 #include "update.h"
 
 #include "demfem_coupling.h"
@@ -91,13 +92,18 @@ void FixDEMFEM::refresh_local_array()
 
 void FixDEMFEM::post_run()
 {
+  gather_nodal();    // between runs every rank has the whole nodal state (extract, fix_modify)
   refresh_local_array();
 }
 
 void FixDEMFEM::end_of_step() try
 {
-  if (update->ntimestep % local_freq == 0) refresh_local_array();
-  if (dump_every && update->ntimestep % dump_every == 0) write_mesh(update->ntimestep);
+  const bool local = (update->ntimestep % local_freq == 0);
+  const bool dump = dump_every && update->ntimestep % dump_every == 0;
+  if (local || dump || (output->restart_flag && output->next_restart == update->ntimestep))
+    gather_nodal();
+  if (local) refresh_local_array();
+  if (dump) write_mesh(update->ntimestep);
 } catch (LAMMPSException &) {
   flush_output(lmp);
   throw;
@@ -156,6 +162,7 @@ uint64_t FixDEMFEM::mesh_checksum() const
 
 void FixDEMFEM::write_restart(FILE *fp)
 {
+  gather_nodal();
   const double absorbed_all = absorbed_work();
   if (comm->me != 0) return;
   const uint64_t h = mesh_checksum();

@@ -48,17 +48,24 @@ void FixDEMFEM::build()
       error->all(FLERR, weight_range_message(node_w[a], Ya, fmt::format("mesh node {}", a), why));
   }
 
+  setup_partition();
   assign_roles();
+  if (absorb_gamma > 0.0) absorb_setup();    // (before the slots: Z holds the band's nodes)
   assign_slots();
   setup_bcs();
   setup_loads();
-  if (absorb_gamma > 0.0) absorb_setup();
   F0.clear();
   balance_pending = 1;    // the prestress and the balance report wait for the first setup
 
+  held_dofs.clear();
+  for (size_t k = 0; k < dof_hold.size(); k++)
+    if (dof_hold[k] != HOLD_NONE) held_dofs.push_back(k);
+  std::vector<int> zhold(znode.size() * ndof + 1, HOLD_NONE);
+  for (size_t z = 0; z < znode.size(); z++)
+    std::copy_n(&dof_hold[(size_t) znode[z] * ndof], ndof, &zhold[z * ndof]);
   demfem_error err;
-  if (demfem_held_create(cpl, nn, ndof, dof_hold.data(), &held, &err))
-    error->all(FLERR, "Fix demfem: bc: {}", err.message);
+  if (demfem_held_create(cpl, (int32_t) znode.size(), ndof, zhold.data(), &held, &err))
+    zone_error("bc", err.message);
   if (comm->me == 0 && demfem_held_num_coupled(held))
     utils::logmesg(lmp, "Fix demfem {}: {} held DOFs coupled through M_eff, constrained solve\n",
                    id, demfem_held_num_coupled(held));
@@ -66,7 +73,7 @@ void FixDEMFEM::build()
   const size_t nF = (size_t) nfit * ndof + 1, nG = (size_t) nghost * ndof + 1;
   for (auto *v : {&fit_q, &fit_v, &fit_f, &fit_fx, &fit_a}) v->assign(nF, 0.0);
   for (auto *v : {&ghost_q, &ghost_v, &ghost_f}) v->assign(nG, 0.0);
-  commbuf.assign((size_t) (nfit + nghost) * 2 * ndof + 1, 0.0);
+  commbuf.assign((size_t) (nfit + nghost + znode.size()) * 2 * ndof + 1, 0.0);
 
   if (comm->me == 0) {
     int32_t nfull, nbl, nemp;
@@ -80,6 +87,7 @@ void FixDEMFEM::build()
                    demfem_coupling_mass_is_diagonal(cpl) == 1 ? "diagonal" : "non-diagonal",
                    mass_option == DEMFEM_MASS_CONSISTENT ? "consistent" : "lumped");
   }
+  report_partition();
   built = 1;
 }
 
@@ -257,11 +265,18 @@ void FixDEMFEM::assign_slots()
     lib_error("interpolation rows", err.message);
   fit_m.push_back(0.0), fit_I.push_back(0.0), ghost_m.push_back(0.0), ghost_I.push_back(0.0);
   fw.push_back(0.0), gw.push_back(0.0);
+  // the coupling operators on the coupling zone Z, in its numbering
+  setup_zone(fcol, gcol);
+  const int32_t nz = (int32_t) znode.size();
+  for (size_t k = 0; k < (size_t) nfit * npe; k++) fcol[k] = zof[fcol[k]];
+  for (size_t k = 0; k < (size_t) nghost * npe; k++) gcol[k] = zof[gcol[k]];
+  std::vector<int> zrole(nz + 1);
+  for (int32_t z = 0; z < nz; z++) zrole[z] = node_role[znode[z]];
   demfem_csr_view Nfit = {nfit, fptr.data(), fcol.data(), fval.data()};
   demfem_csr_view Ngh = {nghost, gptr.data(), gcol.data(), gval.data()};
-  if (demfem_coupling_create(nn, ndof, dim, node_role.data(), &Nfit, &Ngh, &cpl, &err))
-    error->all(FLERR, "Fix demfem: {} (mesh nodes are numbered from 0 in mesh order; {} "
-               "prescribed nodes, {} fit particles)", err.message, nprescribed, nfit);
+  if (demfem_coupling_create(nz, ndof, dim, zrole.data(), &Nfit, &Ngh, &cpl, &err))
+    zone_error("coupling", fmt::format("{} (mesh nodes are numbered from 0 in mesh order; {} "
+               "prescribed nodes, {} fit particles)", err.message, nprescribed, nfit).c_str());
 
   // continuum share 1 - w at quadrature points, weighted lumped mass
   const int nq = demfem_wfe_num_qp(wfe);
@@ -301,20 +316,22 @@ void FixDEMFEM::assign_slots()
                      id, ncut[DEMFEM_CUT_POINTWISE]);
   }
   if (demfem_wfe_set_weights(wfe, c.data(), &err)) lib_error("weights", err.message);
+  make_local_model(c);
   demfem_wfe_lumped_mass(wfe, Mw.data());
   const double one[3] = {1.0, 1.0, 1.0};
   std::fill(Vw.begin(), Vw.end(), 0.0);
   demfem_wfe_body_load(wfe, one, one, Vw.data(), &err);
-  std::vector<double> nm(nn), ni(nn);
-  for (int a = 0; a < nn; a++) {
-    nm[a] = Mw[(size_t) a * ndof];
-    ni[a] = Mw[(size_t) a * ndof + ndof - 1];
+  std::vector<double> nm(nz + 1), ni(nz + 1);
+  for (int32_t z = 0; z < nz; z++) {
+    nm[z] = Mw[(size_t) znode[z] * ndof];
+    ni[z] = Mw[(size_t) znode[z] * ndof + ndof - 1];
   }
   if (demfem_coupling_set_mass(cpl, (demfem_mass_option) mass_option, fit_m.data(), fit_I.data(),
                                fw.data(), ghost_m.data(), ghost_I.data(), gw.data(), nm.data(),
                                ni.data(), &err))
-    error->all(FLERR, "Fix demfem: effective mass: {} (fit particles are numbered by increasing "
-               "atom ID; nodes from 0 in mesh order)", err.message);
+    zone_error("effective mass", fmt::format("{} (fit particles are numbered by increasing atom "
+               "ID; nodes from 0 in mesh order)", err.message).c_str());
+  check_continuum_mass();
 }
 
 /* ----------------------------------------------------------------------
@@ -479,7 +496,7 @@ void FixDEMFEM::set_pair_weights()
 // held values on U and V before a refit
 void FixDEMFEM::apply_bc_values()
 {
-  for (size_t k = 0; k < U.size(); k++) {
+  for (size_t k : held_dofs) {
     if (dof_hold[k] == HOLD_VALUE) {
       U[k] = bc_val[k];
       V[k] = 0.0;
@@ -513,13 +530,16 @@ void FixDEMFEM::refit_positions()
 
   demfem_error err;
   double r[6] = {0, 0, 0, 0, 0, 0};
-  if (demfem_coupling_fit(cpl, fit_q.data(), U.data(), r, &err)) lib_error("fit", err.message);
+  to_zone(U.data(), zu.data());
+  if (demfem_coupling_fit(cpl, fit_q.data(), zu.data(), r, &err)) zone_error("fit", err.message);
+  from_zone(zu.data(), U.data());
   resid[0] = resid[1] = 0.0;
   for (int d = 0; d < ndof; d++) {
     double &R = (d < dim) ? resid[0] : resid[1];
     R = std::max(R, r[d]);
   }
-  if (demfem_coupling_ghosts(cpl, U.data(), ghost_q.data(), &err)) lib_error("ghosts", err.message);
+  if (demfem_coupling_ghosts(cpl, zu.data(), ghost_q.data(), &err))
+    zone_error("ghosts", err.message);
 
   for (int i = 0; i < nlocal; i++) {
     if (role[i] != ROLE_GHOST) continue;
@@ -555,8 +575,10 @@ void FixDEMFEM::refit_velocities()
   }
   MPI_Allreduce(commbuf.data(), fit_v.data(), nfit * ndof, MPI_DOUBLE, MPI_SUM, world);
   demfem_error err;
-  if (demfem_coupling_apply(cpl, fit_v.data(), V.data(), ghost_v.data(), &err))
-    lib_error("velocity fit", err.message);
+  to_zone(V.data(), zu.data());
+  if (demfem_coupling_apply(cpl, fit_v.data(), zu.data(), ghost_v.data(), &err))
+    zone_error("velocity fit", err.message);
+  from_zone(zu.data(), V.data());
   for (int i = 0; i < nlocal; i++) {
     if (role[i] != ROLE_GHOST) continue;
     const double *q = &ghost_v[(size_t) slot[i] * ndof];
@@ -570,24 +592,34 @@ void FixDEMFEM::refit_velocities()
 }
 
 /* ----------------------------------------------------------------------
-   FE internal and external forces on all nodes:
-   Fnode = Fext + Fbody - K_c U - F0; strain energy 1/2 U.K_c U + F0.U
+   FE internal and external forces on the owned nodes, from the held
+   elements: Fnode = Fext + Fbody - K_c U - F0 (+ extra); this rank's shares
+   of the strain energy 1/2 U.K_c U + F0.U and of the loads' potential
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::compute_node_force()
+void FixDEMFEM::compute_node_force(const double *extra)
 {
-  demfem_wfe_force(wfe, U.data(), Fint.data(), &e_strain);
+  for (size_t l = 0; l < lnode.size(); l++)
+    std::copy_n(&U[(size_t) lnode[l] * ndof], ndof, &Uloc[l * ndof]);
+  if (lwfe) demfem_wfe_force(lwfe, Uloc.data(), Floc.data(), nullptr);
   update_body_loads();
   const bool body = !Fbody.empty(), pre = !F0.empty();
-  double ext = 0.0, e0 = 0.0;
-  for (size_t k = 0; k < U.size(); k++) {
-    const double fl = Fext[k] + (body ? Fbody[k] : 0.0), f0 = pre ? F0[k] : 0.0;
-    Fnode[k] = fl - Fint[k] - f0;
-    ext -= fl * U[k];
-    e0 += f0 * U[k];
+  double es = 0.0, ext = 0.0, e0 = 0.0;
+  for (int l = 0; l < nowned; l++) {
+    for (int d = 0; d < ndof; d++) {
+      const size_t k = (size_t) lnode[l] * ndof + d;
+      const double fl = Fext[k] + (body ? Fbody[k] : 0.0), f0 = pre ? F0[k] : 0.0;
+      const double fi = Floc[(size_t) l * ndof + d];
+      Fnode[k] = fl - fi - f0;
+      if (extra) Fnode[k] += extra[k];
+      es += U[k] * fi;
+      ext -= fl * U[k];
+      e0 += f0 * U[k];
+    }
   }
-  e_strain += e0;
-  e_ext = ext;
+  e_local[0] = 0.5 * es;
+  e_local[1] = ext;
+  e_local[2] = e0;
 }
 
 /* ----------------------------------------------------------------------
@@ -605,9 +637,9 @@ void FixDEMFEM::pull_back(const double *extra_node_force)
   double **f = atom->f;
   double **torque = atom->torque;
   const int nlocal = atom->nlocal;
-  const size_t nF = (size_t) nfit * ndof, nG = (size_t) nghost * ndof;
+  const size_t nF = (size_t) nfit * ndof, nG = (size_t) nghost * ndof, nZ = znode.size() * ndof;
 
-  std::fill(commbuf.begin(), commbuf.begin() + nF + nG, 0.0);
+  std::fill(commbuf.begin(), commbuf.begin() + nF + nG + nZ, 0.0);
   for (int i = 0; i < nlocal; i++) {
     if (role[i] != ROLE_FIT && role[i] != ROLE_GHOST) continue;
     double *q = &commbuf[(role[i] == ROLE_FIT ? 0 : nF) + (size_t) slot[i] * ndof];
@@ -617,19 +649,25 @@ void FixDEMFEM::pull_back(const double *extra_node_force)
     else
       for (int d = 0; d < 3; d++) q[3 + d] = torque[i][d];
   }
-  // commbuf holds 2 (nF + nG) + 1 values: the second half receives the sum
-  double *sum = commbuf.data() + nF + nG;
-  MPI_Allreduce(commbuf.data(), sum, (int) (nF + nG), MPI_DOUBLE, MPI_SUM, world);
+  // with Z's nodal forces, from their owners; commbuf holds 2 (nF + nG + nZ) + 1 values:
+  // the second half receives the sum
+  compute_node_force(extra_node_force);
+  for (int z : zown)
+    std::copy_n(&Fnode[(size_t) znode[z] * ndof], ndof, &commbuf[nF + nG + (size_t) z * ndof]);
+  double *sum = commbuf.data() + nF + nG + nZ;
+  MPI_Allreduce(commbuf.data(), sum, (int) (nF + nG + nZ), MPI_DOUBLE, MPI_SUM, world);
   std::copy(sum, sum + nF, fit_f.begin());
   std::copy(sum + nF, sum + nF + nG, ghost_f.begin());
 
-  compute_node_force();
-  if (extra_node_force)
-    for (size_t k = 0; k < Fnode.size(); k++) Fnode[k] += extra_node_force[k];
   demfem_error err;
-  if (demfem_coupling_pullback(cpl, fit_f.data(), ghost_f.data(), Fnode.data(), fit_fx.data(),
-                               Fx.data(), &err))
-    lib_error("pull-back", err.message);
+  if (demfem_coupling_pullback(cpl, fit_f.data(), ghost_f.data(), sum + nF + nG, fit_fx.data(),
+                               zr.data(), &err))
+    zone_error("pull-back", err.message);
+  from_zone(zr.data(), Fx.data());
+  for (int a : int_nodes) {
+    if (zof[a] >= 0) break;    // Z's nodes follow the owned ones
+    std::copy_n(&Fnode[(size_t) a * ndof], ndof, &Fx[(size_t) a * ndof]);
+  }
 
   for (int i = 0; i < nlocal; i++) {
     double *gf = &pa[i][PA_GF];

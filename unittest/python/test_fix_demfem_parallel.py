@@ -221,5 +221,69 @@ class Parallel(Compare):
         self.compare(r2, "restart split 4 -> 2 ranks")
 
 
+# the box widened over the whole mesh (16 <= x <= 60), so that the subdomains of 2 and 4 ranks
+# cut the mesh itself and every rank owns a part of it
+WIDE = "region       box block -1 36 -1 9 -0.5 0.5 units box"
+assert WIDE in BUILD
+
+
+def wide_script():
+    return full_script().replace(WIDE, "region       box block -1 61 -1 9 -0.5 0.5 units box")
+
+
+def held_elements(log):
+    """the per-rank held-element counts and the mesh's element count from the fix's log line"""
+    m = re.search(r"the continuum on (\d+) ranks \(owner computes\), per rank: held elements "
+                  r"([\d ]+) \(of (\d+)\); owned nodes ([\d ]+); halo nodes ([\d ]+);", log)
+    counts = lambda g: [int(v) for v in m.group(g).split()]
+    return int(m.group(1)), counts(2), int(m.group(3)), counts(4), counts(5)
+
+
+@unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
+class Distributed(Compare):
+    """the mesh distributed over the ranks: each rank computes the elements of its own nodes
+    only (owner computes), yet the run equals the serial one"""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.ref = dt.run_lammps(wide_script(), nprocs=1)
+
+    def check_partition(self, r, nprocs):
+        got = held_elements(r.log)
+        print("\n  %d ranks: held elements %s of %d, owned nodes %s, halo nodes %s"
+              % (nprocs, got[1], got[2], got[3], got[4]))
+        # expected, from the geometry: LAMMPS cuts the 62-long box into nprocs slabs along x
+        # (the smallest cut area); a node column at x belongs to slab floor(P (x + 1) / 62);
+        # a rank holds the element columns with a node column of its own
+        xs = [16.0 + 2.0 * c for c in range(23)]
+        owner = [min(int(nprocs * (x + 1.0) / 62.0), nprocs - 1) for x in xs]
+        elems, owned, halo = [], [], []
+        for p in range(nprocs):
+            cols = [c for c in range(22) if p in (owner[c], owner[c + 1])]
+            nodes = {n for c in cols for n in (c, c + 1)}
+            mine = owner.count(p)
+            elems.append(4 * len(cols))
+            owned.append(5 * mine)
+            halo.append(5 * (len(nodes) - mine))
+        self.assertEqual(got, (nprocs, elems, 88, owned, halo))
+        self.assertLess(max(elems), 88)    # no rank holds the whole mesh
+        self.assertLessEqual(sum(elems), 88 + 4 * (nprocs - 1))    # the cuts are held twice
+
+    def test_serial_holds_all(self):
+        _, elems, nelem, owned, halo = held_elements(self.ref.log)
+        self.assertEqual(elems, [nelem])
+        self.assertEqual(halo, [0])
+
+    def test_two_ranks(self):
+        r = dt.run_lammps(wide_script(), nprocs=2)
+        self.check_partition(r, 2)
+        self.compare(r, "wide box, 2 ranks")
+
+    def test_four_ranks(self):
+        r = dt.run_lammps(wide_script(), nprocs=4)
+        self.check_partition(r, 4)
+        self.compare(r, "wide box, 4 ranks")
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=2)

@@ -1,0 +1,335 @@
+/* ----------------------------------------------------------------------
+   DEMFEM package for LAMMPS: fix demfem -- the distributed continuum
+   (doc/src/demfem_formulation.rst, section 13).
+
+   Owner computes: a node belongs to the rank whose subdomain holds its
+   reference position when the roles are set (the partition is kept after
+   that, through balance and fix balance); a rank holds every element with a
+   node it owns (demfem_partition), so the internal force, mass and loads of
+   its owned nodes are complete without a reverse exchange.  Each step the
+   owners send the displacements of their nodes to the ranks that hold them
+   as halo: one point-to-point forward exchange.
+
+   The coupling zone Z (prescribed nodes, the nodes under ghost and fit
+   particles, the absorbing band's nodes) stays replicated: its nodal forces
+   are summed over the ranks with the slot forces (one MPI_Allreduce of
+   |Z| ndof values more), and the coupling algebra (fit, M_eff, held DOFs)
+   runs on Z on every rank, as it did on the whole mesh.  Outside Z no ghost
+   or fit particle touches a node, so its effective mass is its weighted
+   lumped mass, with either mass option: a division.
+------------------------------------------------------------------------- */
+
+#include "fix_demfem.h"
+
+#include "comm.h"
+#include "error.h"
+#include "utils.h"
+
+#include "demfem_coupling.h"
+#include "demfem_fe.h"
+#include "demfem_held.h"
+#include "demfem_mesh.h"
+#include "demfem_partition.h"
+#include "demfem_weighted_fe.h"
+
+#include <algorithm>
+#include <regex>
+
+using namespace LAMMPS_NS;
+
+namespace {
+constexpr int HALO_TAG = 0xDEF;
+}
+
+/* ----------------------------------------------------------------------
+   node owners from LAMMPS's decomposition now, the held elements and the
+   exchange lists
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::setup_partition()
+{
+  const double *Y = demfem_mesh_coords(mesh);
+  std::vector<int> owner(nn);
+  for (int a = 0; a < nn; a++) {
+    double x[3] = {Y[a * dim], Y[a * dim + 1], dim == 3 ? Y[a * dim + 2] : 0.0};
+    int ix, iy, iz;
+    owner[a] = comm->coord2proc(x, ix, iy, iz);    // outside the box: the nearest subdomain
+  }
+  demfem_error err;
+  if (demfem_partition_create(mesh, comm->nprocs, owner.data(), comm->me, &part, &err))
+    lib_error("partition", err.message);
+  const int32_t nl = demfem_partition_num_local(part);
+  const int32_t *ln = demfem_partition_local_nodes(part);
+  lnode.assign(ln, ln + nl);
+  nowned = demfem_partition_num_owned(part);
+  if (demfem_partition_num_elems(part) > 0 &&
+      demfem_partition_local_mesh(part, mesh, &lmesh, &err))
+    error->one(FLERR, "Fix demfem: local mesh: {}", err.message);
+  Uloc.assign((size_t) nl * ndof + 1, 0.0);
+  Floc.assign(Uloc.size(), 0.0);
+
+  const int nb = demfem_partition_num_neighbors(part);
+  halo_off.assign(2 * nb + 1, 0);
+  const int32_t *list;
+  for (int k = 0; k < nb; k++)
+    halo_off[k + 1] = halo_off[k] + demfem_partition_send_list(part, k, &list);
+  for (int k = 0; k < nb; k++)
+    halo_off[nb + k + 1] = halo_off[nb + k] + demfem_partition_recv_list(part, k, &list);
+  halo_buf.assign((size_t) halo_off[2 * nb] * ndof + 1, 0.0);
+}
+
+/* ----------------------------------------------------------------------
+   Z from the columns of the interpolation rows; the nodes this rank
+   integrates: its owned nodes outside Z, then every free node of Z
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<int32_t> &gcol)
+{
+  std::vector<char> in(nn, 0);
+  for (int a = 0; a < nn; a++) in[a] = (node_role[a] == DEMFEM_NODE_PRESCRIBED);
+  for (size_t k = 0; k < (size_t) nfit * npe; k++) in[fcol[k]] = 1;
+  for (size_t k = 0; k < (size_t) nghost * npe; k++) in[gcol[k]] = 1;
+  for (int a : absorb_nodes) in[a] = 1;
+  znode.clear();
+  zof.assign(nn, -1);
+  for (int a = 0; a < nn; a++)
+    if (in[a]) zof[a] = (int) znode.size(), znode.push_back(a);
+  zown.clear();
+  int_nodes.clear();
+  for (int l = 0; l < nowned; l++) {
+    if (zof[lnode[l]] >= 0)
+      zown.push_back(zof[lnode[l]]);
+    else
+      int_nodes.push_back(lnode[l]);
+  }
+  for (int a : znode)
+    if (node_role[a] == DEMFEM_NODE_FREE) int_nodes.push_back(a);
+  zu.assign(znode.size() * ndof + 1, 0.0);
+  zr.assign(zu.size(), 0.0);
+}
+
+/* ----------------------------------------------------------------------
+   the weighted FE model of the held elements: the whole mesh's materials
+   and continuum shares c at their quadrature points
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::make_local_model(const std::vector<double> &c)
+{
+  if (!lmesh) return;
+  const int32_t ne = demfem_partition_num_elems(part);
+  const int32_t *elems = demfem_partition_elems(part);
+  const int nq = demfem_wfe_num_qp(wfe);
+  std::vector<demfem_material> table(ne);
+  std::vector<int32_t> identity(ne);
+  std::vector<double> cl((size_t) ne * nq);
+  for (int32_t e = 0; e < ne; e++) {
+    table[e] = *demfem_fe_elem_material(fe, elems[e]);
+    identity[e] = e;
+    std::copy_n(&c[(size_t) elems[e] * nq], nq, &cl[(size_t) e * nq]);
+  }
+  demfem_error err;
+  if (demfem_wfe_create(lmesh, &table[0], quad_order, &lwfe, &err) ||
+      demfem_wfe_set_materials(lwfe, ne, table.data(), identity.data(), &err) ||
+      demfem_wfe_set_weights(lwfe, cl.data(), &err))
+    error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
+}
+
+/* ----------------------------------------------------------------------
+   outside Z the effective mass is the node's own: it must be positive (the
+   coupling checks Z's nodes)
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::check_continuum_mass() const
+{
+  for (int a = 0; a < nn; a++) {
+    if (zof[a] >= 0) continue;
+    for (int d : {0, ndof - 1}) {
+      const double m = Mw[(size_t) a * ndof + d];
+      if (!(m > 0.0))
+        error->all(FLERR, "Fix demfem: effective mass: M_eff is singular: free node {} has zero "
+                   "effective {} (its own weighted {} is {} and no slaved DOF with mass depends "
+                   "on it)", a, d < dim ? "mass" : "rotational inertia",
+                   d < dim ? "mass" : "rotational inertia", m);
+    }
+  }
+}
+
+/* ----------------------------------------------------------------------
+   one forward exchange: X of the halo nodes from their owners
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::exchange_halo(std::vector<double> &X)
+{
+  const int nb = demfem_partition_num_neighbors(part);
+  if (nb == 0) return;
+  std::vector<MPI_Request> req(2 * nb);
+  const int32_t *list;
+  for (int k = 0; k < nb; k++) {
+    const int n = halo_off[nb + k + 1] - halo_off[nb + k];
+    MPI_Irecv(&halo_buf[(size_t) halo_off[nb + k] * ndof], n * ndof, MPI_DOUBLE,
+              demfem_partition_neighbor(part, k), HALO_TAG, world, &req[k]);
+  }
+  for (int k = 0; k < nb; k++) {
+    const int n = demfem_partition_send_list(part, k, &list);
+    double *b = &halo_buf[(size_t) halo_off[k] * ndof];
+    for (int j = 0; j < n; j++)
+      std::copy_n(&X[(size_t) lnode[list[j]] * ndof], ndof, b + (size_t) j * ndof);
+    MPI_Isend(b, n * ndof, MPI_DOUBLE, demfem_partition_neighbor(part, k), HALO_TAG, world,
+              &req[nb + k]);
+  }
+  MPI_Waitall(2 * nb, req.data(), MPI_STATUSES_IGNORE);
+  for (int k = 0; k < nb; k++) {
+    const int n = demfem_partition_recv_list(part, k, &list);
+    const double *b = &halo_buf[(size_t) halo_off[nb + k] * ndof];
+    for (int j = 0; j < n; j++)
+      std::copy_n(b + (size_t) j * ndof, ndof, &X[(size_t) lnode[list[j]] * ndof]);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   every entry of U, V, A, Fx valid on every rank, from the owners (exact:
+   one nonzero contributor per entry); for output, restart, minimize and
+   between runs.  A collective of the mesh's size: not on every step.
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::gather_nodal()
+{
+  if (nodal_synced || !part) return;
+  if (comm->nprocs > 1) {
+    std::vector<double> mine(U.size());
+    for (auto *X : {&U, &V, &A, &Fx}) {
+      std::fill(mine.begin(), mine.end(), 0.0);
+      for (int l = 0; l < nowned; l++) {
+        const size_t o = (size_t) lnode[l] * ndof;
+        std::copy_n(&(*X)[o], ndof, &mine[o]);
+      }
+      MPI_Allreduce(mine.data(), X->data(), (int) mine.size(), MPI_DOUBLE, MPI_SUM, world);
+    }
+  }
+  nodal_synced = 1;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMFEM::to_zone(const double *X, double *Z) const
+{
+  for (size_t z = 0; z < znode.size(); z++)
+    std::copy_n(X + (size_t) znode[z] * ndof, ndof, Z + z * ndof);
+}
+
+void FixDEMFEM::from_zone(const double *Z, double *X) const
+{
+  for (size_t z = 0; z < znode.size(); z++)
+    std::copy_n(Z + z * ndof, ndof, X + (size_t) znode[z] * ndof);
+}
+
+// a = f / m of node DOF k outside Z, as the coupling's solve has it (consistent: times the
+// inverse; lumped: divided by the row sum, which is m there); 0 when held
+double FixDEMFEM::diagonal_acceleration(size_t k, double f) const
+{
+  if (dof_hold[k] != HOLD_NONE) return 0.0;
+  return mass_option == DEMFEM_MASS_LUMPED ? f / Mw[k] : f * (1.0 / Mw[k]);
+}
+
+/* ----------------------------------------------------------------------
+   M_eff a = r with the held DOFs: Z through the coupling, the other nodes
+   by division; node arrays [nn][ndof]; all: every node (replicated), else
+   this rank's owned nodes.  A failure of the solve: false, and its message
+   in *why
+------------------------------------------------------------------------- */
+
+bool FixDEMFEM::zone_mass_solve(const double *fit_r, const double *node_r, double *fit_a,
+                                double *node_a, bool all, std::string *why)
+{
+  demfem_error err;
+  to_zone(node_r, zr.data());
+  if (demfem_held_mass_solve(held, fit_r, zr.data(), fit_a, zu.data(), &err)) {
+    *why = zone_message(err.message);
+    return false;
+  }
+  from_zone(zu.data(), node_a);
+  auto solve = [&](int a) {
+    for (int d = 0; d < ndof; d++) {
+      const size_t k = (size_t) a * ndof + d;
+      node_a[k] = diagonal_acceleration(k, node_r[k]);
+    }
+  };
+  if (all) {
+    for (int a = 0; a < nn; a++)
+      if (zof[a] < 0) solve(a);
+  } else {
+    for (int a : int_nodes) {
+      if (zof[a] >= 0) break;    // Z's nodes follow the owned ones
+      solve(a);
+    }
+  }
+  return true;
+}
+
+/* ----------------------------------------------------------------------
+   a failure of the coupling or held-DOF object: its node numbers are Z's,
+   translated to mesh nodes (and node DOFs)
+------------------------------------------------------------------------- */
+
+std::string FixDEMFEM::zone_message(const char *msg) const
+{
+  static const std::regex num("(node|DOF) ([0-9]+)");
+  std::string in(msg), out;
+  std::smatch m;
+  while (std::regex_search(in, m, num)) {
+    const long z = std::stol(m[2].str());
+    long g = z;
+    if (m[1] == "node" && z < (long) znode.size()) g = znode[z];
+    if (m[1] == "DOF" && z / ndof < (long) znode.size()) g = (long) znode[z / ndof] * ndof + z % ndof;
+    out += m.prefix().str() + m[1].str() + " " + std::to_string(g);
+    in = m.suffix().str();
+  }
+  return out + in;
+}
+
+void FixDEMFEM::zone_error(const char *what, const char *msg)
+{
+  lib_error(what, zone_message(msg).c_str());
+}
+
+/* ----------------------------------------------------------------------
+   the strain energy and the loads' potential: the owned DOFs' sums of
+   compute_node_force over the ranks (collective)
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::continuum_energies()
+{
+  double all[3];
+  MPI_Allreduce(e_local, all, 3, MPI_DOUBLE, MPI_SUM, world);
+  e_strain = all[0] + all[2];
+  e_ext = all[1];
+}
+
+/* ----------------------------------------------------------------------
+   the log line of the partition: held elements, owned and halo nodes per
+   rank, and Z
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::report_partition()
+{
+  const int np = comm->nprocs;
+  int mine[3] = {demfem_partition_num_elems(part), nowned, (int) lnode.size() - nowned};
+  std::vector<int> all(3 * np);
+  MPI_Gather(mine, 3, MPI_INT, all.data(), 3, MPI_INT, 0, world);
+  if (comm->me != 0) return;
+  std::string text[3];
+  const char *name[3] = {"held elements", "owned nodes", "halo nodes"};
+  for (int c = 0; c < 3; c++) {
+    text[c] = name[c];
+    if (np <= 16) {
+      for (int p = 0; p < np; p++) text[c] += " " + std::to_string(all[3 * p + c]);
+    } else {
+      int lo = all[c], hi = all[c];
+      for (int p = 0; p < np; p++) lo = std::min(lo, all[3 * p + c]), hi = std::max(hi, all[3 * p + c]);
+      text[c] += fmt::format(" {} to {}", lo, hi);
+    }
+  }
+  utils::logmesg(lmp, "Fix demfem {}: the continuum on {} ranks (owner computes), per rank: {} (of "
+                 "{}); {}; {}; coupling zone {} nodes (replicated)\n", id, np, text[0],
+                 demfem_mesh_num_elems(mesh), text[1], text[2], znode.size());
+}
