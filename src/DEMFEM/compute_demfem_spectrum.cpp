@@ -1,7 +1,7 @@
 /* ----------------------------------------------------------------------
    DEMFEM package for LAMMPS: compute demfem/spectrum (doc/src/compute_demfem_spectrum.rst).
 
-   Each rank bins its own atoms (or rank 0 the replicated nodes of fix demfem)
+   Each rank bins its own atoms (or the nodes fix demfem owns there)
    on the user's line of N bins; one MPI_Allreduce of the (1 + nvalues) N
    doubles of the line completes it on every rank, which then transforms it
    (the same FFTW plan everywhere), so the array is the same on all ranks and
@@ -223,20 +223,23 @@ void ComputeDEMFEMSpectrum::bin_atoms()
   }
 }
 
-// the mesh is replicated and its state the same on every rank: rank 0 bins the nodes once
+// each rank bins the nodes fix demfem owns there (during a run only the owners' nodal state is
+// current); before the fix has partitioned its mesh, rank 0 bins them all
 void ComputeDEMFEMSpectrum::bin_nodes()
 {
-  if (comm->me != 0) return;
   Fix *f = modify->fix[modify->find_fix(nodes_id)];
   int dimout = 0;
   const int nn = *(int *) f->extract("num_nodes", dimout);
   const int ndof = *(int *) f->extract("ndof", dimout);
+  const int *owned = (const int *) f->extract("owned_nodes", dimout);
+  const int nowned = owned ? *(int *) f->extract("num_owned", dimout) : (comm->me == 0 ? nn : 0);
   const double *X = (const double *) f->extract("coords", dimout);
   const double *U = (const double *) f->extract("displacement", dimout);
   const double *V = (const double *) f->extract("velocity", dimout);
   const double *M = (const double *) f->extract("mass", dimout);
   const int dim = domain->dimension, nv = (int) values.size();
-  for (int a = 0; a < nn; a++) {
+  for (int l = 0; l < nowned; l++) {
+    const int a = owned ? owned[l] : l;
     for (int v = 0; v < nv; v++)
       point[v] = (values[v].kind == VELOCITY ? V : U)[(size_t) a * ndof + values[v].index];
     demfem_spectrum_add(sp, X[(size_t) a * dim + coord.index], M[(size_t) a * ndof], point.data());

@@ -611,7 +611,11 @@ void *FixDEMFEM::extract(const char *name, int &dimout)
   if (strcmp(name, "force") == 0) return Fx.data();
   if (strcmp(name, "mass") == 0) return Mw.data();
   if (strcmp(name, "coords") == 0) return (void *) demfem_mesh_coords(mesh);
+  // the nodes this rank owns (global ids; their state is current during a run), or null
+  // before the mesh is partitioned (first run)
+  if (strcmp(name, "owned_nodes") == 0) return part ? lnode.data() : nullptr;
   dimout = 0;
+  if (strcmp(name, "num_owned") == 0) return &nowned;
   if (strcmp(name, "num_nodes") == 0) return &nn;
   if (strcmp(name, "ndof") == 0) return &ndof;
   return nullptr;

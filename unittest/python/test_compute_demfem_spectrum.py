@@ -192,6 +192,32 @@ class Nodes(unittest.TestCase):
         np.testing.assert_allclose(a2, a, rtol=0, atol=1e-12 * np.abs(a).max())
         print("nodes, 2 ranks vs 1: max |diff| / max = %.1e" % (np.abs(a2 - a).max() / np.abs(a).max()))
 
+    def test_during_a_run_on_two_ranks(self):
+        # the nodes move (vaffine) for 40 steps and the spectrum is taken at every step: on 2
+        # ranks each bins the nodes it owns (the box cuts the mesh at x = 22.5), whose state
+        # is current during the run; the last step's spectrum equals the serial one
+        script = NODES.format(g=0.002, t=-0.01).replace("run          0 post no\n\"\"\"", "")
+        script = script[:script.rindex("run          0 post no")] + "run 40 post no\n"
+        last = lambda r: read_array_last(r.path("spec.txt"))
+        r1 = dt.run_lammps(script)
+        r2 = dt.run_lammps(script, nprocs=2)
+        self.assertIn("owned nodes 30 33", r2.log)
+        a, a2 = last(r1), last(r2)
+        self.assertGreater(np.abs(a[:, 1]).max(), 0.0)
+        np.testing.assert_allclose(a2, a, rtol=0, atol=1e-12 * np.abs(a).max())
+        print("nodes during a run, 2 ranks vs 1: max |diff| / max = %.1e"
+              % (np.abs(a2 - a).max() / np.abs(a).max()))
+
+
+def read_array_last(path):
+    """the last block of a fix ave/time mode vector file"""
+    with open(path) as fh:
+        rows = [l.split() for l in fh if not l.startswith("#")]
+    k = 0
+    while k + 1 + int(rows[k][1]) < len(rows):
+        k += 1 + int(rows[k][1])
+    return np.array([[float(x) for x in r[1:]] for r in rows[k + 1:k + 1 + int(rows[k][1])]])
+
 
 ERRORS = [
     ("compute sp all demfem/spectrum x 0 64 vx", r"needs coord lo hi N value"),
