@@ -241,11 +241,15 @@ if(DEMFEM_INTREE_BINARY_DIR)
     add_test(NAME examples.${name} COMMAND bash ${src} WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/examples/${name})
     set_tests_properties(examples.${name} PROPERTIES LABELS examples ENVIRONMENT "${DEMFEM_TEST_ENV}")
   endforeach()
-  # examples/coupled-wave has a second test: the spurious heating after an impact
-  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/examples/coupled-wave-impact)
-  add_test(NAME examples.coupled-wave-impact
-           COMMAND bash ${DEMFEM_ROOT}/examples/coupled-wave/test_impact.sh
-           WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/examples/coupled-wave-impact)
-  set_tests_properties(examples.coupled-wave-impact PROPERTIES LABELS examples
-                       ENVIRONMENT "${DEMFEM_TEST_ENV}")
+  # examples/coupled-wave has two more tests: the spurious heating after an impact, and the
+  # energy balance with a displacement bc on nodes inside the blended overlap (a regression)
+  foreach(extra impact bc_in_blend)
+    string(REPLACE "_" "-" tname ${extra})
+    file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/examples/coupled-wave-${tname})
+    add_test(NAME examples.coupled-wave-${tname}
+             COMMAND bash ${DEMFEM_ROOT}/examples/coupled-wave/test_${extra}.sh
+             WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/examples/coupled-wave-${tname})
+    set_tests_properties(examples.coupled-wave-${tname} PROPERTIES LABELS examples
+                         ENVIRONMENT "${DEMFEM_TEST_ENV}")
+  endforeach()
 endif()

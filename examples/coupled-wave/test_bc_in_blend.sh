@@ -1,6 +1,6 @@
 #!/bin/bash
-# Regression test for fix demfem (found by examples/coupled-wave; not run by ctest; it failed
-# before 6b7b9b5, which added the constrained solve -- its commit message: 3.7e-2 -> 5.8e-5):
+# Regression test for fix demfem (found by examples/coupled-wave; ctest examples.coupled-wave-
+# bc-in-blend; it failed before 6b7b9b5, which added the constrained solve: 3.7e-2 -> 5.8e-5):
 # a displacement bc on free nodes inside the blended overlap breaks the NVE energy balance
 # with mass consistent.  Control: the same run with the bc only beyond the overlap.
 #
