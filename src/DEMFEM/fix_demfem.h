@@ -306,6 +306,7 @@ class FixDEMFEM : public Fix {
   std::vector<size_t> held_dofs;    // every held node DOF (global)
   std::vector<int> halo_off;        // [2 nbr + 1]: send then receive offsets (nodes)
   std::vector<double> halo_buf;
+  std::vector<MPI_Request> halo_req;    // [2 nbr]: receives then sends
   int nodal_synced;    // all entries valid (gather_nodal since the last change)
   double e_local[3];   // this rank's strain, load-potential and F0.U sums
 

@@ -76,6 +76,7 @@ void FixDEMFEM::setup_partition()
   for (int k = 0; k < nb; k++)
     halo_off[nb + k + 1] = halo_off[nb + k] + demfem_partition_recv_list(part, k, &list);
   halo_buf.assign((size_t) halo_off[2 * nb] * ndof + 1, 0.0);
+  halo_req.resize(2 * nb);
 }
 
 /* ----------------------------------------------------------------------
@@ -162,7 +163,7 @@ void FixDEMFEM::exchange_halo(std::vector<double> &X)
 {
   const int nb = demfem_partition_num_neighbors(part);
   if (nb == 0) return;
-  std::vector<MPI_Request> req(2 * nb);
+  MPI_Request *req = halo_req.data();
   const int32_t *list;
   for (int k = 0; k < nb; k++) {
     const int n = halo_off[nb + k + 1] - halo_off[nb + k];
@@ -177,7 +178,7 @@ void FixDEMFEM::exchange_halo(std::vector<double> &X)
     MPI_Isend(b, n * ndof, MPI_DOUBLE, demfem_partition_neighbor(part, k), HALO_TAG, world,
               &req[nb + k]);
   }
-  MPI_Waitall(2 * nb, req.data(), MPI_STATUSES_IGNORE);
+  MPI_Waitall(2 * nb, req, MPI_STATUSES_IGNORE);
   for (int k = 0; k < nb; k++) {
     const int n = demfem_partition_recv_list(part, k, &list);
     const double *b = &halo_buf[(size_t) halo_off[nb + k] * ndof];
