@@ -38,7 +38,7 @@ def graded(length, h, growth):
 
 
 def axis(lo, hi, c, core, h, growth, two_sided):
-    """grid coordinates: uniform h over the core [c - core, c + core] (clipped), graded outside"""
+    """grid coordinates: uniform h over the core [c - core, c + core], graded outside"""
     if two_sided:
         n = max(1, round(core / h))
         inner = [c + (i - n) * h for i in range(2 * n + 1)]
@@ -89,6 +89,8 @@ def main(a):
     hole_r = float(a[8]) if len(a) > 8 else 0.0
     W, ytop, c, yc = bed(data, b)
     ybot = 0.5
+    if core > c or core > ytop - ybot:
+        sys.exit("mesh.py: core %g exceeds the bed's half-width %g or depth %g" % (core, c, ytop - ybot))
     centres = discs(data)[1][:, 4:6]
     xs = axis(0.0, W, c, core, hx, growth, True)
     ys = axis(ybot, ytop, c, core, hy, growth, False)
