@@ -13,7 +13,6 @@
 #include "error.h"
 #include "exceptions.h"
 #include "memory.h"
-#include "output.h"
 #include "update.h"
 
 #include "demfem_coupling.h"
@@ -98,10 +97,10 @@ void FixDEMFEM::post_run()
 
 void FixDEMFEM::end_of_step() try
 {
+  // (write_restart gathers the nodal state itself: every rank calls it)
   const bool local = (update->ntimestep % local_freq == 0);
   const bool dump = dump_every && update->ntimestep % dump_every == 0;
-  if (local || dump || (output->restart_flag && output->next_restart == update->ntimestep))
-    gather_nodal();
+  if (local || dump) gather_nodal();
   if (local) refresh_local_array();
   if (dump) write_mesh(update->ntimestep);
 } catch (LAMMPSException &) {
