@@ -336,7 +336,7 @@ void FixDEMFEM::setup(int vflag) try
   refresh_local_array();
   if (balance_pending) report_balance();
   balance_pending = 0;
-  ke_prev = (damp > 0.0) ? particle_ke() + fe_ke() : 0.0;
+  ke_prev = (damp > 0.0) ? total_ke() : 0.0;
 } catch (LAMMPSException &) {
   flush_output(lmp);
   throw;
@@ -463,7 +463,7 @@ void FixDEMFEM::final_integrate()
 
   if (damp > 0.0) {
     // damping power a x'.M_eff.x' = 2 a T, trapezoidal in time
-    double ke = particle_ke() + fe_ke();
+    double ke = total_ke();
     dissipated += damp * update->dt * (ke_prev + ke);
     ke_prev = ke;
   }
@@ -479,7 +479,9 @@ void FixDEMFEM::reset_dt()
 
 /* ---------------------------------------------------------------------- */
 
-double FixDEMFEM::particle_ke()
+// this rank's shares of the weighted particle and of the continuum kinetic energy (owned
+// nodes), before the mvv2e conversion
+double FixDEMFEM::particle_ke_local() const
 {
   double **v = atom->v;
   double **omega = atom->omega;
@@ -493,20 +495,38 @@ double FixDEMFEM::particle_ke()
         I * (omega[i][0] * omega[i][0] + omega[i][1] * omega[i][1] + omega[i][2] * omega[i][2]);
     ke += 0.5 * pa[i][PA_WEIGHT] * t;
   }
-  double all;
+  return ke;
+}
+
+double FixDEMFEM::fe_ke_local() const
+{
+  double ke = 0.0;
+  for (int l = 0; l < nowned; l++)
+    for (size_t k = (size_t) lnode[l] * ndof; k < (size_t) (lnode[l] + 1) * ndof; k++)
+      ke += Mw[k] * V[k] * V[k];
+  return 0.5 * ke;
+}
+
+// summed over the ranks: the particles', the continuum's, or both in one reduction
+double FixDEMFEM::particle_ke()
+{
+  double ke = particle_ke_local(), all;
   MPI_Allreduce(&ke, &all, 1, MPI_DOUBLE, MPI_SUM, world);
   return all * force->mvv2e;
 }
 
-// over the owned nodes, summed over the ranks
 double FixDEMFEM::fe_ke()
 {
-  double ke = 0.0, all;
-  for (int l = 0; l < nowned; l++)
-    for (size_t k = (size_t) lnode[l] * ndof; k < (size_t) (lnode[l] + 1) * ndof; k++)
-      ke += Mw[k] * V[k] * V[k];
+  double ke = fe_ke_local(), all;
   MPI_Allreduce(&ke, &all, 1, MPI_DOUBLE, MPI_SUM, world);
-  return 0.5 * all * force->mvv2e;
+  return all * force->mvv2e;
+}
+
+double FixDEMFEM::total_ke()
+{
+  double ke[2] = {particle_ke_local(), fe_ke_local()}, all[2];
+  MPI_Allreduce(ke, all, 2, MPI_DOUBLE, MPI_SUM, world);
+  return (all[0] + all[1]) * force->mvv2e;
 }
 
 /* ----------------------------------------------------------------------
@@ -546,7 +566,7 @@ double FixDEMFEM::compute_vector(int n) try
     case 2: return e_strain;
     case 3: return pair_energy();
     case 4: return e_ext + gravity_share_energy();
-    case 5: return particle_ke() + fe_ke() + e_strain + pair_energy() + e_ext + gravity_share_energy();
+    case 5: return total_ke() + e_strain + pair_energy() + e_ext + gravity_share_energy();
     case 6: return dissipated;
     case 7: return nghost;
     case 8: return nfit;

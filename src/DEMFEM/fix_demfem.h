@@ -344,8 +344,11 @@ class FixDEMFEM : public Fix {
   double dt_crit;
   void check_integrators();
   int atoms_shared_with(const Fix *) const;
+  double particle_ke_local() const;
+  double fe_ke_local() const;
   double particle_ke();
   double fe_ke();
+  double total_ke();
   double pair_energy();
 
   // ---- the critical time step of the coupled system (fix_demfem_dt.cpp)
