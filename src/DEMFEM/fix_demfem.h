@@ -280,6 +280,7 @@ class FixDEMFEM : public Fix {
   int region_match(const std::string &, const double *) const;
   void reference_in_box(int, double *) const;
   void wrap_into_box(double *) const;
+  static void wrap_periodic(const double *h, const double *lo, const int *periodic, double *X);
   void set_pair_weights();
   void refit_positions();
   void refit_velocities();

@@ -459,11 +459,25 @@ void FixDEMFEM::reference_in_box(int i, double *X) const
 // a point taken into the periodic box along its periodic directions
 void FixDEMFEM::wrap_into_box(double *X) const
 {
+  wrap_periodic(domain->h, domain->boxlo, domain->periodicity, X);
+}
+
+// X into the box of edge vectors h (domain->h layout: a = (h0, 0, 0), b = (h5, h1, 0), c = (h4,
+// h3, h2)) and corner lo, along its periodic directions: whole edge vectors are subtracted, so
+// that in a triclinic box the y period also moves x by the tilt xy
+void FixDEMFEM::wrap_periodic(const double *h, const double *lo, const int *periodic, double *X)
+{
+  // lamda coordinates: X = lo + lam[0] a + lam[1] b + lam[2] c
+  double lam[3];
+  lam[2] = (X[2] - lo[2]) / h[2];
+  lam[1] = (X[1] - lo[1] - h[3] * lam[2]) / h[1];
+  lam[0] = (X[0] - lo[0] - h[5] * lam[1] - h[4] * lam[2]) / h[0];
+  const double edge[3][3] = {{h[0], 0.0, 0.0}, {h[5], h[1], 0.0}, {h[4], h[3], h[2]}};
   for (int d = 0; d < 3; d++) {
-    if (!domain->periodicity[d]) continue;
-    const double L = domain->prd[d], lo = domain->boxlo[d];
-    X[d] -= L * std::floor((X[d] - lo) / L);
-    if (X[d] >= lo + L) X[d] -= L;    // round-off of the floor
+    if (!periodic[d]) continue;
+    double n = std::floor(lam[d]);
+    if (lam[d] - n >= 1.0) n += 1.0;    // round-off of the floor
+    for (int k = 0; k < 3; k++) X[k] -= n * edge[d][k];
   }
 }
 

@@ -378,12 +378,7 @@ void FixDEMFEM::pre_force(int /*vflag*/)
 // X into the reference box along its periodic dimensions (as reference_in_box)
 void FixDEMFEM::ref_box_wrap(double *X) const
 {
-  for (int d = 0; d < 3; d++) {
-    if (!domain->periodicity[d]) continue;
-    const double L = h_ref[d], lo = boxlo_ref[d];
-    X[d] -= L * std::floor((X[d] - lo) / L);
-    if (X[d] >= lo + L) X[d] -= L;
-  }
+  wrap_periodic(h_ref, boxlo_ref, domain->periodicity, X);
 }
 
 namespace {
