@@ -344,3 +344,121 @@ def line_node_residual(profile, s0, s1, xo0=8.25, nrow=16, hx=2.0, ny=8):
     sig = sum(np.outer(n, bond_force(n)) for n in fam) / (r3 / 2)
     subtract_continuum_share(R, sig, profile, s0, s1, xo0, hx, nx, hy, ny)
     return float(np.abs(R[:nx, 1:ny]).max() / mean_bond_force(G))
+
+
+# the tilted patch test (in.tilted2d): site (i, m) at (i + m/2, m sqrt(3)/2), 16 rows, the ramp
+# along n = (sqrt(3)/2, -1/2), so s = (sqrt(3)/2) i
+TILT_N = np.array([0.5 * np.sqrt(3.0), -0.5])
+TILT_ROWS = 16
+
+
+def tilted_site(i, m):
+    return np.array([i + 0.5 * m, 0.5 * np.sqrt(3.0) * m])
+
+
+def tilted_interior(Y, role):
+    """free nodes off the three faces that carry a finite continuum's traction: y = 0, y = top
+    (the lattice is periodic across them, the mesh is not) and the far end (largest s)"""
+    s = Y @ TILT_N
+    return ((role == 0) & (Y[:, 1] > 1e-9) & (Y[:, 1] < Y[:, 1].max() - 1e-9) &
+            (s < s.max() - 1e-9))
+
+
+def tilted_node_residual(profile, s0, s1, rule, io, ipe, ihi):
+    """The nodal residual of in.tilted2d predicted from the lattice, the bond law (linear
+    kinematics), the weights and the mesh of lattice_mesh.py --tilted io ihi alone: on free node
+    a, R_a = sum_ghosts N_a(X_g) f_g - int (1 - w) grad N_a . sigma dA (as
+    predicted_node_residual), the ghosts the sites io <= i <= ipe, the continuum integral exact
+    (each triangle clipped at the band ends, w a polynomial on every piece).  Returns
+    max |R_a| / F_bar over tilted_interior()."""
+    G = REF_G[2]
+    eps = 0.5 * (G + G.T)
+    offs = [(1, 0), (0, 1), (-1, 1)]
+    fam = [tilted_site(*o) for o in offs]
+
+    def bond_force(n):
+        en = eps @ n
+        return KBN * D * (n @ en) * n + KBT * D * (en - (n @ en) * n)
+
+    # the mesh: vertices (2 I, 2 J), triangles as lattice_mesh.tilted()
+    cols = range(io // 2, ihi // 2 + 1)
+    ids, Y = {}, []
+    for J in range(TILT_ROWS // 2 + 1):
+        for I in cols:
+            ids[(I, J)] = len(Y)
+            Y.append(tilted_site(2 * I, 2 * J))
+    Y = np.array(Y)
+    tris = []
+    for J in range(TILT_ROWS // 2):
+        for I in cols[:-1]:
+            tris.append((ids[(I, J)], ids[(I + 1, J)], ids[(I, J + 1)]))
+            tris.append((ids[(I + 1, J)], ids[(I + 1, J + 1)], ids[(I, J + 1)]))
+    inv = [np.linalg.inv(np.c_[np.ones(3), Y[list(t)]]) for t in tris]    # N = (1, x, y) inv
+
+    def element_of(i, m):
+        """the triangle holding site (i, m), from its macro cell (I, J) and the side of its
+        diagonal"""
+        I, J = i // 2, m // 2
+        a, b = (i % 2) / 2.0, (m % 2) / 2.0
+        up = a + b <= 0.5 + 1e-12 or I == cols[-1]
+        e = 2 * ((J if J < TILT_ROWS // 2 else J - 1) * (len(cols) - 1) + min(I, cols[-1] - 1) -
+                 cols[0]) + (0 if up else 1)
+        N = np.r_[1.0, tilted_site(i, m)] @ inv[e]
+        assert N.min() > -1e-9, (i, m, N)
+        return e, N
+
+    w = lambda s: weight(profile, np.array(s), s0, s1)
+    R = np.zeros((len(Y), 2))
+    for i in range(io, ipe + 1):
+        for m in range(TILT_ROWS):
+            si = (0.5 * np.sqrt(3.0)) * i
+            f = np.zeros(2)
+            for o, n in zip(offs, fam):
+                for sg in (1, -1):
+                    if not 0 <= i + sg * o[0] <= ipe:
+                        continue
+                    sj = si + sg * n @ TILT_N
+                    wc = (segment_mean(profile, si, sj, s0, s1) if rule == "segment" else
+                          0.5 * float(w(si) + w(sj)))
+                    f += wc * bond_force(sg * n)
+            e, N = element_of(i, m)
+            for k in range(3):
+                R[tris[e][k]] += N[k] * f
+    sig = sum(np.outer(n, bond_force(n)) for n in fam) / (0.5 * np.sqrt(3.0))
+
+    def clip(poly, c, side):
+        """the part of polygon poly with side (s - c) >= 0"""
+        out = []
+        for k in range(len(poly)):
+            A, B = poly[k], poly[(k + 1) % len(poly)]
+            da, db = side * (A @ TILT_N - c), side * (B @ TILT_N - c)
+            if da >= 0:
+                out.append(A)
+            if (da >= 0) != (db >= 0):
+                out.append(A + (B - A) * (da / (da - db)))
+        return out
+
+    gx, gw = np.polynomial.legendre.leggauss(6)
+    gx, gw = 0.5 * (gx + 1.0), 0.5 * gw
+
+    def share(poly):
+        """int (1 - w) dA over a convex polygon on which w is a polynomial: a fan of triangles,
+        each by the collapsed (Duffy) 6 x 6 Gauss rule, exact to degree 10"""
+        total = 0.0
+        for k in range(1, len(poly) - 1):
+            P0, P1, P2 = poly[0], poly[k], poly[k + 1]
+            det = abs((P1[0] - P0[0]) * (P2[1] - P0[1]) - (P2[0] - P0[0]) * (P1[1] - P0[1]))
+            for u, wu in zip(gx, gw):
+                for v, wv in zip(gx, gw):
+                    X = P0 + u * (P1 - P0) + u * v * (P2 - P1)
+                    total += wu * wv * u * det * (1.0 - float(w(X @ TILT_N)))
+        return total
+
+    for e, t in enumerate(tris):
+        poly = [Y[k] for k in t]
+        pieces = [clip(poly, s0, -1), clip(clip(poly, s0, 1), s1, -1), clip(poly, s1, 1)]
+        cont = sum(share(p) for p in pieces if len(p) >= 3)
+        for k in range(3):
+            R[t[k]] -= cont * (inv[e][1:, k] @ sig)
+    inner = tilted_interior(Y, np.zeros(len(Y)))
+    return float(np.abs(R[inner]).max() / mean_bond_force(G))

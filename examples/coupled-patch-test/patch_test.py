@@ -20,7 +20,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
 from patch_residual import (residual, predicted_free_forces, predicted_node_residual,  # noqa: E402
-                            line_node_residual, REF_G)
+                            line_node_residual, REF_G, last_block_avetime, last_block_dump,
+                            mean_bond_force, tilted_interior, tilted_node_residual)
 import patch_random  # noqa: E402
 
 A = 1e-4    # strain amplitude
@@ -152,6 +153,102 @@ def random_baseline(lmp, data):
     return patch_random.baseline(RND_BASE, G_BASE, data)
 
 
+# The conforming case (in.tilted2d): the T3 mesh of lattice_mesh.py --tilted, band ends parallel
+# to the bond family at 60 degrees, ghosts from site column TILT_IO on.  Each case runs at +A and
+# -A: half the difference is the residual of the linearized coupling (the O(A^2) forces of
+# geometrically nonlinear contacts, which a small-strain continuum cannot balance, cancel; see the
+# rigid rotation rows).  dt 1e-8: the imposing step kicks the particles by dt^2 f/m ~ (omega
+# dt)^2 of the imposed field, 4e-8 of F_bar with in.patch2d's 1e-7 (linear in A: it survives the
+# difference), 4e-10 here.
+TILT_IO, TILT_DT = 10, 1e-8
+TILT_LINE = 0.5 * np.sqrt(3.0)    # the spacing of the lattice lines at 60 degrees
+
+
+def tilted_cases(short):
+    """(tag, weight, W, contact weight, ramp start in line spacings): band ends on a lattice
+    line (12) and off one (12.5, and s1 = s0 + W anywhere)"""
+    c = [("tilt_linear_W16_seg", "linear", 16, "segment", 12),
+         ("tilt_linear_W16_mean", "linear", 16, "mean", 12),
+         ("tilt_cubic_W16_seg", "cubic", 16, "segment", 12),
+         ("tilt_step_seg", "step", 16, "segment", 12.5)]
+    if not short:
+        c += [("tilt_linear_W%d_seg" % W, "linear", W, "segment", 12) for W in (8, 32)]
+        c += [("tilt_cubic_W%d_seg" % W, "cubic", W, "segment", 12.5) for W in (8, 32)]
+        c += [("tilt_linear_W16_seg_off", "linear", 16, "segment", 12.5)]
+    return c
+
+
+def run_tilted(lmp, tag, wprof, W, cw, start):
+    s0 = start * TILT_LINE
+    ipe = int(np.ceil((s0 + W) / TILT_LINE)) + 2    # every bond of a particle with w > 0
+    ihi = 2 * ((ipe + 8) // 2)                         # the mesh 6 d or more past the lattice
+    msh = "tilted_T3_%d.msh" % ihi
+    if not os.path.exists(msh):
+        subprocess.run([sys.executable, os.path.join(HERE, "lattice_mesh.py"), "--tilted",
+                        str(TILT_IO), str(ihi), msh], check=True)
+    mat = os.path.join(ROOT, "potentials", "hex2d_example.demfem")
+    out = {}
+    for sign, sfx in ((1, "_p"), (-1, "_m")):
+        G = sign * A * REF_G[2]
+        args = ["-var", "wprof", wprof, "-var", "W", "%.17g" % W, "-var", "s0", "%.17g" % s0,
+                "-var", "cw", cw, "-var", "quad", "3", "-var", "io", str(TILT_IO),
+                "-var", "ipe", str(ipe), "-var", "msh", msh, "-var", "mat", mat,
+                "-var", "dt", "%g" % TILT_DT]
+        for n, v in zip(("G11", "G12", "G21", "G22"), np.ravel(G)):
+            args += ["-var", n, "%.17g" % v]
+        lmp_run(lmp, "in.tilted2d", tag + sfx, args)
+        step, nd = last_block_avetime("nodes.%s%s.txt" % (tag, sfx))
+        inner = tilted_interior(nd[:, :2], nd[:, 6])
+        step, a = last_block_dump("atoms.%s%s.txt" % (tag, sfx))
+        free = (a["f_cpl[1]"] == 0) | (a["f_cpl[1]"] == 1)
+        order = np.argsort(a["id"][free])
+        out[sign] = (nd[inner, 4:6], np.c_[a["f_cpl[10]"][free], a["f_cpl[11]"][free]][order],
+                     int((a["f_cpl[1]"] == 2).sum()), int(free.sum()), int(inner.sum()))
+    fbar = mean_bond_force(A * REF_G[2])
+    big = lambda f: float(np.linalg.norm(f, axis=1).max() / fbar)
+    (np_, pp, ng, nf, nn), (nm, pm) = out[1], out[-1][:2]
+    return dict(node=big(0.5 * (np_ - nm)), part=big(0.5 * (pp - pm)), node_single=big(np_),
+                part_single=big(pp), nghost=ng, nfree=nf, nnodes=nn,
+                pred=tilted_node_residual(wprof, s0, s0 + W, cw, TILT_IO, ipe, ihi))
+
+
+def print_tilted(tilt):
+    print("conforming mesh (in.tilted2d: lattice T3 mesh, band ends parallel to a bond family; "
+          "quad 3), the linearized residual (runs at +A and -A) relative to F_bar, the run at +A "
+          "alone, and node |f| predicted by patch_residual.tilted_node_residual (linear "
+          "kinematics, exact continuum integral):")
+    print("  %-24s %6s %5s %5s %10s %10s %10s %10s %10s" % (
+        "case", "ghosts", "free", "nodes", "node |f|", "part |f|", "node (+A)", "part (+A)",
+        "predicted"))
+    for tag, r in tilt.items():
+        print("  %-24s %6d %5d %5d %10.3e %10.3e %10.3e %10.3e %10.3e" % (
+            tag, r["nghost"], r["nfree"], r["nnodes"], r["node"], r["part"], r["node_single"],
+            r["part_single"], r["pred"]))
+
+
+def checks_tilted(tilt):
+    check, failed = checker()
+
+    for tag, r in tilt.items():
+        if tag.endswith("_mean"):
+            # the mean rule's trapezoid error at a band end inside the bonds (s1 = s0 + 16 lies
+            # between lattice lines): predicted 1.2e-2 with the continuum integrated exactly; the
+            # fix integrates the elements cut by a band end point by point with the mean rule
+            # (demfem_formulation.rst, section 4.2), so only the order of magnitude is checked
+            check(0.5 * r["pred"] < r["node"] < 2.0 * r["pred"],
+                  "%s: node residual %.3e within a factor 2 of the prediction %.3e" % (
+                      tag, r["node"], r["pred"]))
+            continue
+        check(r["pred"] < 1e-12, "%s: predicted node residual %.2e < 1e-12 (exact)" % (
+            tag, r["pred"]))
+        check(max(r["node"], r["part"]) < 1e-8,
+              "%s: linearized residual %.2e (nodes), %.2e (particles) < 1e-8" % (
+                  tag, r["node"], r["part"]))
+        # the single run's residual is the O(A) geometric term: below A relative to F_bar
+        check(r["node_single"] < A, "%s: the run at +A alone %.2e < A" % (tag, r["node_single"]))
+    return len(failed)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--lmp", default=os.environ.get("DEMFEM_LMP") or
@@ -210,12 +307,16 @@ def main():
             pred = ("%.3e" % r["node_pred"]) if "node_pred" in r else "      -  "
             print("  %-26s node |f| %.3e  predicted %s  part |f| %.2e" % (
                 tag, r["node_f"], pred, r["part_f"]))
+    tilt = {c[0]: run_tilted(args.lmp, *c) for c in tilted_cases(args.short)}
+    print_tilted(tilt)
     if "2d_linear_W16_seg" in res:
-        print("patch residual segment hex2d: %.3e" % mx_f(res["2d_linear_W16_seg"]))
+        print("patch residual segment hex2d box Q4: %.3e" % mx_f(res["2d_linear_W16_seg"]))
+    r = tilt["tilt_linear_W16_seg"]
+    print("patch residual segment hex2d: %.3e" % max(r["node"], r["part"]))
     print_random(data, base, rnd)
     if args.no_check:
         return 0
-    n = checks(res) + checks_random(data, base, rnd)
+    n = checks(res) + checks_random(data, base, rnd) + checks_tilted(tilt)
     print("patch test checks (with the random packing's): %d failed" % n)
     return 1 if n else 0
 
@@ -331,6 +432,17 @@ def checks_random(data, base, rnd):
     return len(failed)
 
 
+def checker():
+    """check(ok, msg) prints the outcome and appends failures to the list returned with it"""
+    failed = []
+
+    def check(ok, msg):
+        print("%s: %s" % ("ok    " if ok else "FAILED", msg))
+        if not ok:
+            failed.append(msg)
+    return check, failed
+
+
 def mx(r):
     return max(r["part_f"], r["part_t"], r["node_f"], r["node_t"])
 
@@ -341,12 +453,7 @@ def mx_f(r):
 
 
 def checks(res):
-    failed = []
-
-    def check(ok, msg):
-        print("%s: %s" % ("ok    " if ok else "FAILED", msg))
-        if not ok:
-            failed.append(msg)
+    check, failed = checker()
 
     for d in ("2d", "3d"):
         # a uniform translation loads no bond and no element: round-off only (the normal stretch
