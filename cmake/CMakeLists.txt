@@ -241,9 +241,10 @@ if(DEMFEM_INTREE_BINARY_DIR)
     add_test(NAME examples.${name} COMMAND bash ${src} WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/examples/${name})
     set_tests_properties(examples.${name} PROPERTIES LABELS examples ENVIRONMENT "${DEMFEM_TEST_ENV}")
   endforeach()
-  # examples/coupled-wave has two more tests: the spurious heating after an impact, and the
-  # energy balance with a displacement bc on nodes inside the blended overlap (a regression)
-  foreach(extra impact bc_in_blend)
+  # examples/coupled-wave has three more tests: the spurious heating after an impact, the
+  # energy balance with a displacement bc on nodes inside the blended overlap (a regression),
+  # and the bridging-scale kernel against the absorbing band on a 1d chain (Python only)
+  foreach(extra impact bc_in_blend bsm_eval)
     string(REPLACE "_" "-" tname ${extra})
     file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/examples/coupled-wave-${tname})
     add_test(NAME examples.coupled-wave-${tname}
