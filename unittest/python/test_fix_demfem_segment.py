@@ -15,12 +15,20 @@ ghosts straddle both band ends), with segment weights
   against the closed form; with quad 2 it is not, and the fix warns;
 - the patch test's periodic, sheared box on 2 ranks gives the serial generalized forces (the
   periodic images' reference positions);
+- the tilted (triclinic) box of the exact patch test, in.tilted2d: the free particles, whose
+  contacts all have weight 1, carry no force (< 1e-8 of the mean bond force, on 1 and 2
+  ranks): a contact through the tilted y boundary gets its segment weight from its own
+  reference segment (the box wrap subtracts whole edge vectors; an orthogonal wrap put it one
+  tilt away, 0.34 of the mean bond force);
 - errors: an unknown contact_weight value; with weight v_name, a formula whose mean along a
   contact's segment leaves [0, 1] (a narrow peak between two particles that no particle,
   node or quadrature point sees), naming the two atoms.
 """
 
 import os
+import subprocess
+import sys
+import tempfile
 import unittest
 
 import numpy as np
@@ -125,6 +133,30 @@ class PeriodicImages(unittest.TestCase):
         print("  patch test, segment weights, 2 ranks vs 1: generalized forces %.1e (of %.3g)"
               % (d, float(np.max(np.abs(a)))))
         self.assertLess(d, 1e-12 * float(np.max(np.abs(a))))
+
+
+    def run_tilted(self, nprocs):
+        ex = os.path.join(dt.ROOT, "examples", "coupled-patch-test")
+        work = tempfile.mkdtemp(prefix="demfem_test_")
+        subprocess.run([sys.executable, os.path.join(ex, "lattice_mesh.py"), "--tilted", "10",
+                        "40", os.path.join(work, "tilted_T3.msh")], check=True)
+        with open(os.path.join(ex, "in.tilted2d")) as fh:
+            script = fh.read()
+        args = ["-var", "tag", "t", "-var", "ipe", "33", "-var", "mat",
+                os.path.join(dt.ROOT, "potentials", "hex2d_example.demfem")]
+        r = dt.run_lammps(script, nprocs=nprocs, args=args, workdir=work)
+        atoms = dt.read_dump(r.path("atoms.t.txt"))[1]
+        free = atoms["f_cpl[1]"] == 0
+        return np.hypot(atoms["f_cpl[10]"][free], atoms["f_cpl[11]"][free])
+
+    def test_tilted_box(self):
+        fbar = 7.5406    # the mean bond force of in.tilted2d's strain (patch_residual.py)
+        for n in (1, 2):
+            f = self.run_tilted(n)
+            print("  tilted patch test, %d rank(s): %d free particles, largest force %.1e of "
+                  "the mean bond force" % (n, len(f), f.max() / fbar))
+            self.assertEqual(len(f), 112)
+            self.assertLess(f.max(), 1e-8 * fbar)
 
 
 BAD = par.HEAD + par.BUILD + """
