@@ -114,6 +114,13 @@ def cases(short):
                     tag = "3d_%s_W%da_%s" % (w, n, "seg" if cw == "segment" else "mean2")
                     c.append((tag, 3, w, n * np.sqrt(2.0), G3, (0, 0, 0), None, np.sqrt(2.0)))
                     OPTS[tag] = (cw, 3)
+        # and at the widths of the 2d table, W = 8, 16, 32 d (the far band end inside elements)
+        for w in ("linear", "cubic"):
+            for W in (8, 16, 32):
+                for cw in ("segment", "mean"):
+                    tag = "3d_%s_W%d_%s" % (w, W, "seg" if cw == "segment" else "mean2")
+                    c.append((tag, 3, w, W, G3, (0, 0, 0), None, np.sqrt(2.0)))
+                    OPTS[tag] = (cw, 3)
     # free particles next to the ramp (off 0): their forces are the segment rule's
     c.append(("2d_linear_W8_seg_off0", 2, "linear", 8, G2, (0, 0), None, 0))
     OPTS["2d_linear_W8_seg_off0"] = ("segment", 3)
