@@ -84,7 +84,8 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   weight_index = -1;
   e_strain = e_ext = dissipated = ke_prev = absorbed = 0.0;
   built = restart_nodal = 0;
-  nowned = 0;
+  nowned = nown_out = 0;
+  elem_materials = 0;
   nodal_synced = 1;
   for (double &e : e_local) e = 0.0;
   restart_found_elsewhere = 0;
@@ -381,7 +382,7 @@ void FixDEMFEM::initial_integrate(int /*vflag*/)
     }
   }
   apply_bc_values();
-  exchange_halo(U);
+  exchange_halo(U.data(), false);
   refit_positions();
   refit_velocities();
   absorb_book();
@@ -405,7 +406,7 @@ void FixDEMFEM::post_force(int /*vflag*/)
   if (absorb_gamma > 0.0) absorb_forces();
   pull_back(absorb_gamma > 0.0 ? absorb_fnode.data() : nullptr);
   std::string why;
-  if (!zone_mass_solve(fit_fx.data(), Fx.data(), fit_a.data(), A.data(), false, &why))
+  if (!zone_mass_solve(fit_fx.data(), Fx.data(), fit_a.data(), A.data(), &why))
     lib_error("effective mass solve", why.c_str());
   nodal_synced = 0;
 

@@ -184,6 +184,7 @@ class FixDEMFEM : public Fix {
   };
   std::vector<MaterialSpec> materials;    // [0]: the whole mesh, then element sets in order
   double uniform_rho;                     // the mesh's density; NaN when it varies
+  int elem_materials;                     // a material per element (else materials[0])
   void parse_material(int &, int, char **);
   void check_materials();
   void read_material_file(const std::string &, demfem_material &);
@@ -296,6 +297,7 @@ class FixDEMFEM : public Fix {
   std::vector<int> lnode;    // [local nodes] global id: the owned nodes, then the halo
   int nowned;
   std::vector<int> int_nodes;    // the nodes this rank integrates: owned outside Z, then Z
+  int nown_out;                  // how many of them are owned outside Z
   std::vector<double> Uloc, Floc;
   // the coupling zone Z (replicated): prescribed nodes, every node of an element that holds a
   // ghost or fit particle, the absorbing band's nodes; cpl and held are in its numbering
@@ -314,12 +316,12 @@ class FixDEMFEM : public Fix {
   void setup_zone(const std::vector<int32_t> &, const std::vector<int32_t> &);
   void make_local_model(const std::vector<double> &);
   void check_continuum_mass() const;
-  void exchange_halo(std::vector<double> &);
+  void exchange_halo(double *, bool);
   void gather_nodal();
   void to_zone(const double *, double *) const;
   void from_zone(const double *, double *) const;
   double diagonal_acceleration(size_t, double) const;
-  bool zone_mass_solve(const double *, const double *, double *, double *, bool, std::string *);
+  bool zone_mass_solve(const double *, const double *, double *, double *, std::string *);
   std::string zone_message(const char *) const;
   void zone_error(const char *, const char *);
   void continuum_energies();
@@ -363,6 +365,7 @@ class FixDEMFEM : public Fix {
   std::string estimate_critical_dt();
   size_t dt_offset_fit() const;
   size_t dt_offset_node() const;
+  size_t dt_offset_zone() const;
   double dt_dot(const std::vector<double> &, const std::vector<double> &);
   bool dt_mass_solve(const std::vector<double> &, std::vector<double> &, std::string &);
   void dt_stiffness(const std::vector<double> &, std::vector<double> &, const DtState &);

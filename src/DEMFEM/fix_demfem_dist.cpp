@@ -103,6 +103,7 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
     else
       int_nodes.push_back(lnode[l]);
   }
+  nown_out = (int) int_nodes.size();
   for (int a : znode)
     if (node_role[a] == DEMFEM_NODE_FREE) int_nodes.push_back(a);
   zu.assign(znode.size() * ndof + 1, 0.0);
@@ -120,18 +121,19 @@ void FixDEMFEM::make_local_model(const std::vector<double> &c)
   const int32_t ne = demfem_partition_num_elems(part);
   const int32_t *elems = demfem_partition_elems(part);
   const int nq = demfem_wfe_num_qp(wfe);
-  std::vector<demfem_material> table(ne);
-  std::vector<int32_t> identity(ne);
   std::vector<double> cl((size_t) ne * nq);
-  for (int32_t e = 0; e < ne; e++) {
-    table[e] = *demfem_fe_elem_material(fe, elems[e]);
-    identity[e] = e;
-    std::copy_n(&c[(size_t) elems[e] * nq], nq, &cl[(size_t) e * nq]);
-  }
+  for (int32_t e = 0; e < ne; e++) std::copy_n(&c[(size_t) elems[e] * nq], nq, &cl[(size_t) e * nq]);
   demfem_error err;
-  if (demfem_wfe_create(lmesh, &table[0], quad_order, &lwfe, &err) ||
-      demfem_wfe_set_materials(lwfe, ne, table.data(), identity.data(), &err) ||
-      demfem_wfe_set_weights(lwfe, cl.data(), &err))
+  if (demfem_wfe_create(lmesh, demfem_fe_elem_material(fe, elems[0]), quad_order, &lwfe, &err))
+    error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
+  if (elem_materials) {    // (one material: the model's own, no table)
+    std::vector<demfem_material> table(ne);
+    std::vector<int32_t> identity(ne);
+    for (int32_t e = 0; e < ne; e++) table[e] = *demfem_fe_elem_material(fe, elems[e]), identity[e] = e;
+    if (demfem_wfe_set_materials(lwfe, ne, table.data(), identity.data(), &err))
+      error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
+  }
+  if (demfem_wfe_set_weights(lwfe, cl.data(), &err))
     error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
 }
 
@@ -156,11 +158,13 @@ void FixDEMFEM::check_continuum_mass() const
 }
 
 /* ----------------------------------------------------------------------
-   one forward exchange: X of the halo nodes from their owners
+   one forward exchange: X of the halo nodes from their owners; X [node]
+   [ndof] by global node, or (local) by local node
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::exchange_halo(std::vector<double> &X)
+void FixDEMFEM::exchange_halo(double *X, bool local)
 {
+  auto at = [&](int32_t l) { return X + (size_t) (local ? l : lnode[l]) * ndof; };
   const int nb = demfem_partition_num_neighbors(part);
   if (nb == 0) return;
   MPI_Request *req = halo_req.data();
@@ -174,7 +178,7 @@ void FixDEMFEM::exchange_halo(std::vector<double> &X)
     const int n = demfem_partition_send_list(part, k, &list);
     double *b = &halo_buf[(size_t) halo_off[k] * ndof];
     for (int j = 0; j < n; j++)
-      std::copy_n(&X[(size_t) lnode[list[j]] * ndof], ndof, b + (size_t) j * ndof);
+      std::copy_n(at(list[j]), ndof, b + (size_t) j * ndof);
     MPI_Isend(b, n * ndof, MPI_DOUBLE, demfem_partition_neighbor(part, k), HALO_TAG, world,
               &req[nb + k]);
   }
@@ -183,7 +187,7 @@ void FixDEMFEM::exchange_halo(std::vector<double> &X)
     const int n = demfem_partition_recv_list(part, k, &list);
     const double *b = &halo_buf[(size_t) halo_off[nb + k] * ndof];
     for (int j = 0; j < n; j++)
-      std::copy_n(b + (size_t) j * ndof, ndof, &X[(size_t) lnode[list[j]] * ndof]);
+      std::copy_n(b + (size_t) j * ndof, ndof, at(list[j]));
   }
 }
 
@@ -233,14 +237,13 @@ double FixDEMFEM::diagonal_acceleration(size_t k, double f) const
 }
 
 /* ----------------------------------------------------------------------
-   M_eff a = r with the held DOFs: Z through the coupling, the other nodes
-   by division; node arrays [nn][ndof]; all: every node (replicated), else
-   this rank's owned nodes.  A failure of the solve: false, and its message
-   in *why
+   M_eff a = r with the held DOFs: Z through the coupling, this rank's
+   owned nodes outside Z by division; node arrays [nn][ndof].  A failure of
+   the solve: false, and its message in *why
 ------------------------------------------------------------------------- */
 
 bool FixDEMFEM::zone_mass_solve(const double *fit_r, const double *node_r, double *fit_a,
-                                double *node_a, bool all, std::string *why)
+                                double *node_a, std::string *why)
 {
   demfem_error err;
   to_zone(node_r, zr.data());
@@ -249,21 +252,11 @@ bool FixDEMFEM::zone_mass_solve(const double *fit_r, const double *node_r, doubl
     return false;
   }
   from_zone(zu.data(), node_a);
-  auto solve = [&](int a) {
+  for (int j = 0; j < nown_out; j++)
     for (int d = 0; d < ndof; d++) {
-      const size_t k = (size_t) a * ndof + d;
+      const size_t k = (size_t) int_nodes[j] * ndof + d;
       node_a[k] = diagonal_acceleration(k, node_r[k]);
     }
-  };
-  if (all) {
-    for (int a = 0; a < nn; a++)
-      if (zof[a] < 0) solve(a);
-  } else {
-    for (int a : int_nodes) {
-      if (zof[a] >= 0) break;    // Z's nodes follow the owned ones
-      solve(a);
-    }
-  }
   return true;
 }
 

@@ -116,8 +116,11 @@ double tridiag_last_component(const std::vector<double> &a, const std::vector<do
 
 /* ----------------------------------------------------------------------
    vectors of the free DOFs: [nlocal][ndof] (free particles, by local index;
-   other atoms 0), [nfit][ndof] (fit particles, by slot), [nn][ndof] (nodes;
-   prescribed and held DOFs 0)
+   other atoms 0), [nfit][ndof] (fit particles, by slot), [nown_out][ndof]
+   (the nodes this rank owns outside Z, in int_nodes order), [nz][ndof] (Z,
+   replicated); prescribed and held DOFs 0.  The particles and the owned
+   nodes are distributed, the fit particles and Z replicated: no vector is
+   of the mesh's size.
 ------------------------------------------------------------------------- */
 
 size_t FixDEMFEM::dt_offset_fit() const
@@ -130,14 +133,21 @@ size_t FixDEMFEM::dt_offset_node() const
   return dt_offset_fit() + (size_t) nfit * ndof;
 }
 
-// the inner product a.b (the particle block summed over the ranks)
+size_t FixDEMFEM::dt_offset_zone() const
+{
+  return dt_offset_node() + (size_t) nown_out * ndof;
+}
+
+// the inner product a.b (the distributed blocks summed over the ranks)
 double FixDEMFEM::dt_dot(const std::vector<double> &a, const std::vector<double> &b)
 {
-  const size_t nf = dt_offset_fit();
+  const size_t nf = dt_offset_fit(), n0 = dt_offset_node(), nz = dt_offset_zone();
   double mine = 0.0, all, rest = 0.0;
   for (size_t k = 0; k < nf; k++) mine += a[k] * b[k];
+  for (size_t k = n0; k < nz; k++) mine += a[k] * b[k];
   MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_SUM, world);
-  for (size_t k = nf; k < a.size(); k++) rest += a[k] * b[k];
+  for (size_t k = nf; k < n0; k++) rest += a[k] * b[k];
+  for (size_t k = nz; k < a.size(); k++) rest += a[k] * b[k];
   return all + rest;
 }
 
@@ -156,8 +166,18 @@ bool FixDEMFEM::dt_mass_solve(const std::vector<double> &r, std::vector<double> 
     const double wI = wm * inertia_factor * radius[i] * radius[i];
     for (int d = 0; d < ndof; d++) ai[d] = ri[d] / (d < dim ? wm : wI);
   }
-  return zone_mass_solve(r.data() + dt_offset_fit(), r.data() + dt_offset_node(),
-                         a.data() + dt_offset_fit(), a.data() + dt_offset_node(), true, &why);
+  const size_t o = dt_offset_node();
+  for (int j = 0; j < nown_out; j++)
+    for (int d = 0; d < ndof; d++)
+      a[o + (size_t) j * ndof + d] =
+          diagonal_acceleration((size_t) int_nodes[j] * ndof + d, r[o + (size_t) j * ndof + d]);
+  demfem_error err;
+  if (demfem_held_mass_solve(held, r.data() + dt_offset_fit(), r.data() + dt_offset_zone(),
+                             a.data() + dt_offset_fit(), a.data() + dt_offset_zone(), &err)) {
+    why = zone_message(err.message);
+    return false;
+  }
+  return true;
 }
 
 /* ----------------------------------------------------------------------
@@ -171,16 +191,24 @@ void FixDEMFEM::dt_stiffness(const std::vector<double> &xvec, std::vector<double
                              const DtState &s0)
 {
   const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
-  const size_t nF = (size_t) nfit * ndof, nG = (size_t) nghost * ndof;
+  const size_t nF = (size_t) nfit * ndof, nG = (size_t) nghost * ndof, nZ = znode.size() * ndof;
+  const size_t on = dt_offset_node(), oz = dt_offset_zone();
   demfem_error err;
 
-  // y = B x: prescribed nodes and ghosts
+  // y = B x: prescribed nodes and ghosts; then the local nodes' values (owned outside Z from
+  // x, Z from y, the halo from its owners)
   std::vector<double> &U1 = dt_work_u, gq(nG + 1);
-  std::copy(xvec.begin() + dt_offset_node(), xvec.end(), U1.begin());
-  to_zone(U1.data(), zu.data());
+  std::copy(xvec.begin() + oz, xvec.end(), zu.begin());
   if (demfem_coupling_apply(cpl, xvec.data() + dt_offset_fit(), zu.data(), gq.data(), &err))
     zone_error("critical time step: B x", err.message);
-  from_zone(zu.data(), U1.data());
+  for (size_t l = 0, j = 0; l < lnode.size(); l++) {
+    const int z = zof[lnode[l]];
+    if (z >= 0)
+      std::copy_n(&zu[(size_t) z * ndof], ndof, &U1[l * ndof]);
+    else if ((int) l < nowned)
+      std::copy_n(&xvec[on + j++ * ndof], ndof, &U1[l * ndof]);
+  }
+  exchange_halo(U1.data(), true);
 
   // per-atom displacement and rotation, and the scale of the difference step
   std::vector<double> d((size_t) nlocal * 6, 0.0);
@@ -238,7 +266,7 @@ void FixDEMFEM::dt_stiffness(const std::vector<double> &xvec, std::vector<double
 
   // K_y y in slots and free rows, then r = B^T K_y y
   std::fill(kx.begin(), kx.end(), 0.0);
-  std::vector<double> buf(nF + nG + 1, 0.0), sum(nF + nG + 1, 0.0);
+  std::vector<double> buf(nF + nG + nZ + 1, 0.0), sum(nF + nG + nZ + 1, 0.0);
   for (int i = 0; i < nlocal; i++) {
     const double *fi = &fplus[(size_t) i * 6];
     double *dst = nullptr;
@@ -252,18 +280,27 @@ void FixDEMFEM::dt_stiffness(const std::vector<double> &xvec, std::vector<double
     else
       for (int k = 0; k < 3; k++) dst[3 + k] = fi[3 + k];
   }
-  MPI_Allreduce(buf.data(), sum.data(), (int) (nF + nG), MPI_DOUBLE, MPI_SUM, world);
+  // K_c of the owned nodes from the held elements: outside Z B is the identity, Z's forces
+  // are summed over their owners with the slots'
   std::vector<double> &Kc = dt_work_f;
-  demfem_wfe_force(wfe, U1.data(), Kc.data(), nullptr);
-  double *kn = kx.data() + dt_offset_node();
-  std::copy(Kc.begin(), Kc.end(), kn);    // outside Z: B is the identity
-  to_zone(Kc.data(), zr.data());
-  if (demfem_coupling_pullback(cpl, sum.data(), sum.data() + nF, zr.data(),
-                               kx.data() + dt_offset_fit(), zu.data(), &err))
+  if (lwfe) demfem_wfe_force(lwfe, U1.data(), Kc.data(), nullptr);
+  for (int l = 0, j = 0; l < nowned; l++) {
+    const int z = zof[lnode[l]];
+    if (z >= 0)
+      std::copy_n(&Kc[(size_t) l * ndof], ndof, &buf[nF + nG + (size_t) z * ndof]);
+    else
+      std::copy_n(&Kc[(size_t) l * ndof], ndof, &kx[on + (size_t) j++ * ndof]);
+  }
+  MPI_Allreduce(buf.data(), sum.data(), (int) (nF + nG + nZ), MPI_DOUBLE, MPI_SUM, world);
+  if (demfem_coupling_pullback(cpl, sum.data(), sum.data() + nF, sum.data() + nF + nG,
+                               kx.data() + dt_offset_fit(), kx.data() + oz, &err))
     zone_error("critical time step: pull-back", err.message);
-  from_zone(zu.data(), kn);
-  for (size_t k = 0; k < U.size(); k++)
-    if (dof_hold[k] != HOLD_NONE) kx[dt_offset_node() + k] = 0.0;
+  for (int j = 0; j < nown_out; j++)
+    for (int d = 0; d < ndof; d++)
+      if (dof_hold[(size_t) int_nodes[j] * ndof + d] != HOLD_NONE) kx[on + (size_t) j * ndof + d] = 0.0;
+  for (size_t z = 0; z < znode.size(); z++)
+    for (int d = 0; d < ndof; d++)
+      if (dof_hold[(size_t) znode[z] * ndof + d] != HOLD_NONE) kx[oz + z * ndof + d] = 0.0;
 }
 
 /* ----------------------------------------------------------------------
@@ -276,7 +313,7 @@ std::string FixDEMFEM::estimate_critical_dt()
 {
   const double start = MPI_Wtime();
   const int nlocal = atom->nlocal;
-  const size_t n = dt_offset_node() + (size_t) nn * ndof;
+  const size_t n = dt_offset_zone() + znode.size() * ndof;
 
   // the state the differences perturb, restored at the end
   DtState s0;
@@ -294,8 +331,8 @@ std::string FixDEMFEM::estimate_critical_dt()
     if (role[i] >= ROLE_FREE) rmin = std::min(rmin, atom->radius[i]);
   }
   MPI_Allreduce(&rmin, &s0.rmin, 1, MPI_DOUBLE, MPI_MIN, world);
-  dt_work_u.assign(U.size(), 0.0);
-  dt_work_f.assign(U.size(), 0.0);
+  dt_work_u.assign(Uloc.size(), 0.0);
+  dt_work_f.assign(Uloc.size(), 0.0);
 
   // start: deterministic components on every free DOF, keyed by the particles' reference
   // positions and the node numbers (not by atom IDs, which depend on the rank count)
@@ -309,9 +346,17 @@ std::string FixDEMFEM::estimate_critical_dt()
     for (int d = 0; d < ndof; d++) dst[d] = start_value(key * ndof + d);
   }
   MPI_Allreduce(fitbuf.data(), vk.data() + dt_offset_fit(), nfit * ndof, MPI_DOUBLE, MPI_SUM, world);
-  for (size_t k = 0; k < U.size(); k++)
-    if (node_role[k / ndof] != DEMFEM_NODE_PRESCRIBED && dof_hold[k] == HOLD_NONE)
-      vk[dt_offset_node() + k] = start_value(-1.0 - (double) k);
+  auto start_node = [&](int a, double *dst) {
+    if (node_role[a] == DEMFEM_NODE_PRESCRIBED) return;
+    for (int d = 0; d < ndof; d++) {
+      const size_t k = (size_t) a * ndof + d;
+      if (dof_hold[k] == HOLD_NONE) dst[d] = start_value(-1.0 - (double) k);
+    }
+  };
+  for (int j = 0; j < nown_out; j++)
+    start_node(int_nodes[j], &vk[dt_offset_node() + (size_t) j * ndof]);
+  for (size_t z = 0; z < znode.size(); z++)
+    start_node(znode[z], &vk[dt_offset_zone() + z * ndof]);
   std::string why;
   bool ok = dt_mass_solve(vk, pk, why);
   double nrm = ok ? std::sqrt(dt_dot(vk, pk)) : 0.0;
@@ -350,8 +395,8 @@ std::string FixDEMFEM::estimate_critical_dt()
       atom->torque[i][k] = t0v[3 * i + k];
     }
   comm->forward_comm();
-  dt_work_u.clear();
-  dt_work_f.clear();
+  std::vector<double>().swap(dt_work_u);    // (clear keeps the storage)
+  std::vector<double>().swap(dt_work_f);
 
   const double lam = (theta + rho) * force->ftm2v;
   dt_crit = (ok && lam > 0.0) ? 2.0 / std::sqrt(lam) : INFINITY;

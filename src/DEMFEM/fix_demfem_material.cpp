@@ -259,7 +259,8 @@ void FixDEMFEM::make_models()
   if (demfem_wfe_create(mesh, &first, quad_order, &wfe, &err))
     lib_error("weighted FE model", err.message);
   uniform_rho = first.rho;
-  if (table.empty()) return;
+  elem_materials = !table.empty();
+  if (!elem_materials) return;
 
   std::vector<int32_t> identity(ne);
   for (int32_t e = 0; e < ne; e++) identity[e] = e;
