@@ -405,12 +405,14 @@ class FixDEMFEM : public Fix {
   double absorb_fine_ke();
 
   // ---- output (fix_demfem_output.cpp)
-  // the local array: the global array's rows, one block on rank 0 (a numpy view from
-  // Python), refreshed every local_freq steps (fix_modify local_every) and between runs
+  // the local array: the global array's rows of the nodes this rank owns, one block (a
+  // numpy view from Python), refreshed every local_freq steps (fix_modify local_every) and
+  // between runs
   std::vector<double> local_block;
   std::vector<double *> local_rows;
   void node_row(int, double *) const;    // one row of the global array (fix_demfem.cpp)
   void init_local_array();
+  void alloc_local_array(int);
   void refresh_local_array();
   void check_dump_mesh();
   void write_mesh(bigint);

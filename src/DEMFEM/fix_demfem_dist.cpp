@@ -62,6 +62,7 @@ void FixDEMFEM::setup_partition()
   const int32_t *ln = demfem_partition_local_nodes(part);
   lnode.assign(ln, ln + nl);
   nowned = demfem_partition_num_owned(part);
+  alloc_local_array(nowned);
   if (demfem_partition_num_elems(part) > 0 &&
       demfem_partition_local_mesh(part, mesh, &lmesh, &err))
     error->one(FLERR, "Fix demfem: local mesh: {}", err.message);

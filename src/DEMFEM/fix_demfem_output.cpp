@@ -59,25 +59,34 @@ void FixDEMFEM::check_dump_mesh()
 
 /* ----------------------------------------------------------------------
    local array: the rows of the global array (node_row) copied into one
-   block, all nodes on rank 0 and none elsewhere, so that dump local and
-   compute reduce count each node once.  LAMMPS's Python module returns a
-   local array as a numpy view (lmp.numpy.extract_fix, LMP_STYLE_LOCAL),
-   where it reads a global array one element per call.  Refreshed at the
-   setup, after every run and minimization (post_run), by fix_modify node,
-   affine and vaffine, and during a run every local_freq steps: by default
-   never (a copy of every node on every step would cost 6.5% of the step
-   of a 10008-node mesh, bench/python-nodal), fix_modify local_every N for
-   dump local and other readers during a run.  The other ranks keep one row
-   of storage, so the pointer they return is readable.
+   block, each rank the nodes it owns (in increasing node number: on one
+   rank row a is node a), so that dump local and compute reduce count each
+   node once and no rank holds a block of the mesh's size.  No rows before
+   the first run, which partitions the mesh (alloc_local_array).  LAMMPS's
+   Python module returns a local array as a numpy view (lmp.numpy.
+   extract_fix, LMP_STYLE_LOCAL), where it reads a global array one element
+   per call.  Refreshed at the setup, after every run and minimization
+   (post_run), by fix_modify node, affine and vaffine, and during a run
+   every local_freq steps: by default never (a copy of every node on every
+   step would cost 6.5% of the step of a 10008-node mesh, bench/python-
+   nodal), fix_modify local_every N for dump local and other readers during
+   a run.  An owner's rows are current during a run: no gather.  A rank
+   with no rows keeps one row of storage, so the pointer it returns is
+   readable.
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::init_local_array()
 {
   local_flag = 1;
   local_freq = MAXSMALLINT;    // no step of a run, until fix_modify local_every
-  size_local_rows = (comm->me == 0) ? nn : 0;
   size_local_cols = size_array_cols;
-  const int nrow = std::max(size_local_rows, 1);
+  alloc_local_array(0);
+}
+
+void FixDEMFEM::alloc_local_array(int nrows)
+{
+  size_local_rows = nrows;
+  const int nrow = std::max(nrows, 1);
   local_block.assign((size_t) nrow * size_local_cols, 0.0);
   local_rows.resize(nrow);
   for (int a = 0; a < nrow; a++) local_rows[a] = &local_block[(size_t) a * size_local_cols];
@@ -86,7 +95,7 @@ void FixDEMFEM::init_local_array()
 
 void FixDEMFEM::refresh_local_array()
 {
-  for (int a = 0; a < size_local_rows; a++) node_row(a, local_rows[a]);
+  for (int l = 0; l < size_local_rows; l++) node_row(lnode[l], local_rows[l]);
 }
 
 void FixDEMFEM::post_run()
@@ -100,7 +109,7 @@ void FixDEMFEM::end_of_step() try
   // (write_restart gathers the nodal state itself: every rank calls it)
   const bool local = (update->ntimestep % local_freq == 0);
   const bool dump = dump_every && update->ntimestep % dump_every == 0;
-  if (local || dump) gather_nodal();
+  if (dump) gather_nodal();
   if (local) refresh_local_array();
   if (dump) write_mesh(update->ntimestep);
 } catch (LAMMPSException &) {
@@ -304,12 +313,22 @@ int FixDEMFEM::restart_record_present()
   return any;
 }
 
+// what the fix's own arrays hold (not libdemfem's objects: the mesh, the locator, the FE
+// models, the partition and the coupling; bench/parallel/README.md has their sizes)
 double FixDEMFEM::memory_usage()
 {
+  auto bytes_of = [](const auto &v) { return (double) v.capacity() * sizeof(v[0]); };
   double bytes = (double) atom->nmax * (PA_NCOL * sizeof(double) + 2 * sizeof(int));
-  bytes += 9.0 * U.size() * sizeof(double);
-  bytes += (double) local_block.size() * sizeof(double) + local_rows.size() * sizeof(double *);
-  bytes += (double) (nfit + nghost) * ndof * 10 * sizeof(double);
-  bytes += (double) seg_X.size() * sizeof(double) + (double) seg_cache.size() * 48.0;
+  for (const auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &bc_val, &F0, &Fbody, &Uloc,
+                        &Floc, &zu, &zr, &halo_buf, &absorb_fnode, &absorb_fband, &local_block,
+                        &node_w, &ghost_w, &seg_X, &commbuf, &dt_work_u, &dt_work_f})
+    bytes += bytes_of(*v);
+  for (const auto *v : {&node_role, &dof_hold, &lnode, &int_nodes, &znode, &zof, &zown,
+                        &halo_off, &absorb_nodes})
+    bytes += bytes_of(*v);
+  bytes += bytes_of(held_dofs) + bytes_of(local_rows);
+  for (const auto *v : {&fit_q, &fit_v, &fit_f, &fit_fx, &fit_a, &ghost_q, &ghost_v, &ghost_f})
+    bytes += bytes_of(*v);
+  bytes += (double) seg_cache.size() * 48.0;
   return bytes;
 }

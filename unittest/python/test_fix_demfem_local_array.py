@@ -2,8 +2,8 @@
 
 LAMMPS's Python module reads a fix's global array one element per call (29Sep2021 and
 4 Jul 2026 alike: for global data `lmp.numpy.extract_fix` returns one element).  fix demfem
-therefore also offers the rows of its global array as a local array, all nodes on rank 0,
-which `lmp.numpy.extract_fix(ID, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)` returns as a numpy view.
+therefore also offers the rows of its global array as a local array, each rank the nodes it
+owns, which `lmp.numpy.extract_fix(ID, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)` returns as a numpy view.
 Checked on a Q4 (2d) and an H8 (3d) mesh box:
 
 1. the view has one row per node: (nx+1)(ny+1)[(nz+1)] rows, 22 columns, and the local row
@@ -18,13 +18,16 @@ Checked on a Q4 (2d) and an H8 (3d) mesh box:
    error with 4 Jul 2026; row -1 gives 0.0 (2021) or the first row's value (2026: the
    library copies the whole column, the module returns its first element); the view simply
    ends at the last node;
-5. on 2 MPI ranks, dump local writes each node once (rank 0 holds the rows), the rows are
-   the grid again, and so are those of the view on rank 0 (rank 1's view has no rows); with
-   4 Jul 2026, compute reduce sum over the local reference x is the grid's sum.
+5. on 2 MPI ranks, dump local writes each node once, the rows are the grid again; with
+   4 Jul 2026, compute reduce sum over the local reference x is the grid's sum;
+6. on 2 and 4 ranks, each rank's view holds as many rows as the rank owns nodes (the fix's
+   log line), fewer than the mesh's, and together the views hold every node of the grid once:
+   no rank keeps a block of the whole mesh.
 """
 
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -155,7 +158,11 @@ import numpy as np
 import demfem_testing as dt
 from test_fix_demfem_kinematics import SETUP_2D, new_lmp
 from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
-lmp = new_lmp()
+from lammps import lammps
+lmp = lammps(cmdargs=["-log", "log.lammps", "-screen", "none", "-nocite"])
+pre = dt.preload_plugin()
+if pre:
+    lmp.command("plugin load %s" % pre)
 lmp.commands_string(SETUP_2D.format(etype="Q4", mass="lumped"))
 view = lmp.numpy.extract_fix("cpl", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
 me = lmp.extract_setting("world_rank")
@@ -221,7 +228,7 @@ class LocalArrayDuringRun(unittest.TestCase):
 class LocalArrayRanks(unittest.TestCase):
     def test_dump_local_two_ranks(self):
         """dump local (and, 4 Jul 2026, compute reduce inputs local) count each node once on
-        2 ranks: the rows are on rank 0 only."""
+        2 ranks: each rank writes the nodes it owns."""
         probe = new_lmp()
         reduce_local = probe.version() >= 20260000     # 29Sep2021 has no "inputs local"
         probe.close()
@@ -249,22 +256,34 @@ thermo_modify norm no
             xsum = res.thermo[-1]["c_xsum"][0]
             self.assertAlmostEqual(xsum, grid(2)[:, 0].sum(), delta=1e-12 * xsum)
 
-    def test_python_view_two_ranks(self):
-        """From Python on 2 ranks: the view holds every node on rank 0 and none on rank 1."""
+    def python_views(self, nprocs):
+        """each rank's view from Python on nprocs ranks: the rows are the rank's owned nodes"""
         mpi = dt.mpirun_cmd()
         self.assertIsNotNone(mpi, "no mpirun")
         wd = tempfile.mkdtemp(prefix="demfem_test_")
-        out = subprocess.run(mpi + ["-np", "2", sys.executable, "-c", CHILD], cwd=wd,
+        out = subprocess.run(mpi + ["-np", str(nprocs), sys.executable, "-c", CHILD], cwd=wd,
                              env=dt._env(), capture_output=True, text=True, timeout=300)
         self.assertEqual(out.returncode, 0, out.stderr[-2000:])
         ranks = []
-        for me in (0, 1):
+        for me in range(nprocs):
             with open(os.path.join(wd, "rank%d.json" % me)) as fh:
                 ranks.append(json.load(fh))
-        self.assertEqual(ranks[0]["shape"], [len(grid(2)), NCOL])
-        self.assertEqual(ranks[1]["shape"], [0, NCOL])
-        np.testing.assert_allclose(np.array(sorted(map(tuple, ranks[0]["Y"]))), grid(2),
-                                   rtol=0, atol=1e-14)
+        with open(os.path.join(wd, "log.lammps")) as fh:
+            m = re.search(r"on %d ranks \(owner computes\).*?owned nodes ([\d ]+);" % nprocs,
+                          fh.read())
+        owned = [int(v) for v in m.group(1).split()]
+        nn = len(grid(2))
+        self.assertEqual([r["shape"] for r in ranks], [[n, NCOL] for n in owned])
+        self.assertEqual(sum(owned), nn)
+        self.assertLess(max(owned), nn)
+        rows = [tuple(y) for r in ranks for y in r["Y"]]
+        np.testing.assert_allclose(np.array(sorted(rows)), grid(2), rtol=0, atol=1e-14)
+
+    def test_python_view_two_ranks(self):
+        self.python_views(2)
+
+    def test_python_view_four_ranks(self):
+        self.python_views(4)
 
 
 if __name__ == "__main__":
