@@ -68,7 +68,7 @@ const char cite_fix_demfem[] =
 /* ---------------------------------------------------------------------- */
 
 FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
-    Fix(lmp, narg, arg), mesh(nullptr), fe(nullptr), wfe(nullptr), loc(nullptr), cpl(nullptr),
+    Fix(lmp, narg, arg), mesh(nullptr), fe(nullptr), loc(nullptr), cpl(nullptr),
     held(nullptr), part(nullptr), lmesh(nullptr), lwfe(nullptr), pa(nullptr), role(nullptr),
     slot(nullptr)
 {
@@ -86,6 +86,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   built = restart_nodal = 0;
   nowned = nown_out = 0;
   elem_materials = 0;
+  for (int &n : elem_counts) n = 0;
   nodal_synced = 1;
   for (double &e : e_local) e = 0.0;
   restart_found_elsewhere = 0;
@@ -176,7 +177,6 @@ FixDEMFEM::~FixDEMFEM()
   demfem_mesh_destroy(lmesh);
   demfem_partition_destroy(part);
   demfem_locator_destroy(loc);
-  demfem_wfe_destroy(wfe);
   demfem_fe_destroy(fe);
   demfem_mesh_destroy(mesh);
 }

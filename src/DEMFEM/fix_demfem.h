@@ -155,7 +155,6 @@ class FixDEMFEM : public Fix {
   // ---- mesh and models (replicated on every rank)
   demfem_mesh *mesh;
   demfem_fe *fe;
-  demfem_wfe *wfe;
   demfem_locator *loc;
   demfem_coupling *cpl;
   demfem_held *held;
@@ -293,7 +292,8 @@ class FixDEMFEM : public Fix {
   // nodes and of Z (every step), and all entries after gather_nodal (output, between runs).
   demfem_partition *part;    // owner computes: the held elements and nodes, exchange lists
   demfem_mesh *lmesh;        // the held elements in the local numbering (none: null)
-  demfem_wfe *lwfe;          // their weighted FE model: the internal force of each step
+  demfem_wfe *lwfe;          // their weighted FE model (the only one): forces, masses, loads
+  int elem_counts[6];        // elements: not cut, cut fitted, pointwise; full, blended, empty
   std::vector<int> lnode;    // [local nodes] global id: the owned nodes, then the halo
   int nowned;
   std::vector<int> int_nodes;    // the nodes this rank integrates: owned outside Z, then Z
@@ -314,7 +314,9 @@ class FixDEMFEM : public Fix {
 
   void setup_partition();
   void setup_zone(const std::vector<int32_t> &, const std::vector<int32_t> &);
-  void make_local_model(const std::vector<double> &);
+  void make_local_model();
+  bool counts_element(int32_t) const;
+  void owned_to_all(const std::vector<double> &, std::vector<double> &);
   void check_continuum_mass() const;
   void exchange_halo(double *, bool);
   void gather_nodal();

@@ -32,6 +32,7 @@
 #include "demfem_element.h"
 #include "demfem_locate.h"
 #include "demfem_mesh.h"
+#include "demfem_partition.h"
 #include "demfem_weighted_fe.h"
 
 #include <algorithm>
@@ -266,12 +267,16 @@ double FixDEMFEM::gravity_share_energy()
 
 void FixDEMFEM::setup_prestress()
 {
-  F0.assign(U.size(), 0.0);
+  F0.clear();    // (none: no initial stress)
   for (double &v : sigma0_covered) v = 0.0;
   if (prestress_mode == PRESTRESS_NONE) return;
-  const int ne = demfem_mesh_num_elems(mesh), nq = demfem_wfe_num_qp(wfe);
-  const double *xq = demfem_wfe_qp_coords(wfe);
-  std::vector<double> sig((size_t) ne * nq * 9, 0.0);
+  // sigma0 at the held elements' quadrature points
+  const int ne = demfem_partition_num_elems(part), nq = lwfe ? demfem_wfe_num_qp(lwfe) : 0;
+  const int32_t *elems = ne ? demfem_partition_elems(part) : nullptr;
+  const double *xq = lwfe ? demfem_wfe_qp_coords(lwfe) : nullptr;
+  std::vector<double> sig((size_t) ne * nq * 9 + 1, 0.0);
+  tagint bad = MAXTAGINT;    // the first point whose stress fails (element * nq + point)
+  std::string bad_msg;
   const int nc = (dim == 2) ? 3 : 6;
 
   double ghat[3] = {0, 0, 0}, gmag = 0.0;
@@ -324,6 +329,7 @@ void FixDEMFEM::setup_prestress()
   for (int e = 0; e < ne; e++) {
     for (int q = 0; q < nq; q++) {
       const size_t p = (size_t) e * nq + q;
+      const tagint key = (tagint) elems[e] * nq + q;
       double X[3] = {xq[p * dim], xq[p * dim + 1], dim == 3 ? xq[p * dim + 2] : 0.0};
       double *s = &sig[p * 9];
       if (prestress_mode == PRESTRESS_PARTICLES) {
@@ -351,38 +357,45 @@ void FixDEMFEM::setup_prestress()
           } else {
             std::string why;
             v = eval_ref_formula(prestress_var[k], X, &why);
-            if (!why.empty())
-              error->all(FLERR, "Fix demfem: prestress variable {} cannot be evaluated at "
-                         "quadrature point {} of element {}, reference point ({}, {}, {}): {}",
-                         prestress_var[k].var, q, e, X[0], X[1], X[2], why);
+            if (!why.empty() && key < bad)
+              bad = key, bad_msg = fmt::format("Fix demfem: prestress variable {} cannot be "
+                                               "evaluated at quadrature point {} of element {}, "
+                                               "reference point ({}, {}, {}): {}",
+                                               prestress_var[k].var, q, elems[e], X[0], X[1],
+                                               X[2], why);
           }
-          if (!std::isfinite(v))
-            error->all(FLERR, "Fix demfem: prestress {} is {} at quadrature point {} of element "
-                       "{}, reference point ({}, {}, {}); a stress must be finite",
-                       STRESS_NAMES[dim - 2][k], v, q, e, X[0], X[1], X[2]);
+          if (!std::isfinite(v) && key < bad)
+            bad = key, bad_msg = fmt::format("Fix demfem: prestress {} is {} at quadrature point "
+                                             "{} of element {}, reference point ({}, {}, {}); a "
+                                             "stress must be finite", STRESS_NAMES[dim - 2][k], v,
+                                             q, elems[e], X[0], X[1], X[2]);
           const int a = STRESS_IJ[dim - 2][k][0], b = STRESS_IJ[dim - 2][k][1];
           s[3 * a + b] = s[3 * b + a] = v;
         }
       }
     }
   }
+  error_at_min_tag(bad, bad_msg);
   demfem_error err;
-  if (demfem_wfe_prestress_force(wfe, sig.data(), F0.data(), &err))
-    lib_error("prestress", err.message);
+  std::vector<double> f0l(Uloc.size(), 0.0);
+  if (lwfe && demfem_wfe_prestress_force(lwfe, sig.data(), f0l.data(), &err))
+    error->one(FLERR, "Fix demfem: prestress: {}", err.message);
+  F0.assign(U.size(), 0.0);
+  owned_to_all(f0l, F0);    // (complete on every rank: the balance check reads every node)
 
   // its mean over the covered elements, for the comparison with the packing (report_balance)
   const std::vector<int> covered = covered_elements();
   const std::vector<double> ve = element_volumes();
-  double vol = 0.0;
-  for (double &v : sigma0_covered) v = 0.0;
+  double mine[10] = {0.0}, all[10];    // the volume, then the integral of sigma0
   for (int e = 0; e < ne; e++) {
-    if (!covered[e]) continue;
-    vol += ve[e];
+    const int32_t g = elems[e];
+    if (!covered[g] || !counts_element(g)) continue;
+    mine[0] += ve[g];
     for (int q = 0; q < nq; q++)
-      for (int k = 0; k < 9; k++) sigma0_covered[k] += ve[e] / nq * sig[((size_t) e * nq + q) * 9 + k];
+      for (int k = 0; k < 9; k++) mine[1 + k] += ve[g] / nq * sig[((size_t) e * nq + q) * 9 + k];
   }
-  if (vol > 0.0)
-    for (double &v : sigma0_covered) v /= vol;
+  MPI_Allreduce(mine, all, 10, MPI_DOUBLE, MPI_SUM, world);
+  for (int k = 0; k < 9; k++) sigma0_covered[k] = (all[0] > 0.0) ? all[1 + k] / all[0] : 0.0;
 }
 
 /* ----------------------------------------------------------------------

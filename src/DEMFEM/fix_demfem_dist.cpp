@@ -112,30 +112,95 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
 }
 
 /* ----------------------------------------------------------------------
-   the weighted FE model of the held elements: the whole mesh's materials
-   and continuum shares c at their quadrature points
+   the weighted FE model of the held elements: the materials, the continuum
+   share c = 1 - w at their quadrature points (with contact_weight segment
+   the elements a band end crosses integrated exactly, demfem_formulation.
+   rst, section 4.2), and the counts of the element classes (each element
+   counted by the owner of its first node).  The only FE model of the
+   continuum: no rank builds one of the whole mesh.  Collective.
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::make_local_model(const std::vector<double> &c)
+void FixDEMFEM::make_local_model()
 {
-  if (!lmesh) return;
-  const int32_t ne = demfem_partition_num_elems(part);
-  const int32_t *elems = demfem_partition_elems(part);
-  const int nq = demfem_wfe_num_qp(wfe);
-  std::vector<double> cl((size_t) ne * nq);
-  for (int32_t e = 0; e < ne; e++) std::copy_n(&c[(size_t) elems[e] * nq], nq, &cl[(size_t) e * nq]);
+  const int32_t ne = part ? demfem_partition_num_elems(part) : 0;
+  const int32_t *elems = ne ? demfem_partition_elems(part) : nullptr;
   demfem_error err;
-  if (demfem_wfe_create(lmesh, demfem_fe_elem_material(fe, elems[0]), quad_order, &lwfe, &err))
+  if (lmesh && demfem_wfe_create(lmesh, demfem_fe_elem_material(fe, elems[0]), quad_order, &lwfe, &err))
     error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
-  if (elem_materials) {    // (one material: the model's own, no table)
+  if (lwfe && elem_materials) {    // (one material: the model's own, no table)
     std::vector<demfem_material> table(ne);
     std::vector<int32_t> identity(ne);
     for (int32_t e = 0; e < ne; e++) table[e] = *demfem_fe_elem_material(fe, elems[e]), identity[e] = e;
     if (demfem_wfe_set_materials(lwfe, ne, table.data(), identity.data(), &err))
       error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
   }
-  if (demfem_wfe_set_weights(lwfe, cl.data(), &err))
+  const int nq = lwfe ? demfem_wfe_num_qp(lwfe) : 0;
+  const double *xq = lwfe ? demfem_wfe_qp_coords(lwfe) : nullptr;
+  std::vector<double> c((size_t) ne * nq + 1);
+  tagint bad = MAXTAGINT;    // the first bad point (element * nq + point), over the ranks
+  std::string bad_msg;
+  for (size_t k = 0; k < (size_t) ne * nq; k++) {
+    double Xq[3] = {xq[k * dim], xq[k * dim + 1], dim == 3 ? xq[k * dim + 2] : 0.0};
+    std::string why;
+    const double w = weight_at(Xq, &why);
+    const tagint key = (tagint) elems[k / nq] * nq + (tagint) (k % nq);
+    if (!(w >= 0.0 && w <= 1.0) && key < bad) {
+      bad = key;
+      bad_msg = weight_range_message(w, Xq, fmt::format("quadrature point {} of element {}",
+                                                        k % nq, elems[k / nq]), why);
+    }
+    c[k] = 1.0 - w;
+  }
+  error_at_min_tag(bad, bad_msg);
+
+  int ncut[3] = {0, 0, 0}, nclass[3] = {0, 0, 0};    // none, fitted, pointwise; full, blended, empty
+  for (int32_t e = 0; e < ne; e++) {
+    if (contact_segment && wprofile != WEIGHT_VARIABLE) {
+      int status;
+      if (demfem_wfe_cut_weights(mesh, elems[e], quad_order, (demfem_weight_profile) wprofile,
+                                 wdir, ws0, ws1, &c[(size_t) e * nq], &status, &err))
+        error->one(FLERR, "Fix demfem: cut elements: {}", err.message);
+      if (counts_element(elems[e])) ncut[status]++;
+    }
+    if (!counts_element(elems[e])) continue;
+    int all1 = 1, all0 = 1;    // (the classes of demfem_wfe_counts)
+    for (int q = 0; q < nq; q++) all1 &= (c[(size_t) e * nq + q] == 1.0), all0 &= (c[(size_t) e * nq + q] == 0.0);
+    nclass[all1 ? 0 : all0 ? 2 : 1]++;
+  }
+  if (lwfe && demfem_wfe_set_weights(lwfe, c.data(), &err))
     error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
+  int counts[6] = {ncut[0], ncut[1], ncut[2], nclass[0], nclass[1], nclass[2]};
+  MPI_Allreduce(counts, elem_counts, 6, MPI_INT, MPI_SUM, world);
+  const int nfitted = elem_counts[DEMFEM_CUT_FITTED], npoint = elem_counts[DEMFEM_CUT_POINTWISE];
+  if (comm->me == 0 && nfitted + npoint)
+    utils::logmesg(lmp, "Fix demfem {}: {} elements crossed by a band end: {} integrated "
+                   "exactly, {} point by point\n", id, nfitted + npoint, nfitted, npoint);
+  if (comm->me == 0 && npoint && demfem_mesh_elem_type(mesh) != DEMFEM_T4)    // no T4 rule has the 10 points it needs
+    error->warning(FLERR, "Fix demfem {}: {} elements crossed by a band end are integrated "
+                   "point by point, not exactly: 'quad 3' integrates affine ones exactly", id,
+                   npoint);
+}
+
+// a sum over the elements counts element e (global) on one rank: the owner of its first node
+bool FixDEMFEM::counts_element(int32_t e) const
+{
+  const int32_t first = demfem_mesh_connectivity(mesh)[(size_t) e * npe];
+  return std::binary_search(lnode.begin(), lnode.begin() + nowned, first);    // (increasing)
+}
+
+/* ----------------------------------------------------------------------
+   a nodal quantity from the held elements' model on every rank: each node's
+   value from its owner (complete there), one reduction of the mesh's size
+   at the setup (exact: one nonzero contributor per entry); X is overwritten
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::owned_to_all(const std::vector<double> &Xloc, std::vector<double> &X)
+{
+  std::fill(X.begin(), X.end(), 0.0);
+  for (int l = 0; l < nowned; l++)
+    std::copy_n(&Xloc[(size_t) l * ndof], ndof, &X[(size_t) lnode[l] * ndof]);
+  if (comm->nprocs > 1)
+    MPI_Allreduce(MPI_IN_PLACE, X.data(), (int) X.size(), MPI_DOUBLE, MPI_SUM, world);
 }
 
 /* ----------------------------------------------------------------------

@@ -256,16 +256,13 @@ void FixDEMFEM::make_models()
   }
   const demfem_material &first = table.empty() ? materials[0].constants : table[0];
   if (demfem_fe_create(mesh, &first, &fe, &err)) lib_error("FE model", err.message);
-  if (demfem_wfe_create(mesh, &first, quad_order, &wfe, &err))
-    lib_error("weighted FE model", err.message);
   uniform_rho = first.rho;
   elem_materials = !table.empty();
   if (!elem_materials) return;
 
   std::vector<int32_t> identity(ne);
   for (int32_t e = 0; e < ne; e++) identity[e] = e;
-  if (demfem_fe_set_materials(fe, ne, table.data(), identity.data(), &err) ||
-      demfem_wfe_set_materials(wfe, ne, table.data(), identity.data(), &err))
+  if (demfem_fe_set_materials(fe, ne, table.data(), identity.data(), &err))
     lib_error("materials", err.message);
   double Mmin = INFINITY, Mmax = -INFINITY;
   for (const demfem_material &m : table) {

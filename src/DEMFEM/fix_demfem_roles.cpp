@@ -76,8 +76,7 @@ void FixDEMFEM::build()
   commbuf.assign((size_t) (nfit + nghost + znode.size()) * 2 * ndof + 1, 0.0);
 
   if (comm->me == 0) {
-    int32_t nfull, nbl, nemp;
-    demfem_wfe_counts(wfe, &nfull, &nbl, &nemp);
+    const int nfull = elem_counts[3], nbl = elem_counts[4], nemp = elem_counts[5];
     utils::logmesg(lmp, "Fix demfem {}: {} mesh, {} nodes ({} prescribed, {} free), {} elements "
                    "({} continuum, {} blended, {} particle-only); particles: {} ghost, {} fit, {} "
                    "free; M_eff {} ({})\n",
@@ -278,49 +277,17 @@ void FixDEMFEM::assign_slots()
     zone_error("coupling", fmt::format("{} (mesh nodes are numbered from 0 in mesh order; {} "
                "prescribed nodes, {} fit particles)", err.message, nprescribed, nfit).c_str());
 
-  // continuum share 1 - w at quadrature points, weighted lumped mass
-  const int nq = demfem_wfe_num_qp(wfe);
-  const int32_t ne = demfem_mesh_num_elems(mesh);
-  const double *xq = demfem_wfe_qp_coords(wfe);
-  std::vector<double> c((size_t) ne * nq);
-  for (size_t k = 0; k < c.size(); k++) {
-    double Xq[3] = {xq[k * dim], xq[k * dim + 1], dim == 3 ? xq[k * dim + 2] : 0.0};
-    std::string why;
-    const double w = weight_at(Xq, &why);
-    if (!(w >= 0.0 && w <= 1.0))
-      error->all(FLERR, weight_range_message(
-                            w, Xq, fmt::format("quadrature point {} of element {}", k % nq, k / nq),
-                            why));
-    c[k] = 1.0 - w;
-  }
-  // contact_weight segment: the elements that a band end crosses integrated exactly
-  // (demfem_formulation.rst, section 4.2)
-  if (contact_segment && wprofile != WEIGHT_VARIABLE) {
-    int ncut[3] = {0, 0, 0};
-    for (int32_t e = 0; e < ne; e++) {
-      int status;
-      if (demfem_wfe_cut_weights(mesh, e, quad_order, (demfem_weight_profile) wprofile, wdir, ws0,
-                                 ws1, &c[(size_t) e * nq], &status, &err))
-        lib_error("cut elements", err.message);
-      ncut[status]++;
-    }
-    if (comm->me == 0 && ncut[DEMFEM_CUT_FITTED] + ncut[DEMFEM_CUT_POINTWISE])
-      utils::logmesg(lmp, "Fix demfem {}: {} elements crossed by a band end: {} integrated "
-                     "exactly, {} point by point\n", id,
-                     ncut[DEMFEM_CUT_FITTED] + ncut[DEMFEM_CUT_POINTWISE],
-                     ncut[DEMFEM_CUT_FITTED], ncut[DEMFEM_CUT_POINTWISE]);
-    if (comm->me == 0 && ncut[DEMFEM_CUT_POINTWISE] &&
-        demfem_mesh_elem_type(mesh) != DEMFEM_T4)    // no T4 rule has the 10 points it needs
-      error->warning(FLERR, "Fix demfem {}: {} elements crossed by a band end are integrated "
-                     "point by point, not exactly: 'quad 3' integrates affine ones exactly",
-                     id, ncut[DEMFEM_CUT_POINTWISE]);
-  }
-  if (demfem_wfe_set_weights(wfe, c.data(), &err)) lib_error("weights", err.message);
-  make_local_model(c);
-  demfem_wfe_lumped_mass(wfe, Mw.data());
+  // the held elements' model, and the weighted lumped mass and nodal volume of every node
+  make_local_model();
+  std::vector<double> ml(Uloc.size(), 0.0), vl(Uloc.size(), 0.0);
   const double one[3] = {1.0, 1.0, 1.0};
-  std::fill(Vw.begin(), Vw.end(), 0.0);
-  demfem_wfe_body_load(wfe, one, one, Vw.data(), &err);
+  if (lwfe) {
+    demfem_wfe_lumped_mass(lwfe, ml.data());
+    if (demfem_wfe_body_load(lwfe, one, one, vl.data(), &err))
+      error->one(FLERR, "Fix demfem: nodal volumes: {}", err.message);
+  }
+  owned_to_all(ml, Mw);
+  owned_to_all(vl, Vw);
   std::vector<double> nm(nz + 1), ni(nz + 1);
   for (int32_t z = 0; z < nz; z++) {
     nm[z] = Mw[(size_t) znode[z] * ndof];
