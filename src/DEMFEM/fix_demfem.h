@@ -258,11 +258,11 @@ class FixDEMFEM : public Fix {
   void report_balance();
 
   // ---- nodal state [nn][ndof]
-  std::vector<double> U, V, A, Fext, Fnode, Fx, Mw;
+  std::vector<double> U, V, A, Fext, Fx, Mw;
   std::vector<double> Vw;    // int (1 - w) N_a dV, per DOF (body force densities)
+  std::vector<double> Fnode;     // [owned nodes][ndof]: the FE nodal forces of the step
   std::vector<int> node_role;    // DEMFEM_NODE_FREE / PRESCRIBED
   std::vector<int> dof_hold;     // HOLD_* per nodal DOF
-  std::vector<double> bc_val;
 
   // ---- roles and slots (fix_demfem_roles.cpp); slot arrays replicated, by sorted atom ID
   int nfit, nghost, nprescribed, nfree;
@@ -303,9 +303,9 @@ class FixDEMFEM : public Fix {
   // ghost or fit particle, the absorbing band's nodes; cpl and held are in its numbering
   std::vector<int> znode;    // [nz] global ids, increasing
   std::vector<int> zof;      // [nn] position in Z, or -1
-  std::vector<int> zown;     // positions in Z of the nodes this rank owns
   std::vector<double> zu, zr;    // [nz][ndof] scratch
-  std::vector<size_t> held_dofs;    // every held node DOF (global)
+  std::vector<size_t> held_dofs;    // every held node DOF (global), increasing
+  std::vector<double> held_val;     // their bc values
   std::vector<int> halo_off;        // [2 nbr + 1]: send then receive offsets (nodes)
   std::vector<double> halo_buf;
   std::vector<MPI_Request> halo_req;    // [2 nbr]: receives then sends

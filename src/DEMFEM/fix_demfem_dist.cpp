@@ -68,6 +68,7 @@ void FixDEMFEM::setup_partition()
     error->one(FLERR, "Fix demfem: local mesh: {}", err.message);
   Uloc.assign((size_t) nl * ndof + 1, 0.0);
   Floc.assign(Uloc.size(), 0.0);
+  Fnode.assign((size_t) nowned * ndof + 1, 0.0);
 
   const int nb = demfem_partition_num_neighbors(part);
   halo_off.assign(2 * nb + 1, 0);
@@ -96,14 +97,9 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
   zof.assign(nn, -1);
   for (int a = 0; a < nn; a++)
     if (in[a]) zof[a] = (int) znode.size(), znode.push_back(a);
-  zown.clear();
   int_nodes.clear();
-  for (int l = 0; l < nowned; l++) {
-    if (zof[lnode[l]] >= 0)
-      zown.push_back(zof[lnode[l]]);
-    else
-      int_nodes.push_back(lnode[l]);
-  }
+  for (int l = 0; l < nowned; l++)
+    if (zof[lnode[l]] < 0) int_nodes.push_back(lnode[l]);
   nown_out = (int) int_nodes.size();
   for (int a : znode)
     if (node_role[a] == DEMFEM_NODE_FREE) int_nodes.push_back(a);

@@ -319,11 +319,11 @@ double FixDEMFEM::memory_usage()
 {
   auto bytes_of = [](const auto &v) { return (double) v.capacity() * sizeof(v[0]); };
   double bytes = (double) atom->nmax * (PA_NCOL * sizeof(double) + 2 * sizeof(int));
-  for (const auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &bc_val, &F0, &Fbody, &Uloc,
+  for (const auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &held_val, &F0, &Fbody, &Uloc,
                         &Floc, &zu, &zr, &halo_buf, &absorb_fnode, &absorb_fband, &local_block,
                         &node_w, &ghost_w, &seg_X, &commbuf, &dt_work_u, &dt_work_f})
     bytes += bytes_of(*v);
-  for (const auto *v : {&node_role, &dof_hold, &lnode, &int_nodes, &znode, &zof, &zown,
+  for (const auto *v : {&node_role, &dof_hold, &lnode, &int_nodes, &znode, &zof,
                         &halo_off, &absorb_nodes})
     bytes += bytes_of(*v);
   bytes += bytes_of(held_dofs) + bytes_of(local_rows);

@@ -57,9 +57,6 @@ void FixDEMFEM::build()
   F0.clear();
   balance_pending = 1;    // the prestress and the balance report wait for the first setup
 
-  held_dofs.clear();
-  for (size_t k = 0; k < dof_hold.size(); k++)
-    if (dof_hold[k] != HOLD_NONE) held_dofs.push_back(k);
   std::vector<int> zhold(znode.size() * ndof + 1, HOLD_NONE);
   for (size_t z = 0; z < znode.size(); z++)
     std::copy_n(&dof_hold[(size_t) znode[z] * ndof], ndof, &zhold[z * ndof]);
@@ -302,12 +299,14 @@ void FixDEMFEM::assign_slots()
 }
 
 /* ----------------------------------------------------------------------
-   boundary conditions on free nodes: the held DOFs and their values
+   boundary conditions on free nodes: the held DOFs (a later bc wins) and
+   their values
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::setup_bcs()
 {
   const double *Y = demfem_mesh_coords(mesh);
+  std::map<size_t, double> value;
   for (const BC &b : bcs) {
     std::vector<int> nodes;
     int32_t ns;
@@ -331,10 +330,13 @@ void FixDEMFEM::setup_bcs()
         if (!b.set[k]) continue;
         const size_t dof = (size_t) a * ndof + b.first_dof + k;
         dof_hold[dof] = b.hold;
-        bc_val[dof] = b.val[k];
+        value[dof] = b.val[k];
       }
     }
   }
+  held_dofs.clear();
+  held_val.clear();
+  for (const auto &kv : value) held_dofs.push_back(kv.first), held_val.push_back(kv.second);
 }
 
 /* ----------------------------------------------------------------------
@@ -463,12 +465,13 @@ void FixDEMFEM::set_pair_weights()
 // held values on U and V before a refit
 void FixDEMFEM::apply_bc_values()
 {
-  for (size_t k : held_dofs) {
+  for (size_t h = 0; h < held_dofs.size(); h++) {
+    const size_t k = held_dofs[h];
     if (dof_hold[k] == HOLD_VALUE) {
-      U[k] = bc_val[k];
+      U[k] = held_val[h];
       V[k] = 0.0;
     } else if (dof_hold[k] == HOLD_VELOCITY)
-      V[k] = bc_val[k];
+      V[k] = held_val[h];
   }
 }
 
@@ -560,7 +563,7 @@ void FixDEMFEM::refit_velocities()
 
 /* ----------------------------------------------------------------------
    FE internal and external forces on the owned nodes, from the held
-   elements: Fnode = Fext + Fbody - K_c U - F0 (+ extra); this rank's shares
+   elements: Fnode = Fext + Fbody - K_c U - F0 (+ extra), [owned][ndof]; this rank's shares
    of the strain energy 1/2 U.K_c U + F0.U and of the loads' potential
 ------------------------------------------------------------------------- */
 
@@ -577,8 +580,9 @@ void FixDEMFEM::compute_node_force(const double *extra)
       const size_t k = (size_t) lnode[l] * ndof + d;
       const double fl = Fext[k] + (body ? Fbody[k] : 0.0), f0 = pre ? F0[k] : 0.0;
       const double fi = Floc[(size_t) l * ndof + d];
-      Fnode[k] = fl - fi - f0;
-      if (extra) Fnode[k] += extra[k];
+      double &fn = Fnode[(size_t) l * ndof + d];
+      fn = fl - fi - f0;
+      if (extra) fn += extra[k];
       es += U[k] * fi;
       ext -= fl * U[k];
       e0 += f0 * U[k];
@@ -619,8 +623,11 @@ void FixDEMFEM::pull_back(const double *extra_node_force)
   // with Z's nodal forces, from their owners; commbuf holds 2 (nF + nG + nZ) + 1 values:
   // the second half receives the sum
   compute_node_force(extra_node_force);
-  for (int z : zown)
-    std::copy_n(&Fnode[(size_t) znode[z] * ndof], ndof, &commbuf[nF + nG + (size_t) z * ndof]);
+  for (int l = 0; l < nowned; l++) {    // (outside Z the pull-back is the identity)
+    const int z = zof[lnode[l]];
+    double *dst = (z >= 0) ? &commbuf[nF + nG + (size_t) z * ndof] : &Fx[(size_t) lnode[l] * ndof];
+    std::copy_n(&Fnode[(size_t) l * ndof], ndof, dst);
+  }
   double *sum = commbuf.data() + nF + nG + nZ;
   MPI_Allreduce(commbuf.data(), sum, (int) (nF + nG + nZ), MPI_DOUBLE, MPI_SUM, world);
   std::copy(sum, sum + nF, fit_f.begin());
@@ -631,10 +638,6 @@ void FixDEMFEM::pull_back(const double *extra_node_force)
                                zr.data(), &err))
     zone_error("pull-back", err.message);
   from_zone(zr.data(), Fx.data());
-  for (int a : int_nodes) {
-    if (zof[a] >= 0) break;    // Z's nodes follow the owned ones
-    std::copy_n(&Fnode[(size_t) a * ndof], ndof, &Fx[(size_t) a * ndof]);
-  }
 
   for (int i = 0; i < nlocal; i++) {
     double *gf = &pa[i][PA_GF];
