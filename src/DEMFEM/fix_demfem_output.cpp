@@ -313,11 +313,17 @@ int FixDEMFEM::restart_record_present()
   return any;
 }
 
+namespace {
+template <typename T> double bytes_of(const std::vector<T> &v)
+{
+  return (double) v.capacity() * sizeof(T);
+}
+}    // namespace
+
 // what the fix's own arrays hold (not libdemfem's objects: the mesh, the locator, the FE
 // models, the partition and the coupling; bench/parallel/README.md has their sizes)
 double FixDEMFEM::memory_usage()
 {
-  auto bytes_of = [](const auto &v) { return (double) v.capacity() * sizeof(v[0]); };
   double bytes = (double) atom->nmax * (PA_NCOL * sizeof(double) + 2 * sizeof(int));
   for (const auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &held_val, &F0, &Fbody, &Uloc,
                         &Floc, &zu, &zr, &halo_buf, &absorb_fnode, &absorb_fband, &local_block,
