@@ -283,8 +283,10 @@ void FixDEMFEM::init() try
   dtv = update->dt;
   dtf = 0.5 * update->dt * force->ftm2v;
 
-  if (!fe) make_models();    // the materials' formulas are evaluated at the first run
-  if (!built) build();
+  if (!built) {    // the materials' formulas are evaluated at the first run
+    make_models();
+    build();
+  }
   check_roles();
   set_pair_weights();
   apply_bc_values();

@@ -152,9 +152,9 @@ class FixDEMFEM : public Fix {
   int modify_node(int, char **);
   int modify_affine(int, char **);
 
-  // ---- mesh and models (replicated on every rank)
+  // ---- mesh and models (replicated on every rank: the mesh, the locator, Z's coupling)
   demfem_mesh *mesh;
-  demfem_fe *fe;
+  demfem_fe *fe;    // the whole mesh's materials and face loads, until the roles are set
   demfem_locator *loc;
   demfem_coupling *cpl;
   demfem_held *held;

@@ -84,6 +84,10 @@ void FixDEMFEM::build()
                    mass_option == DEMFEM_MASS_CONSISTENT ? "consistent" : "lumped");
   }
   report_partition();
+  // the whole mesh's FE model served the materials and the face loads: the held elements'
+  // model has them now
+  demfem_fe_destroy(fe);
+  fe = nullptr;
   built = 1;
 }
 
