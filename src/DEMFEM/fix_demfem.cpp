@@ -106,7 +106,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   nn = demfem_mesh_num_nodes(mesh);
   npe = demfem_elem_num_nodes(demfem_mesh_elem_type(mesh));
   const size_t nd = (size_t) nn * ndof;
-  for (auto *v : {&U, &V, &A, &Fext, &Fx, &Mw, &Vw}) v->assign(nd, 0.0);
+  for (auto *v : {&U, &V, &A, &Fx, &Mw}) v->assign(nd, 0.0);
   node_role.assign(nn, DEMFEM_NODE_FREE);
   dof_hold.assign(nd, HOLD_NONE);
 

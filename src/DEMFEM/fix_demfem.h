@@ -237,8 +237,8 @@ class FixDEMFEM : public Fix {
   int prestress_linear;            // prestress particles linear
   double sigma0_covered[9];        // the continuum's initial stress, mean over covered elements
   int balance_pending;             // report the balance of the reference at the next setup
-  std::vector<double> F0;          // int (1 - w) B^T sigma0 dV, constant
-  std::vector<double> Fbody;       // the body loads at this step
+  std::vector<double> F0;          // int (1 - w) B^T sigma0 dV, constant [owned][ndof]
+  std::vector<double> Fbody;       // the body loads at this step [owned][ndof]
 
   void parse_body(int &, int, char **);
   void parse_prestress(int &, int, char **);
@@ -250,17 +250,18 @@ class FixDEMFEM : public Fix {
   bool linear_stress_fit(const double *, const double *, const std::vector<int> &, double *) const;
   bool equilibrate_gradient(double *, const double[3][3]) const;
   std::string gradient_text(const double *) const;
-  void update_body_loads(bool = false);
+  void update_body_loads();
   void weight_gravity();
   double gravity_share_energy();
   void setup_reference();
   void check_prestress_balance();
   void report_balance();
 
-  // ---- nodal state [nn][ndof]
-  std::vector<double> U, V, A, Fext, Fx, Mw;
-  std::vector<double> Vw;    // int (1 - w) N_a dV, per DOF (body force densities)
-  std::vector<double> Fnode;     // [owned nodes][ndof]: the FE nodal forces of the step
+  // ---- nodal state [nn][ndof]; the loads and the step's forces [owned nodes][ndof]
+  std::vector<double> U, V, A, Fx, Mw;
+  std::vector<double> Fext;      // the face loads
+  std::vector<double> Vw;        // int (1 - w) N_a dV, per DOF (body force densities)
+  std::vector<double> Fnode;     // the FE nodal forces of the step
   std::vector<int> node_role;    // DEMFEM_NODE_FREE / PRESCRIBED
   std::vector<int> dof_hold;     // HOLD_* per nodal DOF
 

@@ -184,10 +184,10 @@ void FixDEMFEM::init_body()
    which is the weighted lumped mass times (g + b/rho, k/(rho j))
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::update_body_loads(bool all)
+void FixDEMFEM::update_body_loads()
 {
   if (!gravity_fix && !have_body) return;
-  if (Fbody.size() != U.size()) Fbody.assign(U.size(), 0.0);
+  if (Fbody.size() != Vw.size()) Fbody.assign(Vw.size(), 0.0);
   if (gravity_fix) {
     int gdim;
     const double *g = (const double *) gravity_fix->extract("gvec", gdim);
@@ -201,18 +201,13 @@ void FixDEMFEM::update_body_loads(bool all)
       if (body_var[k] >= 0) body_val[k] = input->variable->compute_equal(body_var[k]);
     modify->addstep_compute(update->ntimestep + 1);
   }
-  // M_a g + V_a b: the weighted lumped mass and nodal volume (the density may vary); on the
-  // owned nodes, or on all (the balance check of the reference)
-  auto node = [&](int a) {
+  // M_a g + V_a b: the weighted lumped mass and nodal volume (the density may vary), on the
+  // owned nodes
+  for (int l = 0; l < nowned; l++)
     for (int d = 0; d < ndof; d++) {
-      const size_t k = (size_t) a * ndof + d;
-      Fbody[k] = Vw[k] * body_val[d] + (d < dim ? Mw[k] * gvec[d] : 0.0);
+      const size_t o = (size_t) l * ndof + d;
+      Fbody[o] = Vw[o] * body_val[d] + (d < dim ? Mw[(size_t) lnode[l] * ndof + d] * gvec[d] : 0.0);
     }
-  };
-  if (all)
-    for (int a = 0; a < nn; a++) node(a);
-  else
-    for (int l = 0; l < nowned; l++) node(lnode[l]);
 }
 
 /* ----------------------------------------------------------------------
@@ -380,8 +375,7 @@ void FixDEMFEM::setup_prestress()
   std::vector<double> f0l(Uloc.size(), 0.0);
   if (lwfe && demfem_wfe_prestress_force(lwfe, sig.data(), f0l.data(), &err))
     error->one(FLERR, "Fix demfem: prestress: {}", err.message);
-  F0.assign(U.size(), 0.0);
-  owned_to_all(f0l, F0);    // (complete on every rank: the balance check reads every node)
+  F0.assign(f0l.begin(), f0l.begin() + (size_t) nowned * ndof);    // (the owned nodes' rows)
 
   // its mean over the covered elements, for the comparison with the packing (report_balance)
   const std::vector<int> covered = covered_elements();
@@ -676,35 +670,45 @@ std::vector<double> FixDEMFEM::element_volumes() const
 
 void FixDEMFEM::check_prestress_balance()
 {
-  if (prestress_mode == PRESTRESS_NONE || comm->me != 0) return;
+  if (prestress_mode == PRESTRESS_NONE) return;
   const int ne = demfem_mesh_num_elems(mesh);
   const int32_t *conn = demfem_mesh_connectivity(mesh);
-  std::vector<int> pure(nn, 1);
+  std::vector<char> pure(nn, 1);
   for (int e = 0; e < ne; e++) {
     int all0 = 1;
     for (int a = 0; a < npe; a++) all0 &= (node_w[conn[(size_t) e * npe + a]] == 0.0);
     if (!all0)
       for (int a = 0; a < npe; a++) pure[conn[(size_t) e * npe + a]] = 0;
   }
-  double scale = 0.0, worst = 0.0;
-  int worst_node = -1;
-  for (size_t k = 0; k < U.size(); k++) {
-    const double fb = Fbody.empty() ? 0.0 : Fbody[k];
-    scale = std::max({scale, std::fabs(F0[k]), std::fabs(fb), std::fabs(Fext[k])});
-    const int a = (int) (k / ndof);
-    if (!pure[a] || node_role[a] != DEMFEM_NODE_FREE || dof_hold[k] != HOLD_NONE) continue;
-    const double r = std::fabs(Fext[k] + fb - F0[k]);
-    if (r > worst) worst = r, worst_node = a;
-  }
-  if (worst_node >= 0 && worst > 1e-3 * scale) {
+  // over the owned nodes, then the ranks: the scale, and the worst residual with its node (the
+  // lowest-numbered of equal ones)
+  double scale = 0.0;
+  struct {
+    double r;
+    int node;
+  } worst = {0.0, nn}, all;
+  for (int l = 0; l < nowned; l++)
+    for (int d = 0; d < ndof; d++) {
+      const size_t o = (size_t) l * ndof + d, k = (size_t) lnode[l] * ndof + d;
+      const double fb = Fbody.empty() ? 0.0 : Fbody[o];
+      scale = std::max({scale, std::fabs(F0[o]), std::fabs(fb), std::fabs(Fext[o])});
+      const int a = lnode[l];
+      if (!pure[a] || node_role[a] != DEMFEM_NODE_FREE || dof_hold[k] != HOLD_NONE) continue;
+      const double r = std::fabs(Fext[o] + fb - F0[o]);
+      if (r > worst.r) worst = {r, a};
+    }
+  double scale_all;
+  MPI_Allreduce(&scale, &scale_all, 1, MPI_DOUBLE, MPI_MAX, world);
+  MPI_Allreduce(&worst, &all, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
+  if (comm->me == 0 && all.r > 0.0 && all.r > 1e-3 * scale_all) {
     const double *Y = demfem_mesh_coords(mesh);
+    const int w = all.node;
     error->warning(FLERR, "Fix demfem {}: the initial stress does not balance the body force and "
                    "loads of the continuum: at free node {} ({}, {}{}) the residual is {:.3g} of "
                    "the largest nodal load; the continuum will move away from its reference. "
                    "Check rho, the gravity, the prestress gradient, and the tractions "
-                   "sigma0.n on free boundaries", id, worst_node, Y[worst_node * dim],
-                   Y[worst_node * dim + 1],
-                   dim == 3 ? fmt::format(", {}", Y[worst_node * dim + 2]) : "", worst / scale);
+                   "sigma0.n on free boundaries", id, w, Y[w * dim], Y[w * dim + 1],
+                   dim == 3 ? fmt::format(", {}", Y[w * dim + 2]) : "", all.r / scale_all);
   }
 }
 
@@ -817,7 +821,7 @@ void FixDEMFEM::report_balance()
 void FixDEMFEM::setup_reference()
 {
   if (!balance_pending) return;
-  update_body_loads(true);
+  update_body_loads();
   setup_prestress();
   check_prestress_balance();
 }

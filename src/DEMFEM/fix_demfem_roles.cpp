@@ -288,7 +288,7 @@ void FixDEMFEM::assign_slots()
       error->one(FLERR, "Fix demfem: nodal volumes: {}", err.message);
   }
   owned_to_all(ml, Mw);
-  owned_to_all(vl, Vw);
+  Vw.assign(vl.begin(), vl.begin() + (size_t) nowned * ndof);    // (the owned nodes' rows)
   std::vector<double> nm(nz + 1), ni(nz + 1);
   for (int32_t z = 0; z < nz; z++) {
     nm[z] = Mw[(size_t) znode[z] * ndof];
@@ -352,8 +352,8 @@ void FixDEMFEM::setup_loads()
 {
   static const char *comp[2][6] = {{"ux", "uy", "phiz"}, {"ux", "uy", "uz", "phix", "phiy", "phiz"}};
   demfem_error err;
-  std::fill(Fext.begin(), Fext.end(), 0.0);
-  std::vector<double> F1(Fext.size());
+  Fext.assign((size_t) nowned * ndof, 0.0);    // the owned nodes' rows
+  std::vector<double> F1(loads.empty() ? 0 : (size_t) nn * ndof);
   for (const Load &l : loads) {
     const char *what = l.couple ? "couple" : "traction";
     int32_t nf;
@@ -375,9 +375,10 @@ void FixDEMFEM::setup_loads()
         if (dof_hold[k] != HOLD_NONE)
           error->all(FLERR, "Fix demfem: {} on face set {} acts on {} of node {}, which a bc "
                      "holds: the reaction would absorb it", what, l.set, comp[dim - 2][d], a);
-        Fext[k] += F1[k];
       }
     }
+    for (int j = 0; j < nowned; j++)
+      for (int d = 0; d < ndof; d++) Fext[(size_t) j * ndof + d] += F1[(size_t) lnode[j] * ndof + d];
   }
 }
 
@@ -582,7 +583,8 @@ void FixDEMFEM::compute_node_force(const double *extra)
   for (int l = 0; l < nowned; l++) {
     for (int d = 0; d < ndof; d++) {
       const size_t k = (size_t) lnode[l] * ndof + d;
-      const double fl = Fext[k] + (body ? Fbody[k] : 0.0), f0 = pre ? F0[k] : 0.0;
+      const size_t o = (size_t) l * ndof + d;
+      const double fl = Fext[o] + (body ? Fbody[o] : 0.0), f0 = pre ? F0[o] : 0.0;
       const double fi = Floc[(size_t) l * ndof + d];
       double &fn = Fnode[(size_t) l * ndof + d];
       fn = fl - fi - f0;

@@ -29,6 +29,7 @@ split, the nodal field equals the serial run's (0 and 1e-11).
 
 import math
 import os
+import re
 import unittest
 
 import numpy as np
@@ -200,9 +201,13 @@ class LithostaticColumn(unittest.TestCase):
         # a uniform prestress cannot balance gravity: the fix warns at the first run
         script = SCRIPT.replace("gravity grav", "gravity grav prestress -1.0 -1.0 0.0")
         script = script.replace("variable     nsteps index 15000", "variable     nsteps index 10")
-        r = dt.run_lammps(script)
-        self.assertRegex(r.log, r"WARNING: Fix demfem cpl: the initial stress does not balance "
-                         r"the body force and loads of the continuum: at free node \d+")
+        pattern = (r"WARNING: Fix demfem cpl: the initial stress does not balance the body "
+                   r"force and loads of the continuum: at free node \d+.*? the residual is \S+")
+        warned = [re.search(pattern, dt.run_lammps(script, nprocs=n).log) for n in (1, 2)]
+        self.assertIsNotNone(warned[0])
+        # the check runs on each rank's owned nodes and reduces: the same node and residual
+        self.assertIsNotNone(warned[1])
+        self.assertEqual(warned[1].group(0), warned[0].group(0))
 
 
 @unittest.skipIf(dt.intree_lmp() is None, "needs lmp")
