@@ -242,7 +242,9 @@ void ComputeDEMFEMSpectrum::bin_nodes()
     const int a = owned ? owned[l] : l;
     for (int v = 0; v < nv; v++)
       point[v] = (values[v].kind == VELOCITY ? V : U)[(size_t) a * ndof + values[v].index];
-    demfem_spectrum_add(sp, X[(size_t) a * dim + coord.index], M[(size_t) a * ndof], point.data());
+    // (the masses are the owned nodes' rows; none before the partition)
+    demfem_spectrum_add(sp, X[(size_t) a * dim + coord.index], owned ? M[(size_t) l * ndof] : 0.0,
+                        point.data());
   }
 }
 

@@ -106,7 +106,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   nn = demfem_mesh_num_nodes(mesh);
   npe = demfem_elem_num_nodes(demfem_mesh_elem_type(mesh));
   const size_t nd = (size_t) nn * ndof;
-  for (auto *v : {&U, &V, &A, &Fx, &Mw}) v->assign(nd, 0.0);
+  for (auto *v : {&U, &V, &A, &Fx}) v->assign(nd, 0.0);
   node_role.assign(nn, DEMFEM_NODE_FREE);
   dof_hold.assign(nd, HOLD_NONE);
 
@@ -505,8 +505,10 @@ double FixDEMFEM::fe_ke_local() const
 {
   double ke = 0.0;
   for (int l = 0; l < nowned; l++)
-    for (size_t k = (size_t) lnode[l] * ndof; k < (size_t) (lnode[l] + 1) * ndof; k++)
-      ke += Mw[k] * V[k] * V[k];
+    for (int d = 0; d < ndof; d++) {
+      const double v = V[(size_t) lnode[l] * ndof + d];
+      ke += Mw[(size_t) l * ndof + d] * v * v;
+    }
   return 0.5 * ke;
 }
 
@@ -632,7 +634,7 @@ void *FixDEMFEM::extract(const char *name, int &dimout)
   if (strcmp(name, "velocity") == 0) return V.data();
   if (strcmp(name, "acceleration") == 0) return A.data();
   if (strcmp(name, "force") == 0) return Fx.data();
-  if (strcmp(name, "mass") == 0) return Mw.data();
+  if (strcmp(name, "mass") == 0) return part ? Mw.data() : nullptr;    // the owned nodes' rows
   if (strcmp(name, "coords") == 0) return (void *) demfem_mesh_coords(mesh);
   // the nodes this rank owns (global ids; their state is current during a run), or null
   // before the mesh is partitioned (first run)

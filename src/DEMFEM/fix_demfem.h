@@ -257,8 +257,9 @@ class FixDEMFEM : public Fix {
   void check_prestress_balance();
   void report_balance();
 
-  // ---- nodal state [nn][ndof]; the loads and the step's forces [owned nodes][ndof]
-  std::vector<double> U, V, A, Fx, Mw;
+  // ---- nodal state [nn][ndof]; the masses, loads and the step's forces [owned nodes][ndof]
+  std::vector<double> U, V, A, Fx;
+  std::vector<double> Mw;        // the weighted lumped mass (and rotational inertia)
   std::vector<double> Fext;      // the face loads
   std::vector<double> Vw;        // int (1 - w) N_a dV, per DOF (body force densities)
   std::vector<double> Fnode;     // the FE nodal forces of the step
@@ -299,6 +300,7 @@ class FixDEMFEM : public Fix {
   int nowned;
   std::vector<int> int_nodes;    // the nodes this rank integrates: owned outside Z, then Z
   int nown_out;                  // how many of them are owned outside Z
+  std::vector<int> out_own;      // [nown_out] their rows among the owned nodes
   std::vector<double> Uloc, Floc;
   // the coupling zone Z (replicated): prescribed nodes, every node of an element that holds a
   // ghost or fit particle, the absorbing band's nodes; cpl and held are in its numbering
@@ -317,13 +319,12 @@ class FixDEMFEM : public Fix {
   void setup_zone(const std::vector<int32_t> &, const std::vector<int32_t> &);
   void make_local_model();
   bool counts_element(int32_t) const;
-  void owned_to_all(const std::vector<double> &, std::vector<double> &);
-  void check_continuum_mass() const;
+  void check_continuum_mass();
   void exchange_halo(double *, bool);
   void gather_nodal();
   void to_zone(const double *, double *) const;
   void from_zone(const double *, double *) const;
-  double diagonal_acceleration(size_t, double) const;
+  double diagonal_acceleration(size_t, size_t, double) const;
   bool zone_mass_solve(const double *, const double *, double *, double *, std::string *);
   std::string zone_message(const char *) const;
   void zone_error(const char *, const char *);

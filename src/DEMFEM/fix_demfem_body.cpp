@@ -206,7 +206,7 @@ void FixDEMFEM::update_body_loads()
   for (int l = 0; l < nowned; l++)
     for (int d = 0; d < ndof; d++) {
       const size_t o = (size_t) l * ndof + d;
-      Fbody[o] = Vw[o] * body_val[d] + (d < dim ? Mw[(size_t) lnode[l] * ndof + d] * gvec[d] : 0.0);
+      Fbody[o] = Vw[o] * body_val[d] + (d < dim ? Mw[o] * gvec[d] : 0.0);
     }
 }
 

@@ -98,8 +98,9 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
   for (int a = 0; a < nn; a++)
     if (in[a]) zof[a] = (int) znode.size(), znode.push_back(a);
   int_nodes.clear();
+  out_own.clear();
   for (int l = 0; l < nowned; l++)
-    if (zof[lnode[l]] < 0) int_nodes.push_back(lnode[l]);
+    if (zof[lnode[l]] < 0) int_nodes.push_back(lnode[l]), out_own.push_back(l);
   nown_out = (int) int_nodes.size();
   for (int a : znode)
     if (node_role[a] == DEMFEM_NODE_FREE) int_nodes.push_back(a);
@@ -185,38 +186,26 @@ bool FixDEMFEM::counts_element(int32_t e) const
 }
 
 /* ----------------------------------------------------------------------
-   a nodal quantity from the held elements' model on every rank: each node's
-   value from its owner (complete there), one reduction of the mesh's size
-   at the setup (exact: one nonzero contributor per entry); X is overwritten
-------------------------------------------------------------------------- */
-
-void FixDEMFEM::owned_to_all(const std::vector<double> &Xloc, std::vector<double> &X)
-{
-  std::fill(X.begin(), X.end(), 0.0);
-  for (int l = 0; l < nowned; l++)
-    std::copy_n(&Xloc[(size_t) l * ndof], ndof, &X[(size_t) lnode[l] * ndof]);
-  if (comm->nprocs > 1)
-    MPI_Allreduce(MPI_IN_PLACE, X.data(), (int) X.size(), MPI_DOUBLE, MPI_SUM, world);
-}
-
-/* ----------------------------------------------------------------------
    outside Z the effective mass is the node's own: it must be positive (the
    coupling checks Z's nodes)
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::check_continuum_mass() const
+void FixDEMFEM::check_continuum_mass()
 {
-  for (int a = 0; a < nn; a++) {
-    if (zof[a] >= 0) continue;
+  tagint first = MAXTAGINT;    // the lowest-numbered such node, over the ranks
+  std::string msg;
+  for (int j = 0; j < nown_out && first == MAXTAGINT; j++)
     for (int d : {0, ndof - 1}) {
-      const double m = Mw[(size_t) a * ndof + d];
-      if (!(m > 0.0))
-        error->all(FLERR, "Fix demfem: effective mass: M_eff is singular: free node {} has zero "
-                   "effective {} (its own weighted {} is {} and no slaved DOF with mass depends "
-                   "on it)", a, d < dim ? "mass" : "rotational inertia",
-                   d < dim ? "mass" : "rotational inertia", m);
+      const double m = Mw[(size_t) out_own[j] * ndof + d];
+      if (m > 0.0) continue;
+      first = int_nodes[j];
+      msg = fmt::format("Fix demfem: effective mass: M_eff is singular: free node {} has zero "
+                        "effective {} (its own weighted {} is {} and no slaved DOF with mass "
+                        "depends on it)", int_nodes[j], d < dim ? "mass" : "rotational inertia",
+                        d < dim ? "mass" : "rotational inertia", m);
+      break;
     }
-  }
+  error_at_min_tag(first, msg);
 }
 
 /* ----------------------------------------------------------------------
@@ -290,12 +279,12 @@ void FixDEMFEM::from_zone(const double *Z, double *X) const
     std::copy_n(Z + z * ndof, ndof, X + (size_t) znode[z] * ndof);
 }
 
-// a = f / m of node DOF k outside Z, as the coupling's solve has it (consistent: times the
-// inverse; lumped: divided by the row sum, which is m there); 0 when held
-double FixDEMFEM::diagonal_acceleration(size_t k, double f) const
+// a = f / m of node DOF k (global) outside Z, owned row o, as the coupling's solve has it
+// (consistent: times the inverse; lumped: divided by the row sum, which is m there); 0 when held
+double FixDEMFEM::diagonal_acceleration(size_t k, size_t o, double f) const
 {
   if (dof_hold[k] != HOLD_NONE) return 0.0;
-  return mass_option == DEMFEM_MASS_LUMPED ? f / Mw[k] : f * (1.0 / Mw[k]);
+  return mass_option == DEMFEM_MASS_LUMPED ? f / Mw[o] : f * (1.0 / Mw[o]);
 }
 
 /* ----------------------------------------------------------------------
@@ -317,7 +306,7 @@ bool FixDEMFEM::zone_mass_solve(const double *fit_r, const double *node_r, doubl
   for (int j = 0; j < nown_out; j++)
     for (int d = 0; d < ndof; d++) {
       const size_t k = (size_t) int_nodes[j] * ndof + d;
-      node_a[k] = diagonal_acceleration(k, node_r[k]);
+      node_a[k] = diagonal_acceleration(k, (size_t) out_own[j] * ndof + d, node_r[k]);
     }
   return true;
 }

@@ -170,7 +170,8 @@ bool FixDEMFEM::dt_mass_solve(const std::vector<double> &r, std::vector<double> 
   for (int j = 0; j < nown_out; j++)
     for (int d = 0; d < ndof; d++)
       a[o + (size_t) j * ndof + d] =
-          diagonal_acceleration((size_t) int_nodes[j] * ndof + d, r[o + (size_t) j * ndof + d]);
+          diagonal_acceleration((size_t) int_nodes[j] * ndof + d, (size_t) out_own[j] * ndof + d,
+                                r[o + (size_t) j * ndof + d]);
   demfem_error err;
   if (demfem_held_mass_solve(held, r.data() + dt_offset_fit(), r.data() + dt_offset_zone(),
                              a.data() + dt_offset_fit(), a.data() + dt_offset_zone(), &err)) {

@@ -287,13 +287,18 @@ void FixDEMFEM::assign_slots()
     if (demfem_wfe_body_load(lwfe, one, one, vl.data(), &err))
       error->one(FLERR, "Fix demfem: nodal volumes: {}", err.message);
   }
-  owned_to_all(ml, Mw);
-  Vw.assign(vl.begin(), vl.begin() + (size_t) nowned * ndof);    // (the owned nodes' rows)
-  std::vector<double> nm(nz + 1), ni(nz + 1);
-  for (int32_t z = 0; z < nz; z++) {
-    nm[z] = Mw[(size_t) znode[z] * ndof];
-    ni[z] = Mw[(size_t) znode[z] * ndof + ndof - 1];
+  Mw.assign(ml.begin(), ml.begin() + (size_t) nowned * ndof);    // (the owned nodes' rows)
+  Vw.assign(vl.begin(), vl.begin() + (size_t) nowned * ndof);
+  // Z's masses and inertias on every rank, from their owners
+  std::vector<double> zm(2 * (size_t) nz + 1, 0.0), nm(nz + 1), ni(nz + 1);
+  for (int l = 0; l < nowned; l++) {
+    const int z = zof[lnode[l]];
+    if (z < 0) continue;
+    zm[z] = Mw[(size_t) l * ndof];
+    zm[nz + z] = Mw[(size_t) l * ndof + ndof - 1];
   }
+  MPI_Allreduce(zm.data(), nm.data(), nz, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(zm.data() + nz, ni.data(), nz, MPI_DOUBLE, MPI_SUM, world);
   if (demfem_coupling_set_mass(cpl, (demfem_mass_option) mass_option, fit_m.data(), fit_I.data(),
                                fw.data(), ghost_m.data(), ghost_I.data(), gw.data(), nm.data(),
                                ni.data(), &err))
