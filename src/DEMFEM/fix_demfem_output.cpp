@@ -320,11 +320,14 @@ template <typename T> double bytes_of(const std::vector<T> &v)
 }
 }    // namespace
 
-// what the fix's own arrays hold (not libdemfem's objects: the mesh, the locator, the FE
-// models, the partition and the coupling; bench/parallel/README.md has their sizes)
+// what the fix's own arrays hold, and the mesh's coordinates and connectivity (not the rest
+// of libdemfem's objects, whose layouts are private: the mesh's sets and node-to-element map,
+// the locator, the FE model, the partition and the coupling; bench/parallel/README.md has
+// their sizes)
 double FixDEMFEM::memory_usage()
 {
   double bytes = (double) atom->nmax * (PA_NCOL * sizeof(double) + 2 * sizeof(int));
+  bytes += (double) nn * dim * sizeof(double) + (double) demfem_mesh_num_elems(mesh) * npe * sizeof(int32_t);
   for (const auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &held_val, &F0, &Fbody, &Uloc,
                         &Floc, &zu, &zr, &halo_buf, &absorb_fnode, &absorb_fband, &local_block,
                         &node_w, &ghost_w, &seg_X, &commbuf, &dt_work_u, &dt_work_f})
