@@ -16,6 +16,14 @@ Compared at step 1000: every atom's x, y, vx, vy, omega_z and accumulated rotati
 them differently on different rank counts), every node's displacement (dump_mesh VTU), and the partitioned
 total energy.  The bar is round-off: relative differences below 1e-10 of the displacement
 field's scale (measured values are printed).
+
+Memory per rank (MemoryPerRank): on a mesh-dominated strip, the per-rank memory that LAMMPS
+reports for the fix (the coupled run's maximum over the ranks minus that of the same particles
+under fix nve/sphere) falls from 1 to 2 and 4 ranks by what the arrays of the owned nodes save,
+computed from the partition the fix logs: the local array's 22 doubles and a row pointer per
+node, the masses, loads, nodal volumes and FE forces (4 doubles per DOF), and the held nodes'
+displacement and force copies (2 doubles per DOF).  With the whole-mesh storage they held
+before (the local array on rank 0, every array of the mesh's size) it does not fall at all.
 """
 
 import os
@@ -283,6 +291,63 @@ class Distributed(Compare):
         r = dt.run_lammps(wide_script(), nprocs=4)
         self.check_partition(r, 4)
         self.compare(r, "wide box, 4 ranks")
+
+
+MEM_SCRIPT = HEAD + """
+lattice      sq 1.0 origin 0 0 0
+region       box block -1 402 -1 41 -0.5 0.5 units box
+create_box   1 box
+region       parts block -0.1 11.9 -0.1 39.9 INF INF units box
+create_atoms 1 region parts
+set          group all diameter 1.0
+set          group all mass 1.0
+fix          wprop all property/atom d_wdem ghost yes
+pair_style   demfem/granular weight wdem
+pair_coeff   * * hooke 1000.0 0.0 tangential linear_nohistory 0.0 0.0
+region       overlap block 7.75 12.25 INF INF INF INF units box
+{integrator}
+fix          2d all enforce2d
+timestep     0.001
+run          0
+"""
+MEM_FIX = """fix          cpl all demfem mesh box Q4 198 20 4.0 400.0 -0.5 39.5 &
+             material lambda 1.0 mu 1.0 kappa 1.0 beta 1.0 rho 1.0 j 0.1 &
+             overlap overlap weight linear 1 0 0 7.75 12.25 mass lumped"""
+MEM_NODES, MEM_NDOF = 199 * 21, 3
+
+
+def rank_memory_max(log):
+    """the maximum over the ranks of LAMMPS's per-rank memory at the setup, bytes"""
+    m = re.search(r"Per MPI rank memory allocation \(min/avg/max\) = \S+ \| \S+ \| (\S+) Mbytes", log)
+    return float(m.group(1)) * 1024 * 1024
+
+
+@unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
+class MemoryPerRank(unittest.TestCase):
+    def fix_memory(self, nprocs):
+        coupled = dt.run_lammps(MEM_SCRIPT.format(integrator=MEM_FIX), nprocs=nprocs)
+        plain = dt.run_lammps(MEM_SCRIPT.format(integrator="fix nve all nve/sphere"),
+                              nprocs=nprocs)
+        return rank_memory_max(coupled.log) - rank_memory_max(plain.log), coupled.log
+
+    def test_owned_arrays_divide(self):
+        serial, log = self.fix_memory(1)
+        self.assertEqual(held_elements(log)[3], [MEM_NODES])
+        for nprocs in (2, 4):
+            mem, log = self.fix_memory(nprocs)
+            _, _, _, owned, halo = held_elements(log)
+            self.assertEqual(sum(owned), MEM_NODES)
+            # what each rank saves against one rank, from the layout of the owned-node arrays;
+            # the rank that saves least sets the maximum
+            row, dof = 22 * 8 + 8, MEM_NDOF * 8
+            saved = min(row * (MEM_NODES - o) + 4 * dof * (MEM_NODES - o) +
+                        2 * dof * (MEM_NODES - o - h) for o, h in zip(owned, halo))
+            print("\n  %d ranks: fix memory per rank (max) %.3f MB, serial %.3f MB; saved %.3f MB, "
+                  "expected from the owned arrays %.3f MB" % (nprocs, mem / 2**20, serial / 2**20,
+                                                               (serial - mem) / 2**20, saved / 2**20))
+            # LAMMPS prints the figures to 1 kB; the halo's rows of Uloc and Floc are counted
+            self.assertGreater(serial - mem, 0.9 * saved)
+            self.assertLess(serial - mem, 1.1 * saved)
 
 
 if __name__ == "__main__":
