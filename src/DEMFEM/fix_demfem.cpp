@@ -68,7 +68,7 @@ const char cite_fix_demfem[] =
 /* ---------------------------------------------------------------------- */
 
 FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
-    Fix(lmp, narg, arg), mesh(nullptr), fe(nullptr), wfe(nullptr), loc(nullptr), cpl(nullptr),
+    Fix(lmp, narg, arg), mesh(nullptr), fe(nullptr), loc(nullptr), cpl(nullptr),
     held(nullptr), part(nullptr), lmesh(nullptr), lwfe(nullptr), pa(nullptr), role(nullptr),
     slot(nullptr)
 {
@@ -84,7 +84,9 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   weight_index = -1;
   e_strain = e_ext = dissipated = ke_prev = absorbed = 0.0;
   built = restart_nodal = 0;
-  nowned = 0;
+  nowned = nown_out = 0;
+  elem_materials = 0;
+  for (int &n : elem_counts) n = 0;
   nodal_synced = 1;
   for (double &e : e_local) e = 0.0;
   restart_found_elsewhere = 0;
@@ -104,7 +106,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   nn = demfem_mesh_num_nodes(mesh);
   npe = demfem_elem_num_nodes(demfem_mesh_elem_type(mesh));
   const size_t nd = (size_t) nn * ndof;
-  for (auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &bc_val}) v->assign(nd, 0.0);
+  for (auto *v : {&U, &V, &A, &Fx}) v->assign(nd, 0.0);
   node_role.assign(nn, DEMFEM_NODE_FREE);
   dof_hold.assign(nd, HOLD_NONE);
 
@@ -175,7 +177,6 @@ FixDEMFEM::~FixDEMFEM()
   demfem_mesh_destroy(lmesh);
   demfem_partition_destroy(part);
   demfem_locator_destroy(loc);
-  demfem_wfe_destroy(wfe);
   demfem_fe_destroy(fe);
   demfem_mesh_destroy(mesh);
 }
@@ -282,8 +283,10 @@ void FixDEMFEM::init() try
   dtv = update->dt;
   dtf = 0.5 * update->dt * force->ftm2v;
 
-  if (!fe) make_models();    // the materials' formulas are evaluated at the first run
-  if (!built) build();
+  if (!built) {    // the materials' formulas are evaluated at the first run
+    make_models();
+    build();
+  }
   check_roles();
   set_pair_weights();
   apply_bc_values();
@@ -381,7 +384,7 @@ void FixDEMFEM::initial_integrate(int /*vflag*/)
     }
   }
   apply_bc_values();
-  exchange_halo(U);
+  exchange_halo(U.data(), false);
   refit_positions();
   refit_velocities();
   absorb_book();
@@ -405,7 +408,7 @@ void FixDEMFEM::post_force(int /*vflag*/)
   if (absorb_gamma > 0.0) absorb_forces();
   pull_back(absorb_gamma > 0.0 ? absorb_fnode.data() : nullptr);
   std::string why;
-  if (!zone_mass_solve(fit_fx.data(), Fx.data(), fit_a.data(), A.data(), false, &why))
+  if (!zone_mass_solve(fit_fx.data(), Fx.data(), fit_a.data(), A.data(), &why))
     lib_error("effective mass solve", why.c_str());
   nodal_synced = 0;
 
@@ -502,8 +505,10 @@ double FixDEMFEM::fe_ke_local() const
 {
   double ke = 0.0;
   for (int l = 0; l < nowned; l++)
-    for (size_t k = (size_t) lnode[l] * ndof; k < (size_t) (lnode[l] + 1) * ndof; k++)
-      ke += Mw[k] * V[k] * V[k];
+    for (int d = 0; d < ndof; d++) {
+      const double v = V[(size_t) lnode[l] * ndof + d];
+      ke += Mw[(size_t) l * ndof + d] * v * v;
+    }
   return 0.5 * ke;
 }
 
@@ -629,7 +634,7 @@ void *FixDEMFEM::extract(const char *name, int &dimout)
   if (strcmp(name, "velocity") == 0) return V.data();
   if (strcmp(name, "acceleration") == 0) return A.data();
   if (strcmp(name, "force") == 0) return Fx.data();
-  if (strcmp(name, "mass") == 0) return Mw.data();
+  if (strcmp(name, "mass") == 0) return part ? Mw.data() : nullptr;    // the owned nodes' rows
   if (strcmp(name, "coords") == 0) return (void *) demfem_mesh_coords(mesh);
   // the nodes this rank owns (global ids; their state is current during a run), or null
   // before the mesh is partitioned (first run)

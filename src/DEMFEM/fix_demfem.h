@@ -152,10 +152,9 @@ class FixDEMFEM : public Fix {
   int modify_node(int, char **);
   int modify_affine(int, char **);
 
-  // ---- mesh and models (replicated on every rank)
+  // ---- mesh and models (replicated on every rank: the mesh, the locator, Z's coupling)
   demfem_mesh *mesh;
-  demfem_fe *fe;
-  demfem_wfe *wfe;
+  demfem_fe *fe;    // the whole mesh's materials and face loads, until the roles are set
   demfem_locator *loc;
   demfem_coupling *cpl;
   demfem_held *held;
@@ -184,6 +183,7 @@ class FixDEMFEM : public Fix {
   };
   std::vector<MaterialSpec> materials;    // [0]: the whole mesh, then element sets in order
   double uniform_rho;                     // the mesh's density; NaN when it varies
+  int elem_materials;                     // a material per element (else materials[0])
   void parse_material(int &, int, char **);
   void check_materials();
   void read_material_file(const std::string &, demfem_material &);
@@ -237,8 +237,8 @@ class FixDEMFEM : public Fix {
   int prestress_linear;            // prestress particles linear
   double sigma0_covered[9];        // the continuum's initial stress, mean over covered elements
   int balance_pending;             // report the balance of the reference at the next setup
-  std::vector<double> F0;          // int (1 - w) B^T sigma0 dV, constant
-  std::vector<double> Fbody;       // the body loads at this step
+  std::vector<double> F0;          // int (1 - w) B^T sigma0 dV, constant [owned][ndof]
+  std::vector<double> Fbody;       // the body loads at this step [owned][ndof]
 
   void parse_body(int &, int, char **);
   void parse_prestress(int &, int, char **);
@@ -250,19 +250,21 @@ class FixDEMFEM : public Fix {
   bool linear_stress_fit(const double *, const double *, const std::vector<int> &, double *) const;
   bool equilibrate_gradient(double *, const double[3][3]) const;
   std::string gradient_text(const double *) const;
-  void update_body_loads(bool = false);
+  void update_body_loads();
   void weight_gravity();
   double gravity_share_energy();
   void setup_reference();
   void check_prestress_balance();
   void report_balance();
 
-  // ---- nodal state [nn][ndof]
-  std::vector<double> U, V, A, Fext, Fnode, Fx, Mw;
-  std::vector<double> Vw;    // int (1 - w) N_a dV, per DOF (body force densities)
+  // ---- nodal state [nn][ndof]; the masses, loads and the step's forces [owned nodes][ndof]
+  std::vector<double> U, V, A, Fx;
+  std::vector<double> Mw;        // the weighted lumped mass (and rotational inertia)
+  std::vector<double> Fext;      // the face loads
+  std::vector<double> Vw;        // int (1 - w) N_a dV, per DOF (body force densities)
+  std::vector<double> Fnode;     // the FE nodal forces of the step
   std::vector<int> node_role;    // DEMFEM_NODE_FREE / PRESCRIBED
   std::vector<int> dof_hold;     // HOLD_* per nodal DOF
-  std::vector<double> bc_val;
 
   // ---- roles and slots (fix_demfem_roles.cpp); slot arrays replicated, by sorted atom ID
   int nfit, nghost, nprescribed, nfree;
@@ -293,18 +295,21 @@ class FixDEMFEM : public Fix {
   // nodes and of Z (every step), and all entries after gather_nodal (output, between runs).
   demfem_partition *part;    // owner computes: the held elements and nodes, exchange lists
   demfem_mesh *lmesh;        // the held elements in the local numbering (none: null)
-  demfem_wfe *lwfe;          // their weighted FE model: the internal force of each step
+  demfem_wfe *lwfe;          // their weighted FE model (the only one): forces, masses, loads
+  int elem_counts[6];        // elements: not cut, cut fitted, pointwise; full, blended, empty
   std::vector<int> lnode;    // [local nodes] global id: the owned nodes, then the halo
   int nowned;
   std::vector<int> int_nodes;    // the nodes this rank integrates: owned outside Z, then Z
+  int nown_out;                  // how many of them are owned outside Z
+  std::vector<int> out_own;      // [nown_out] their rows among the owned nodes
   std::vector<double> Uloc, Floc;
   // the coupling zone Z (replicated): prescribed nodes, every node of an element that holds a
   // ghost or fit particle, the absorbing band's nodes; cpl and held are in its numbering
   std::vector<int> znode;    // [nz] global ids, increasing
   std::vector<int> zof;      // [nn] position in Z, or -1
-  std::vector<int> zown;     // positions in Z of the nodes this rank owns
   std::vector<double> zu, zr;    // [nz][ndof] scratch
-  std::vector<size_t> held_dofs;    // every held node DOF (global)
+  std::vector<size_t> held_dofs;    // every held node DOF (global), increasing
+  std::vector<double> held_val;     // their bc values
   std::vector<int> halo_off;        // [2 nbr + 1]: send then receive offsets (nodes)
   std::vector<double> halo_buf;
   std::vector<MPI_Request> halo_req;    // [2 nbr]: receives then sends
@@ -313,14 +318,15 @@ class FixDEMFEM : public Fix {
 
   void setup_partition();
   void setup_zone(const std::vector<int32_t> &, const std::vector<int32_t> &);
-  void make_local_model(const std::vector<double> &);
-  void check_continuum_mass() const;
-  void exchange_halo(std::vector<double> &);
+  void make_local_model();
+  bool counts_element(int32_t) const;
+  void check_continuum_mass();
+  void exchange_halo(double *, bool);
   void gather_nodal();
   void to_zone(const double *, double *) const;
   void from_zone(const double *, double *) const;
-  double diagonal_acceleration(size_t, double) const;
-  bool zone_mass_solve(const double *, const double *, double *, double *, bool, std::string *);
+  double diagonal_acceleration(size_t, size_t, double) const;
+  bool zone_mass_solve(const double *, const double *, double *, double *, std::string *);
   std::string zone_message(const char *) const;
   void zone_error(const char *, const char *);
   void continuum_energies();
@@ -364,6 +370,7 @@ class FixDEMFEM : public Fix {
   std::string estimate_critical_dt();
   size_t dt_offset_fit() const;
   size_t dt_offset_node() const;
+  size_t dt_offset_zone() const;
   double dt_dot(const std::vector<double> &, const std::vector<double> &);
   bool dt_mass_solve(const std::vector<double> &, std::vector<double> &, std::string &);
   void dt_stiffness(const std::vector<double> &, std::vector<double> &, const DtState &);
@@ -403,12 +410,14 @@ class FixDEMFEM : public Fix {
   double absorb_fine_ke();
 
   // ---- output (fix_demfem_output.cpp)
-  // the local array: the global array's rows, one block on rank 0 (a numpy view from
-  // Python), refreshed every local_freq steps (fix_modify local_every) and between runs
+  // the local array: the global array's rows of the nodes this rank owns, one block (a
+  // numpy view from Python), refreshed every local_freq steps (fix_modify local_every) and
+  // between runs
   std::vector<double> local_block;
   std::vector<double *> local_rows;
   void node_row(int, double *) const;    // one row of the global array (fix_demfem.cpp)
   void init_local_array();
+  void alloc_local_array(int);
   void refresh_local_array();
   void check_dump_mesh();
   void write_mesh(bigint);

@@ -32,6 +32,7 @@
 #include "demfem_element.h"
 #include "demfem_locate.h"
 #include "demfem_mesh.h"
+#include "demfem_partition.h"
 #include "demfem_weighted_fe.h"
 
 #include <algorithm>
@@ -183,10 +184,10 @@ void FixDEMFEM::init_body()
    which is the weighted lumped mass times (g + b/rho, k/(rho j))
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::update_body_loads(bool all)
+void FixDEMFEM::update_body_loads()
 {
   if (!gravity_fix && !have_body) return;
-  if (Fbody.size() != U.size()) Fbody.assign(U.size(), 0.0);
+  if (Fbody.size() != Vw.size()) Fbody.assign(Vw.size(), 0.0);
   if (gravity_fix) {
     int gdim;
     const double *g = (const double *) gravity_fix->extract("gvec", gdim);
@@ -200,18 +201,13 @@ void FixDEMFEM::update_body_loads(bool all)
       if (body_var[k] >= 0) body_val[k] = input->variable->compute_equal(body_var[k]);
     modify->addstep_compute(update->ntimestep + 1);
   }
-  // M_a g + V_a b: the weighted lumped mass and nodal volume (the density may vary); on the
-  // owned nodes, or on all (the balance check of the reference)
-  auto node = [&](int a) {
+  // M_a g + V_a b: the weighted lumped mass and nodal volume (the density may vary), on the
+  // owned nodes
+  for (int l = 0; l < nowned; l++)
     for (int d = 0; d < ndof; d++) {
-      const size_t k = (size_t) a * ndof + d;
-      Fbody[k] = Vw[k] * body_val[d] + (d < dim ? Mw[k] * gvec[d] : 0.0);
+      const size_t o = (size_t) l * ndof + d;
+      Fbody[o] = Vw[o] * body_val[d] + (d < dim ? Mw[o] * gvec[d] : 0.0);
     }
-  };
-  if (all)
-    for (int a = 0; a < nn; a++) node(a);
-  else
-    for (int l = 0; l < nowned; l++) node(lnode[l]);
 }
 
 /* ----------------------------------------------------------------------
@@ -266,12 +262,16 @@ double FixDEMFEM::gravity_share_energy()
 
 void FixDEMFEM::setup_prestress()
 {
-  F0.assign(U.size(), 0.0);
+  F0.clear();    // (none: no initial stress)
   for (double &v : sigma0_covered) v = 0.0;
   if (prestress_mode == PRESTRESS_NONE) return;
-  const int ne = demfem_mesh_num_elems(mesh), nq = demfem_wfe_num_qp(wfe);
-  const double *xq = demfem_wfe_qp_coords(wfe);
-  std::vector<double> sig((size_t) ne * nq * 9, 0.0);
+  // sigma0 at the held elements' quadrature points
+  const int ne = demfem_partition_num_elems(part), nq = lwfe ? demfem_wfe_num_qp(lwfe) : 0;
+  const int32_t *elems = ne ? demfem_partition_elems(part) : nullptr;
+  const double *xq = lwfe ? demfem_wfe_qp_coords(lwfe) : nullptr;
+  std::vector<double> sig((size_t) ne * nq * 9 + 1, 0.0);
+  tagint bad = MAXTAGINT;    // the first point whose stress fails (element * nq + point)
+  std::string bad_msg;
   const int nc = (dim == 2) ? 3 : 6;
 
   double ghat[3] = {0, 0, 0}, gmag = 0.0;
@@ -324,6 +324,7 @@ void FixDEMFEM::setup_prestress()
   for (int e = 0; e < ne; e++) {
     for (int q = 0; q < nq; q++) {
       const size_t p = (size_t) e * nq + q;
+      const tagint key = (tagint) elems[e] * nq + q;
       double X[3] = {xq[p * dim], xq[p * dim + 1], dim == 3 ? xq[p * dim + 2] : 0.0};
       double *s = &sig[p * 9];
       if (prestress_mode == PRESTRESS_PARTICLES) {
@@ -351,38 +352,44 @@ void FixDEMFEM::setup_prestress()
           } else {
             std::string why;
             v = eval_ref_formula(prestress_var[k], X, &why);
-            if (!why.empty())
-              error->all(FLERR, "Fix demfem: prestress variable {} cannot be evaluated at "
-                         "quadrature point {} of element {}, reference point ({}, {}, {}): {}",
-                         prestress_var[k].var, q, e, X[0], X[1], X[2], why);
+            if (!why.empty() && key < bad)
+              bad = key, bad_msg = fmt::format("Fix demfem: prestress variable {} cannot be "
+                                               "evaluated at quadrature point {} of element {}, "
+                                               "reference point ({}, {}, {}): {}",
+                                               prestress_var[k].var, q, elems[e], X[0], X[1],
+                                               X[2], why);
           }
-          if (!std::isfinite(v))
-            error->all(FLERR, "Fix demfem: prestress {} is {} at quadrature point {} of element "
-                       "{}, reference point ({}, {}, {}); a stress must be finite",
-                       STRESS_NAMES[dim - 2][k], v, q, e, X[0], X[1], X[2]);
+          if (!std::isfinite(v) && key < bad)
+            bad = key, bad_msg = fmt::format("Fix demfem: prestress {} is {} at quadrature point "
+                                             "{} of element {}, reference point ({}, {}, {}); a "
+                                             "stress must be finite", STRESS_NAMES[dim - 2][k], v,
+                                             q, elems[e], X[0], X[1], X[2]);
           const int a = STRESS_IJ[dim - 2][k][0], b = STRESS_IJ[dim - 2][k][1];
           s[3 * a + b] = s[3 * b + a] = v;
         }
       }
     }
   }
+  error_at_min_tag(bad, bad_msg);
   demfem_error err;
-  if (demfem_wfe_prestress_force(wfe, sig.data(), F0.data(), &err))
-    lib_error("prestress", err.message);
+  std::vector<double> f0l(Uloc.size(), 0.0);
+  if (lwfe && demfem_wfe_prestress_force(lwfe, sig.data(), f0l.data(), &err))
+    error->one(FLERR, "Fix demfem: prestress: {}", err.message);
+  F0.assign(f0l.begin(), f0l.begin() + (size_t) nowned * ndof);    // (the owned nodes' rows)
 
   // its mean over the covered elements, for the comparison with the packing (report_balance)
   const std::vector<int> covered = covered_elements();
   const std::vector<double> ve = element_volumes();
-  double vol = 0.0;
-  for (double &v : sigma0_covered) v = 0.0;
+  double mine[10] = {0.0}, all[10];    // the volume, then the integral of sigma0
   for (int e = 0; e < ne; e++) {
-    if (!covered[e]) continue;
-    vol += ve[e];
+    const int32_t g = elems[e];
+    if (!covered[g] || !counts_element(g)) continue;
+    mine[0] += ve[g];
     for (int q = 0; q < nq; q++)
-      for (int k = 0; k < 9; k++) sigma0_covered[k] += ve[e] / nq * sig[((size_t) e * nq + q) * 9 + k];
+      for (int k = 0; k < 9; k++) mine[1 + k] += ve[g] / nq * sig[((size_t) e * nq + q) * 9 + k];
   }
-  if (vol > 0.0)
-    for (double &v : sigma0_covered) v /= vol;
+  MPI_Allreduce(mine, all, 10, MPI_DOUBLE, MPI_SUM, world);
+  for (int k = 0; k < 9; k++) sigma0_covered[k] = (all[0] > 0.0) ? all[1 + k] / all[0] : 0.0;
 }
 
 /* ----------------------------------------------------------------------
@@ -663,35 +670,45 @@ std::vector<double> FixDEMFEM::element_volumes() const
 
 void FixDEMFEM::check_prestress_balance()
 {
-  if (prestress_mode == PRESTRESS_NONE || comm->me != 0) return;
+  if (prestress_mode == PRESTRESS_NONE) return;
   const int ne = demfem_mesh_num_elems(mesh);
   const int32_t *conn = demfem_mesh_connectivity(mesh);
-  std::vector<int> pure(nn, 1);
+  std::vector<char> pure(nn, 1);
   for (int e = 0; e < ne; e++) {
     int all0 = 1;
     for (int a = 0; a < npe; a++) all0 &= (node_w[conn[(size_t) e * npe + a]] == 0.0);
     if (!all0)
       for (int a = 0; a < npe; a++) pure[conn[(size_t) e * npe + a]] = 0;
   }
-  double scale = 0.0, worst = 0.0;
-  int worst_node = -1;
-  for (size_t k = 0; k < U.size(); k++) {
-    const double fb = Fbody.empty() ? 0.0 : Fbody[k];
-    scale = std::max({scale, std::fabs(F0[k]), std::fabs(fb), std::fabs(Fext[k])});
-    const int a = (int) (k / ndof);
-    if (!pure[a] || node_role[a] != DEMFEM_NODE_FREE || dof_hold[k] != HOLD_NONE) continue;
-    const double r = std::fabs(Fext[k] + fb - F0[k]);
-    if (r > worst) worst = r, worst_node = a;
-  }
-  if (worst_node >= 0 && worst > 1e-3 * scale) {
+  // over the owned nodes, then the ranks: the scale, and the worst residual with its node (the
+  // lowest-numbered of equal ones)
+  double scale = 0.0;
+  struct {
+    double r;
+    int node;
+  } worst = {0.0, nn}, all;
+  for (int l = 0; l < nowned; l++)
+    for (int d = 0; d < ndof; d++) {
+      const size_t o = (size_t) l * ndof + d, k = (size_t) lnode[l] * ndof + d;
+      const double fb = Fbody.empty() ? 0.0 : Fbody[o];
+      scale = std::max({scale, std::fabs(F0[o]), std::fabs(fb), std::fabs(Fext[o])});
+      const int a = lnode[l];
+      if (!pure[a] || node_role[a] != DEMFEM_NODE_FREE || dof_hold[k] != HOLD_NONE) continue;
+      const double r = std::fabs(Fext[o] + fb - F0[o]);
+      if (r > worst.r) worst = {r, a};
+    }
+  double scale_all;
+  MPI_Allreduce(&scale, &scale_all, 1, MPI_DOUBLE, MPI_MAX, world);
+  MPI_Allreduce(&worst, &all, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
+  if (comm->me == 0 && all.r > 0.0 && all.r > 1e-3 * scale_all) {
     const double *Y = demfem_mesh_coords(mesh);
+    const int w = all.node;
     error->warning(FLERR, "Fix demfem {}: the initial stress does not balance the body force and "
                    "loads of the continuum: at free node {} ({}, {}{}) the residual is {:.3g} of "
                    "the largest nodal load; the continuum will move away from its reference. "
                    "Check rho, the gravity, the prestress gradient, and the tractions "
-                   "sigma0.n on free boundaries", id, worst_node, Y[worst_node * dim],
-                   Y[worst_node * dim + 1],
-                   dim == 3 ? fmt::format(", {}", Y[worst_node * dim + 2]) : "", worst / scale);
+                   "sigma0.n on free boundaries", id, w, Y[w * dim], Y[w * dim + 1],
+                   dim == 3 ? fmt::format(", {}", Y[w * dim + 2]) : "", all.r / scale_all);
   }
 }
 
@@ -804,7 +821,7 @@ void FixDEMFEM::report_balance()
 void FixDEMFEM::setup_reference()
 {
   if (!balance_pending) return;
-  update_body_loads(true);
+  update_body_loads();
   setup_prestress();
   check_prestress_balance();
 }

@@ -62,11 +62,13 @@ void FixDEMFEM::setup_partition()
   const int32_t *ln = demfem_partition_local_nodes(part);
   lnode.assign(ln, ln + nl);
   nowned = demfem_partition_num_owned(part);
+  alloc_local_array(nowned);
   if (demfem_partition_num_elems(part) > 0 &&
       demfem_partition_local_mesh(part, mesh, &lmesh, &err))
     error->one(FLERR, "Fix demfem: local mesh: {}", err.message);
   Uloc.assign((size_t) nl * ndof + 1, 0.0);
   Floc.assign(Uloc.size(), 0.0);
+  Fnode.assign((size_t) nowned * ndof + 1, 0.0);
 
   const int nb = demfem_partition_num_neighbors(part);
   halo_off.assign(2 * nb + 1, 0);
@@ -95,14 +97,11 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
   zof.assign(nn, -1);
   for (int a = 0; a < nn; a++)
     if (in[a]) zof[a] = (int) znode.size(), znode.push_back(a);
-  zown.clear();
   int_nodes.clear();
-  for (int l = 0; l < nowned; l++) {
-    if (zof[lnode[l]] >= 0)
-      zown.push_back(zof[lnode[l]]);
-    else
-      int_nodes.push_back(lnode[l]);
-  }
+  out_own.clear();
+  for (int l = 0; l < nowned; l++)
+    if (zof[lnode[l]] < 0) int_nodes.push_back(lnode[l]), out_own.push_back(l);
+  nown_out = (int) int_nodes.size();
   for (int a : znode)
     if (node_role[a] == DEMFEM_NODE_FREE) int_nodes.push_back(a);
   zu.assign(znode.size() * ndof + 1, 0.0);
@@ -110,29 +109,80 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
 }
 
 /* ----------------------------------------------------------------------
-   the weighted FE model of the held elements: the whole mesh's materials
-   and continuum shares c at their quadrature points
+   the weighted FE model of the held elements: the materials, the continuum
+   share c = 1 - w at their quadrature points (with contact_weight segment
+   the elements a band end crosses integrated exactly, demfem_formulation.
+   rst, section 4.2), and the counts of the element classes (each element
+   counted by the owner of its first node).  The only FE model of the
+   continuum: no rank builds one of the whole mesh.  Collective.
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::make_local_model(const std::vector<double> &c)
+void FixDEMFEM::make_local_model()
 {
-  if (!lmesh) return;
-  const int32_t ne = demfem_partition_num_elems(part);
-  const int32_t *elems = demfem_partition_elems(part);
-  const int nq = demfem_wfe_num_qp(wfe);
-  std::vector<demfem_material> table(ne);
-  std::vector<int32_t> identity(ne);
-  std::vector<double> cl((size_t) ne * nq);
-  for (int32_t e = 0; e < ne; e++) {
-    table[e] = *demfem_fe_elem_material(fe, elems[e]);
-    identity[e] = e;
-    std::copy_n(&c[(size_t) elems[e] * nq], nq, &cl[(size_t) e * nq]);
-  }
+  const int32_t ne = part ? demfem_partition_num_elems(part) : 0;
+  const int32_t *elems = ne ? demfem_partition_elems(part) : nullptr;
   demfem_error err;
-  if (demfem_wfe_create(lmesh, &table[0], quad_order, &lwfe, &err) ||
-      demfem_wfe_set_materials(lwfe, ne, table.data(), identity.data(), &err) ||
-      demfem_wfe_set_weights(lwfe, cl.data(), &err))
+  if (lmesh && demfem_wfe_create(lmesh, demfem_fe_elem_material(fe, elems[0]), quad_order, &lwfe, &err))
     error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
+  if (lwfe && elem_materials) {    // (one material: the model's own, no table)
+    std::vector<demfem_material> table(ne);
+    std::vector<int32_t> identity(ne);
+    for (int32_t e = 0; e < ne; e++) table[e] = *demfem_fe_elem_material(fe, elems[e]), identity[e] = e;
+    if (demfem_wfe_set_materials(lwfe, ne, table.data(), identity.data(), &err))
+      error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
+  }
+  const int nq = lwfe ? demfem_wfe_num_qp(lwfe) : 0;
+  const double *xq = lwfe ? demfem_wfe_qp_coords(lwfe) : nullptr;
+  std::vector<double> c((size_t) ne * nq + 1);
+  tagint bad = MAXTAGINT;    // the first bad point (element * nq + point), over the ranks
+  std::string bad_msg;
+  for (size_t k = 0; k < (size_t) ne * nq; k++) {
+    double Xq[3] = {xq[k * dim], xq[k * dim + 1], dim == 3 ? xq[k * dim + 2] : 0.0};
+    std::string why;
+    const double w = weight_at(Xq, &why);
+    const tagint key = (tagint) elems[k / nq] * nq + (tagint) (k % nq);
+    if (!(w >= 0.0 && w <= 1.0) && key < bad) {
+      bad = key;
+      bad_msg = weight_range_message(w, Xq, fmt::format("quadrature point {} of element {}",
+                                                        k % nq, elems[k / nq]), why);
+    }
+    c[k] = 1.0 - w;
+  }
+  error_at_min_tag(bad, bad_msg);
+
+  int ncut[3] = {0, 0, 0}, nclass[3] = {0, 0, 0};    // none, fitted, pointwise; full, blended, empty
+  for (int32_t e = 0; e < ne; e++) {
+    if (contact_segment && wprofile != WEIGHT_VARIABLE) {
+      int status;
+      if (demfem_wfe_cut_weights(mesh, elems[e], quad_order, (demfem_weight_profile) wprofile,
+                                 wdir, ws0, ws1, &c[(size_t) e * nq], &status, &err))
+        error->one(FLERR, "Fix demfem: cut elements: {}", err.message);
+      if (counts_element(elems[e])) ncut[status]++;
+    }
+    if (!counts_element(elems[e])) continue;
+    int all1 = 1, all0 = 1;    // (the classes of demfem_wfe_counts)
+    for (int q = 0; q < nq; q++) all1 &= (c[(size_t) e * nq + q] == 1.0), all0 &= (c[(size_t) e * nq + q] == 0.0);
+    nclass[all1 ? 0 : all0 ? 2 : 1]++;
+  }
+  if (lwfe && demfem_wfe_set_weights(lwfe, c.data(), &err))
+    error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
+  int counts[6] = {ncut[0], ncut[1], ncut[2], nclass[0], nclass[1], nclass[2]};
+  MPI_Allreduce(counts, elem_counts, 6, MPI_INT, MPI_SUM, world);
+  const int nfitted = elem_counts[DEMFEM_CUT_FITTED], npoint = elem_counts[DEMFEM_CUT_POINTWISE];
+  if (comm->me == 0 && nfitted + npoint)
+    utils::logmesg(lmp, "Fix demfem {}: {} elements crossed by a band end: {} integrated "
+                   "exactly, {} point by point\n", id, nfitted + npoint, nfitted, npoint);
+  if (comm->me == 0 && npoint && demfem_mesh_elem_type(mesh) != DEMFEM_T4)    // no T4 rule has the 10 points it needs
+    error->warning(FLERR, "Fix demfem {}: {} elements crossed by a band end are integrated "
+                   "point by point, not exactly: 'quad 3' integrates affine ones exactly", id,
+                   npoint);
+}
+
+// a sum over the elements counts element e (global) on one rank: the owner of its first node
+bool FixDEMFEM::counts_element(int32_t e) const
+{
+  const int32_t first = demfem_mesh_connectivity(mesh)[(size_t) e * npe];
+  return std::binary_search(lnode.begin(), lnode.begin() + nowned, first);    // (increasing)
 }
 
 /* ----------------------------------------------------------------------
@@ -140,27 +190,32 @@ void FixDEMFEM::make_local_model(const std::vector<double> &c)
    coupling checks Z's nodes)
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::check_continuum_mass() const
+void FixDEMFEM::check_continuum_mass()
 {
-  for (int a = 0; a < nn; a++) {
-    if (zof[a] >= 0) continue;
+  tagint first = MAXTAGINT;    // the lowest-numbered such node, over the ranks
+  std::string msg;
+  for (int j = 0; j < nown_out && first == MAXTAGINT; j++)
     for (int d : {0, ndof - 1}) {
-      const double m = Mw[(size_t) a * ndof + d];
-      if (!(m > 0.0))
-        error->all(FLERR, "Fix demfem: effective mass: M_eff is singular: free node {} has zero "
-                   "effective {} (its own weighted {} is {} and no slaved DOF with mass depends "
-                   "on it)", a, d < dim ? "mass" : "rotational inertia",
-                   d < dim ? "mass" : "rotational inertia", m);
+      const double m = Mw[(size_t) out_own[j] * ndof + d];
+      if (m > 0.0) continue;
+      first = int_nodes[j];
+      msg = fmt::format("Fix demfem: effective mass: M_eff is singular: free node {} has zero "
+                        "effective {} (its own weighted {} is {} and no slaved DOF with mass "
+                        "depends on it)", int_nodes[j], d < dim ? "mass" : "rotational inertia",
+                        d < dim ? "mass" : "rotational inertia", m);
+      break;
     }
-  }
+  error_at_min_tag(first, msg);
 }
 
 /* ----------------------------------------------------------------------
-   one forward exchange: X of the halo nodes from their owners
+   one forward exchange: X of the halo nodes from their owners; X [node]
+   [ndof] by global node, or (local) by local node
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::exchange_halo(std::vector<double> &X)
+void FixDEMFEM::exchange_halo(double *X, bool local)
 {
+  auto at = [&](int32_t l) { return X + (size_t) (local ? l : lnode[l]) * ndof; };
   const int nb = demfem_partition_num_neighbors(part);
   if (nb == 0) return;
   MPI_Request *req = halo_req.data();
@@ -174,7 +229,7 @@ void FixDEMFEM::exchange_halo(std::vector<double> &X)
     const int n = demfem_partition_send_list(part, k, &list);
     double *b = &halo_buf[(size_t) halo_off[k] * ndof];
     for (int j = 0; j < n; j++)
-      std::copy_n(&X[(size_t) lnode[list[j]] * ndof], ndof, b + (size_t) j * ndof);
+      std::copy_n(at(list[j]), ndof, b + (size_t) j * ndof);
     MPI_Isend(b, n * ndof, MPI_DOUBLE, demfem_partition_neighbor(part, k), HALO_TAG, world,
               &req[nb + k]);
   }
@@ -183,7 +238,7 @@ void FixDEMFEM::exchange_halo(std::vector<double> &X)
     const int n = demfem_partition_recv_list(part, k, &list);
     const double *b = &halo_buf[(size_t) halo_off[nb + k] * ndof];
     for (int j = 0; j < n; j++)
-      std::copy_n(b + (size_t) j * ndof, ndof, &X[(size_t) lnode[list[j]] * ndof]);
+      std::copy_n(b + (size_t) j * ndof, ndof, at(list[j]));
   }
 }
 
@@ -224,23 +279,22 @@ void FixDEMFEM::from_zone(const double *Z, double *X) const
     std::copy_n(Z + z * ndof, ndof, X + (size_t) znode[z] * ndof);
 }
 
-// a = f / m of node DOF k outside Z, as the coupling's solve has it (consistent: times the
-// inverse; lumped: divided by the row sum, which is m there); 0 when held
-double FixDEMFEM::diagonal_acceleration(size_t k, double f) const
+// a = f / m of node DOF k (global) outside Z, owned row o, as the coupling's solve has it
+// (consistent: times the inverse; lumped: divided by the row sum, which is m there); 0 when held
+double FixDEMFEM::diagonal_acceleration(size_t k, size_t o, double f) const
 {
   if (dof_hold[k] != HOLD_NONE) return 0.0;
-  return mass_option == DEMFEM_MASS_LUMPED ? f / Mw[k] : f * (1.0 / Mw[k]);
+  return mass_option == DEMFEM_MASS_LUMPED ? f / Mw[o] : f * (1.0 / Mw[o]);
 }
 
 /* ----------------------------------------------------------------------
-   M_eff a = r with the held DOFs: Z through the coupling, the other nodes
-   by division; node arrays [nn][ndof]; all: every node (replicated), else
-   this rank's owned nodes.  A failure of the solve: false, and its message
-   in *why
+   M_eff a = r with the held DOFs: Z through the coupling, this rank's
+   owned nodes outside Z by division; node arrays [nn][ndof].  A failure of
+   the solve: false, and its message in *why
 ------------------------------------------------------------------------- */
 
 bool FixDEMFEM::zone_mass_solve(const double *fit_r, const double *node_r, double *fit_a,
-                                double *node_a, bool all, std::string *why)
+                                double *node_a, std::string *why)
 {
   demfem_error err;
   to_zone(node_r, zr.data());
@@ -249,21 +303,11 @@ bool FixDEMFEM::zone_mass_solve(const double *fit_r, const double *node_r, doubl
     return false;
   }
   from_zone(zu.data(), node_a);
-  auto solve = [&](int a) {
+  for (int j = 0; j < nown_out; j++)
     for (int d = 0; d < ndof; d++) {
-      const size_t k = (size_t) a * ndof + d;
-      node_a[k] = diagonal_acceleration(k, node_r[k]);
+      const size_t k = (size_t) int_nodes[j] * ndof + d;
+      node_a[k] = diagonal_acceleration(k, (size_t) out_own[j] * ndof + d, node_r[k]);
     }
-  };
-  if (all) {
-    for (int a = 0; a < nn; a++)
-      if (zof[a] < 0) solve(a);
-  } else {
-    for (int a : int_nodes) {
-      if (zof[a] >= 0) break;    // Z's nodes follow the owned ones
-      solve(a);
-    }
-  }
   return true;
 }
 

@@ -57,9 +57,6 @@ void FixDEMFEM::build()
   F0.clear();
   balance_pending = 1;    // the prestress and the balance report wait for the first setup
 
-  held_dofs.clear();
-  for (size_t k = 0; k < dof_hold.size(); k++)
-    if (dof_hold[k] != HOLD_NONE) held_dofs.push_back(k);
   std::vector<int> zhold(znode.size() * ndof + 1, HOLD_NONE);
   for (size_t z = 0; z < znode.size(); z++)
     std::copy_n(&dof_hold[(size_t) znode[z] * ndof], ndof, &zhold[z * ndof]);
@@ -76,8 +73,7 @@ void FixDEMFEM::build()
   commbuf.assign((size_t) (nfit + nghost + znode.size()) * 2 * ndof + 1, 0.0);
 
   if (comm->me == 0) {
-    int32_t nfull, nbl, nemp;
-    demfem_wfe_counts(wfe, &nfull, &nbl, &nemp);
+    const int nfull = elem_counts[3], nbl = elem_counts[4], nemp = elem_counts[5];
     utils::logmesg(lmp, "Fix demfem {}: {} mesh, {} nodes ({} prescribed, {} free), {} elements "
                    "({} continuum, {} blended, {} particle-only); particles: {} ghost, {} fit, {} "
                    "free; M_eff {} ({})\n",
@@ -88,6 +84,10 @@ void FixDEMFEM::build()
                    mass_option == DEMFEM_MASS_CONSISTENT ? "consistent" : "lumped");
   }
   report_partition();
+  // the whole mesh's FE model served the materials and the face loads: the held elements'
+  // model has them now
+  demfem_fe_destroy(fe);
+  fe = nullptr;
   built = 1;
 }
 
@@ -278,54 +278,27 @@ void FixDEMFEM::assign_slots()
     zone_error("coupling", fmt::format("{} (mesh nodes are numbered from 0 in mesh order; {} "
                "prescribed nodes, {} fit particles)", err.message, nprescribed, nfit).c_str());
 
-  // continuum share 1 - w at quadrature points, weighted lumped mass
-  const int nq = demfem_wfe_num_qp(wfe);
-  const int32_t ne = demfem_mesh_num_elems(mesh);
-  const double *xq = demfem_wfe_qp_coords(wfe);
-  std::vector<double> c((size_t) ne * nq);
-  for (size_t k = 0; k < c.size(); k++) {
-    double Xq[3] = {xq[k * dim], xq[k * dim + 1], dim == 3 ? xq[k * dim + 2] : 0.0};
-    std::string why;
-    const double w = weight_at(Xq, &why);
-    if (!(w >= 0.0 && w <= 1.0))
-      error->all(FLERR, weight_range_message(
-                            w, Xq, fmt::format("quadrature point {} of element {}", k % nq, k / nq),
-                            why));
-    c[k] = 1.0 - w;
-  }
-  // contact_weight segment: the elements that a band end crosses integrated exactly
-  // (demfem_formulation.rst, section 4.2)
-  if (contact_segment && wprofile != WEIGHT_VARIABLE) {
-    int ncut[3] = {0, 0, 0};
-    for (int32_t e = 0; e < ne; e++) {
-      int status;
-      if (demfem_wfe_cut_weights(mesh, e, quad_order, (demfem_weight_profile) wprofile, wdir, ws0,
-                                 ws1, &c[(size_t) e * nq], &status, &err))
-        lib_error("cut elements", err.message);
-      ncut[status]++;
-    }
-    if (comm->me == 0 && ncut[DEMFEM_CUT_FITTED] + ncut[DEMFEM_CUT_POINTWISE])
-      utils::logmesg(lmp, "Fix demfem {}: {} elements crossed by a band end: {} integrated "
-                     "exactly, {} point by point\n", id,
-                     ncut[DEMFEM_CUT_FITTED] + ncut[DEMFEM_CUT_POINTWISE],
-                     ncut[DEMFEM_CUT_FITTED], ncut[DEMFEM_CUT_POINTWISE]);
-    if (comm->me == 0 && ncut[DEMFEM_CUT_POINTWISE] &&
-        demfem_mesh_elem_type(mesh) != DEMFEM_T4)    // no T4 rule has the 10 points it needs
-      error->warning(FLERR, "Fix demfem {}: {} elements crossed by a band end are integrated "
-                     "point by point, not exactly: 'quad 3' integrates affine ones exactly",
-                     id, ncut[DEMFEM_CUT_POINTWISE]);
-  }
-  if (demfem_wfe_set_weights(wfe, c.data(), &err)) lib_error("weights", err.message);
-  make_local_model(c);
-  demfem_wfe_lumped_mass(wfe, Mw.data());
+  // the held elements' model, and the weighted lumped mass and nodal volume of every node
+  make_local_model();
+  std::vector<double> ml(Uloc.size(), 0.0), vl(Uloc.size(), 0.0);
   const double one[3] = {1.0, 1.0, 1.0};
-  std::fill(Vw.begin(), Vw.end(), 0.0);
-  demfem_wfe_body_load(wfe, one, one, Vw.data(), &err);
-  std::vector<double> nm(nz + 1), ni(nz + 1);
-  for (int32_t z = 0; z < nz; z++) {
-    nm[z] = Mw[(size_t) znode[z] * ndof];
-    ni[z] = Mw[(size_t) znode[z] * ndof + ndof - 1];
+  if (lwfe) {
+    demfem_wfe_lumped_mass(lwfe, ml.data());
+    if (demfem_wfe_body_load(lwfe, one, one, vl.data(), &err))
+      error->one(FLERR, "Fix demfem: nodal volumes: {}", err.message);
   }
+  Mw.assign(ml.begin(), ml.begin() + (size_t) nowned * ndof);    // (the owned nodes' rows)
+  Vw.assign(vl.begin(), vl.begin() + (size_t) nowned * ndof);
+  // Z's masses and inertias on every rank, from their owners
+  std::vector<double> zm(2 * (size_t) nz + 1, 0.0), nm(nz + 1), ni(nz + 1);
+  for (int l = 0; l < nowned; l++) {
+    const int z = zof[lnode[l]];
+    if (z < 0) continue;
+    zm[z] = Mw[(size_t) l * ndof];
+    zm[nz + z] = Mw[(size_t) l * ndof + ndof - 1];
+  }
+  MPI_Allreduce(zm.data(), nm.data(), nz, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(zm.data() + nz, ni.data(), nz, MPI_DOUBLE, MPI_SUM, world);
   if (demfem_coupling_set_mass(cpl, (demfem_mass_option) mass_option, fit_m.data(), fit_I.data(),
                                fw.data(), ghost_m.data(), ghost_I.data(), gw.data(), nm.data(),
                                ni.data(), &err))
@@ -335,12 +308,14 @@ void FixDEMFEM::assign_slots()
 }
 
 /* ----------------------------------------------------------------------
-   boundary conditions on free nodes: the held DOFs and their values
+   boundary conditions on free nodes: the held DOFs (a later bc wins) and
+   their values
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::setup_bcs()
 {
   const double *Y = demfem_mesh_coords(mesh);
+  std::map<size_t, double> value;
   for (const BC &b : bcs) {
     std::vector<int> nodes;
     int32_t ns;
@@ -364,10 +339,13 @@ void FixDEMFEM::setup_bcs()
         if (!b.set[k]) continue;
         const size_t dof = (size_t) a * ndof + b.first_dof + k;
         dof_hold[dof] = b.hold;
-        bc_val[dof] = b.val[k];
+        value[dof] = b.val[k];
       }
     }
   }
+  held_dofs.clear();
+  held_val.clear();
+  for (const auto &kv : value) held_dofs.push_back(kv.first), held_val.push_back(kv.second);
 }
 
 /* ----------------------------------------------------------------------
@@ -379,8 +357,8 @@ void FixDEMFEM::setup_loads()
 {
   static const char *comp[2][6] = {{"ux", "uy", "phiz"}, {"ux", "uy", "uz", "phix", "phiy", "phiz"}};
   demfem_error err;
-  std::fill(Fext.begin(), Fext.end(), 0.0);
-  std::vector<double> F1(Fext.size());
+  Fext.assign((size_t) nowned * ndof, 0.0);    // the owned nodes' rows
+  std::vector<double> F1(loads.empty() ? 0 : (size_t) nn * ndof);
   for (const Load &l : loads) {
     const char *what = l.couple ? "couple" : "traction";
     int32_t nf;
@@ -402,9 +380,10 @@ void FixDEMFEM::setup_loads()
         if (dof_hold[k] != HOLD_NONE)
           error->all(FLERR, "Fix demfem: {} on face set {} acts on {} of node {}, which a bc "
                      "holds: the reaction would absorb it", what, l.set, comp[dim - 2][d], a);
-        Fext[k] += F1[k];
       }
     }
+    for (int j = 0; j < nowned; j++)
+      for (int d = 0; d < ndof; d++) Fext[(size_t) j * ndof + d] += F1[(size_t) lnode[j] * ndof + d];
   }
 }
 
@@ -510,12 +489,13 @@ void FixDEMFEM::set_pair_weights()
 // held values on U and V before a refit
 void FixDEMFEM::apply_bc_values()
 {
-  for (size_t k : held_dofs) {
+  for (size_t h = 0; h < held_dofs.size(); h++) {
+    const size_t k = held_dofs[h];
     if (dof_hold[k] == HOLD_VALUE) {
-      U[k] = bc_val[k];
+      U[k] = held_val[h];
       V[k] = 0.0;
     } else if (dof_hold[k] == HOLD_VELOCITY)
-      V[k] = bc_val[k];
+      V[k] = held_val[h];
   }
 }
 
@@ -607,7 +587,7 @@ void FixDEMFEM::refit_velocities()
 
 /* ----------------------------------------------------------------------
    FE internal and external forces on the owned nodes, from the held
-   elements: Fnode = Fext + Fbody - K_c U - F0 (+ extra); this rank's shares
+   elements: Fnode = Fext + Fbody - K_c U - F0 (+ extra), [owned][ndof]; this rank's shares
    of the strain energy 1/2 U.K_c U + F0.U and of the loads' potential
 ------------------------------------------------------------------------- */
 
@@ -622,10 +602,12 @@ void FixDEMFEM::compute_node_force(const double *extra)
   for (int l = 0; l < nowned; l++) {
     for (int d = 0; d < ndof; d++) {
       const size_t k = (size_t) lnode[l] * ndof + d;
-      const double fl = Fext[k] + (body ? Fbody[k] : 0.0), f0 = pre ? F0[k] : 0.0;
+      const size_t o = (size_t) l * ndof + d;
+      const double fl = Fext[o] + (body ? Fbody[o] : 0.0), f0 = pre ? F0[o] : 0.0;
       const double fi = Floc[(size_t) l * ndof + d];
-      Fnode[k] = fl - fi - f0;
-      if (extra) Fnode[k] += extra[k];
+      double &fn = Fnode[(size_t) l * ndof + d];
+      fn = fl - fi - f0;
+      if (extra) fn += extra[k];
       es += U[k] * fi;
       ext -= fl * U[k];
       e0 += f0 * U[k];
@@ -666,8 +648,11 @@ void FixDEMFEM::pull_back(const double *extra_node_force)
   // with Z's nodal forces, from their owners; commbuf holds 2 (nF + nG + nZ) + 1 values:
   // the second half receives the sum
   compute_node_force(extra_node_force);
-  for (int z : zown)
-    std::copy_n(&Fnode[(size_t) znode[z] * ndof], ndof, &commbuf[nF + nG + (size_t) z * ndof]);
+  for (int l = 0; l < nowned; l++) {    // (outside Z the pull-back is the identity)
+    const int z = zof[lnode[l]];
+    double *dst = (z >= 0) ? &commbuf[nF + nG + (size_t) z * ndof] : &Fx[(size_t) lnode[l] * ndof];
+    std::copy_n(&Fnode[(size_t) l * ndof], ndof, dst);
+  }
   double *sum = commbuf.data() + nF + nG + nZ;
   MPI_Allreduce(commbuf.data(), sum, (int) (nF + nG + nZ), MPI_DOUBLE, MPI_SUM, world);
   std::copy(sum, sum + nF, fit_f.begin());
@@ -678,10 +663,6 @@ void FixDEMFEM::pull_back(const double *extra_node_force)
                                zr.data(), &err))
     zone_error("pull-back", err.message);
   from_zone(zr.data(), Fx.data());
-  for (int a : int_nodes) {
-    if (zof[a] >= 0) break;    // Z's nodes follow the owned ones
-    std::copy_n(&Fnode[(size_t) a * ndof], ndof, &Fx[(size_t) a * ndof]);
-  }
 
   for (int i = 0; i < nlocal; i++) {
     double *gf = &pa[i][PA_GF];
