@@ -303,6 +303,31 @@ def read_vtu(path):
     return out
 
 
+
+def sq_strip_2d(box_x, box_y, parts_x, parts_y):
+    """The 2d square-lattice strip several fix demfem tests couple to a mesh: units lj,
+    spheres of diameter 1 and mass 1 on the lattice sites of [0, parts_x] x [0, parts_y] in a
+    box [-1, box_x] x [-1, box_y] (f f p), the pair style with the weight vector wdem (Hooke,
+    no friction) and the overlap region 7.75 <= x <= 12.25.  The fix and the run follow."""
+    return """
+units        lj
+dimension    2
+atom_style   sphere
+boundary     f f p
+comm_modify  vel yes
+lattice      sq 1.0 origin 0 0 0
+region       box block -1 %g -1 %g -0.5 0.5 units box
+create_box   1 box
+region       parts block -0.1 %g -0.1 %g INF INF units box
+create_atoms 1 region parts
+set          group all diameter 1.0
+set          group all mass 1.0
+fix          wprop all property/atom d_wdem ghost yes
+pair_style   demfem/granular weight wdem
+pair_coeff   * * hooke 1000.0 0.0 tangential linear_nohistory 0.0 0.0
+region       overlap block 7.75 12.25 INF INF INF INF units box
+""" % (box_x, box_y, parts_x, parts_y)
+
 def pair_header(style, plugin=None):
     """Lines that select the pair style (with ``plugin load`` if needed); pair_coeff follows."""
     s = ""

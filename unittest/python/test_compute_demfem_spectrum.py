@@ -74,23 +74,7 @@ run          0
 # a strip of particles (0 <= x <= 11) coupled to a Q4 mesh of 2 x 2 elements over 4 <= x <= 44,
 # -0.5 <= y <= 3.5; the weight is 0 from x = 12.25, so the nodes at x >= 14 + h = 16 are pure
 # continuum (their support too): 14 node columns x = 16 ... 42, one per bin of [15, 43)
-NODES = """
-units        lj
-dimension    2
-atom_style   sphere
-boundary     f f p
-comm_modify  vel yes
-lattice      sq 1.0 origin 0 0 0
-region       box block -1 46 -1 5 -0.5 0.5 units box
-create_box   1 box
-region       parts block -0.1 11.9 -0.1 3.9 INF INF units box
-create_atoms 1 region parts
-set          group all diameter 1.0
-set          group all mass 1.0
-fix          wprop all property/atom d_wdem ghost yes
-pair_style   demfem/granular weight wdem
-pair_coeff   * * hooke 1000.0 0.0 tangential linear_nohistory 0.0 0.0
-region       overlap block 7.75 12.25 INF INF INF INF units box
+NODES = dt.sq_strip_2d(46, 5, 11.9, 3.9) + """
 fix          cpl all demfem mesh box Q4 20 2 4.0 44.0 -0.5 3.5 &
              material lambda 1.0 mu 1.0 kappa 1.0 beta 1.0 rho 1.0 j 0.1 &
              overlap overlap weight linear 1 0 0 7.75 12.25 mass lumped

@@ -44,23 +44,7 @@ def new_lmp():
     return lmp
 
 
-SETUP_2D = """
-units        lj
-dimension    2
-atom_style   sphere
-boundary     f f p
-comm_modify  vel yes
-lattice      sq 1.0 origin 0 0 0
-region       box block -1 20 -1 9 -0.5 0.5 units box
-create_box   1 box
-region       parts block -0.1 11.9 -0.1 6.9 INF INF units box
-create_atoms 1 region parts
-set          group all diameter 1.0
-set          group all mass 1.0
-fix          wprop all property/atom d_wdem ghost yes
-pair_style   demfem/granular weight wdem
-pair_coeff   * * hooke 1000.0 0.0 tangential linear_nohistory 0.0 0.0
-region       overlap block 7.75 12.25 INF INF INF INF units box
+SETUP_2D = dt.sq_strip_2d(20, 9, 11.9, 6.9) + """
 fix          cpl all demfem mesh box {etype} 5 4 4.0 14.0 -0.5 6.5 &
              material lambda 1.0 mu 1.0 kappa 1.0 beta 1.0 rho 1.0 j 0.1 &
              overlap overlap weight linear 1 0 0 7.75 12.25 mass {mass}

@@ -293,18 +293,7 @@ class Distributed(Compare):
         self.compare(r, "wide box, 4 ranks")
 
 
-MEM_SCRIPT = HEAD + """
-lattice      sq 1.0 origin 0 0 0
-region       box block -1 402 -1 41 -0.5 0.5 units box
-create_box   1 box
-region       parts block -0.1 11.9 -0.1 39.9 INF INF units box
-create_atoms 1 region parts
-set          group all diameter 1.0
-set          group all mass 1.0
-fix          wprop all property/atom d_wdem ghost yes
-pair_style   demfem/granular weight wdem
-pair_coeff   * * hooke 1000.0 0.0 tangential linear_nohistory 0.0 0.0
-region       overlap block 7.75 12.25 INF INF INF INF units box
+MEM_SCRIPT = dt.sq_strip_2d(402, 41, 11.9, 39.9) + """
 {integrator}
 fix          2d all enforce2d
 timestep     0.001
