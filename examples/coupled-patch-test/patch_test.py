@@ -368,11 +368,7 @@ def print_random(data, base, rnd):
 
 def checks_random(data, base, rnd):
     """The random packing's checks (README.md, "Random bonded packing"); returns the failures."""
-    failed = []
-
-    def check(ok, msg):
-        print("%s: %s" % ("ok    " if ok else "FAILED", msg))
-        failed.extend([] if ok else [msg])
+    check, failed = checker()
 
     # the closed forms on the hexagonal lattice against demfem_calibrate.py's file (computed from
     # LAMMPS runs of the lattice), and the committed file against the packing
