@@ -290,18 +290,18 @@ void FixDEMFEM::assign_slots()
   Mw.assign(ml.begin(), ml.begin() + (size_t) nowned * ndof);    // (the owned nodes' rows)
   Vw.assign(vl.begin(), vl.begin() + (size_t) nowned * ndof);
   // Z's masses and inertias on every rank, from their owners
-  std::vector<double> zm(2 * (size_t) nz + 1, 0.0), nm(nz + 1), ni(nz + 1);
+  // (masses, then inertias: one reduction)
+  std::vector<double> zm(2 * (size_t) nz + 1, 0.0), zsum(zm.size(), 0.0);
   for (int l = 0; l < nowned; l++) {
     const int z = zof[lnode[l]];
     if (z < 0) continue;
     zm[z] = Mw[(size_t) l * ndof];
     zm[nz + z] = Mw[(size_t) l * ndof + ndof - 1];
   }
-  MPI_Allreduce(zm.data(), nm.data(), nz, MPI_DOUBLE, MPI_SUM, world);
-  MPI_Allreduce(zm.data() + nz, ni.data(), nz, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(zm.data(), zsum.data(), 2 * nz, MPI_DOUBLE, MPI_SUM, world);
   if (demfem_coupling_set_mass(cpl, (demfem_mass_option) mass_option, fit_m.data(), fit_I.data(),
-                               fw.data(), ghost_m.data(), ghost_I.data(), gw.data(), nm.data(),
-                               ni.data(), &err))
+                               fw.data(), ghost_m.data(), ghost_I.data(), gw.data(), zsum.data(),
+                               zsum.data() + nz, &err))
     zone_error("effective mass", fmt::format("{} (fit particles are numbered by increasing atom "
                "ID; nodes from 0 in mesh order)", err.message).c_str());
   check_continuum_mass();
@@ -604,10 +604,8 @@ void FixDEMFEM::compute_node_force(const double *extra)
       const size_t k = (size_t) lnode[l] * ndof + d;
       const size_t o = (size_t) l * ndof + d;
       const double fl = Fext[o] + (body ? Fbody[o] : 0.0), f0 = pre ? F0[o] : 0.0;
-      const double fi = Floc[(size_t) l * ndof + d];
-      double &fn = Fnode[(size_t) l * ndof + d];
-      fn = fl - fi - f0;
-      if (extra) fn += extra[k];
+      const double fi = Floc[o];
+      Fnode[o] = fl - fi - f0 + (extra ? extra[k] : 0.0);
       es += U[k] * fi;
       ext -= fl * U[k];
       e0 += f0 * U[k];
