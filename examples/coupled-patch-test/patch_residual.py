@@ -30,6 +30,14 @@ def families(dim):
     return [np.array(n, float) / np.sqrt(2.0) for n in v]
 
 
+def bond_force(eps, n):
+    """the force on i of the bond along the unit vector n to j under the strain eps, with the
+    microrotation the macro-rotation (linear kinematics): kbn d (n.eps.n) n + kbt d (eps n -
+    (n.eps.n) n)"""
+    en = eps @ n
+    return KBN * D * (n @ en) * n + KBT * D * (en - (n @ en) * n)
+
+
 def mean_bond_force(G):
     eps = 0.5 * (G + G.T)
     fs = []
@@ -176,8 +184,7 @@ def predicted_free_forces(dim, tag, G, t, profile, s0, s1, periods, rule="mean")
         r = np.linalg.norm(dX, axis=1)
         for j in np.where((r > 0.5) & (r < 1.2))[0]:
             n = dX[j] / r[j]
-            en = eps @ n
-            f = KBN * D * (n @ en) * n + KBT * D * (en - (n @ en) * n)
+            f = bond_force(eps, n)
             if rule == "segment" and role[i] >= 0 and role[j] >= 0:
                 wc = segment_mean(profile, X[i, 0], X[i, 0] + dX[j, 0], s0, s1)
             else:
@@ -227,10 +234,6 @@ def predicted_node_residual(profile, s0, s1, rule, xo0=8.25, xpe=None, nrow=16, 
     hy = Ly / ny
     fam = families(2)
 
-    def bond_force(n):
-        en = eps @ n
-        return KBN * D * (n @ en) * n + KBT * D * (en - (n @ en) * n)
-
     sites = {}
     for m in range(nrow):
         for k in range(-2, int(xpe) + 3):
@@ -254,14 +257,14 @@ def predicted_node_residual(profile, s0, s1, rule, xo0=8.25, xpe=None, nrow=16, 
                 else:
                     wc = 0.5 * float(weight(profile, np.array(x), s0, s1) +
                                      weight(profile, np.array(sites[j]), s0, s1))
-                f += wc * bond_force(sg * n)
+                f += wc * bond_force(eps, sg * n)
         ex = min(int((x - xo0) // hx), nx - 1)
         ey = int((X[1] - ylo) // hy)
         xi, eta = (x - xo0) / hx - ex, (X[1] - ylo) / hy - ey
         for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):
             N = (xi if dx else 1 - xi) * (eta if dy else 1 - eta)
             R[ex + dx, ey + dy] += N * f
-    sig = sum(np.outer(n, bond_force(n)) for n in fam) / (r3 / 2)
+    sig = sum(np.outer(n, bond_force(eps, n)) for n in fam) / (r3 / 2)
     subtract_continuum_share(R, sig, profile, s0, s1, xo0, hx, nx, hy, ny)
     return float(np.abs(R[:nx, 1:ny]).max() / mean_bond_force(G))
 
@@ -282,10 +285,6 @@ def line_node_residual(profile, s0, s1, xo0=8.25, nrow=16, hx=2.0, ny=8):
     hy = Ly / ny
     fam = families(2)
     gx, gwx = np.polynomial.legendre.leggauss(10)
-
-    def bond_force(n):
-        en = eps @ n
-        return KBN * D * (n @ en) * n + KBT * D * (en - (n @ en) * n)
 
     def scatter(X, v, R):
         """R[a] += N_a(X) v and the element's nodes"""
@@ -315,7 +314,7 @@ def line_node_residual(profile, s0, s1, xo0=8.25, nrow=16, hx=2.0, ny=8):
                 Xj = Xi + n
                 if not -0.1 <= Xj[0] <= xpe or (Xi[0] < xo0 and Xj[0] < xo0):
                     continue
-                F = bond_force(n)    # the force on i from j (tension along +n)
+                F = bond_force(eps, n)    # the force on i from j (tension along +n)
                 if Xi[0] < xo0 or Xj[0] < xo0:
                     # w = 1 on it: the ghost end carries its force, the free end has no N_a
                     if Xi[0] >= xo0:
@@ -341,7 +340,7 @@ def line_node_residual(profile, s0, s1, xo0=8.25, nrow=16, hx=2.0, ny=8):
                         X = Xi + t * n
                         wv = float(weight(profile, np.array(X[0]), s0, s1))
                         grad_scatter(X, n, -0.5 * (q - p) * wg * wv * F, R)
-    sig = sum(np.outer(n, bond_force(n)) for n in fam) / (r3 / 2)
+    sig = sum(np.outer(n, bond_force(eps, n)) for n in fam) / (r3 / 2)
     subtract_continuum_share(R, sig, profile, s0, s1, xo0, hx, nx, hy, ny)
     return float(np.abs(R[:nx, 1:ny]).max() / mean_bond_force(G))
 
@@ -375,10 +374,6 @@ def tilted_node_residual(profile, s0, s1, rule, io, ipe, ihi):
     eps = 0.5 * (G + G.T)
     offs = [(1, 0), (0, 1), (-1, 1)]
     fam = [tilted_site(*o) for o in offs]
-
-    def bond_force(n):
-        en = eps @ n
-        return KBN * D * (n @ en) * n + KBT * D * (en - (n @ en) * n)
 
     # the mesh: vertices (2 I, 2 J), triangles as lattice_mesh.tilted()
     cols = range(io // 2, ihi // 2 + 1)
@@ -420,11 +415,11 @@ def tilted_node_residual(profile, s0, s1, rule, io, ipe, ihi):
                     sj = si + sg * n @ TILT_N
                     wc = (segment_mean(profile, si, sj, s0, s1) if rule == "segment" else
                           0.5 * float(w(si) + w(sj)))
-                    f += wc * bond_force(sg * n)
+                    f += wc * bond_force(eps, sg * n)
             e, N = element_of(i, m)
             for k in range(3):
                 R[tris[e][k]] += N[k] * f
-    sig = sum(np.outer(n, bond_force(n)) for n in fam) / (0.5 * np.sqrt(3.0))
+    sig = sum(np.outer(n, bond_force(eps, n)) for n in fam) / (0.5 * np.sqrt(3.0))
 
     def clip(poly, c, side):
         """the part of polygon poly with side (s - c) >= 0"""
