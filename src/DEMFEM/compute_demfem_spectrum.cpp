@@ -224,26 +224,25 @@ void ComputeDEMFEMSpectrum::bin_atoms()
 }
 
 // each rank bins the nodes fix demfem owns there (during a run only the owners' nodal state is
-// current); before the fix has partitioned its mesh, rank 0 bins them all
+// current); before the fix has partitioned its mesh it has no nodal state (and no masses)
 void ComputeDEMFEMSpectrum::bin_nodes()
 {
   Fix *f = modify->fix[modify->find_fix(nodes_id)];
   int dimout = 0;
-  const int nn = *(int *) f->extract("num_nodes", dimout);
-  const int ndof = *(int *) f->extract("ndof", dimout);
   const int *owned = (const int *) f->extract("owned_nodes", dimout);
-  const int nowned = owned ? *(int *) f->extract("num_owned", dimout) : (comm->me == 0 ? nn : 0);
+  if (!owned) return;
+  const int ndof = *(int *) f->extract("ndof", dimout);
+  const int nowned = *(int *) f->extract("num_owned", dimout);
   const double *X = (const double *) f->extract("coords", dimout);
+  // the stored rows of the nodal state and the masses begin with the owned nodes
   const double *U = (const double *) f->extract("displacement", dimout);
   const double *V = (const double *) f->extract("velocity", dimout);
   const double *M = (const double *) f->extract("mass", dimout);
   const int dim = domain->dimension, nv = (int) values.size();
   for (int l = 0; l < nowned; l++) {
-    const int a = owned ? owned[l] : l;
     for (int v = 0; v < nv; v++)
-      point[v] = (values[v].kind == VELOCITY ? V : U)[(size_t) a * ndof + values[v].index];
-    // (the masses are the owned nodes' rows; none before the partition)
-    demfem_spectrum_add(sp, X[(size_t) a * dim + coord.index], owned ? M[(size_t) l * ndof] : 0.0,
+      point[v] = (values[v].kind == VELOCITY ? V : U)[(size_t) l * ndof + values[v].index];
+    demfem_spectrum_add(sp, X[(size_t) owned[l] * dim + coord.index], M[(size_t) l * ndof],
                         point.data());
   }
 }

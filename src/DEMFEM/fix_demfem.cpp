@@ -87,7 +87,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   nowned = nown_out = 0;
   elem_materials = 0;
   for (int &n : elem_counts) n = 0;
-  nodal_synced = 1;
+  row_cache_node = -1;
   for (double &e : e_local) e = 0.0;
   restart_found_elsewhere = 0;
   dt_crit = dt_crit_resid = dt_crit_cost = 0.0;
@@ -100,15 +100,10 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
 
   parse_args(narg, arg);
 
-  demfem_error err;
-  if (demfem_locator_create(mesh, &loc, &err)) lib_error("locator", err.message);
-
   nn = demfem_mesh_num_nodes(mesh);
   npe = demfem_elem_num_nodes(demfem_mesh_elem_type(mesh));
-  const size_t nd = (size_t) nn * ndof;
-  for (auto *v : {&U, &V, &A, &Fx}) v->assign(nd, 0.0);
   node_role.assign(nn, DEMFEM_NODE_FREE);
-  dof_hold.assign(nd, HOLD_NONE);
+  dof_hold.assign((size_t) nn * ndof, HOLD_NONE);    // (the nodal state: at the first run)
 
   // fix settings
   time_integrate = 1;
@@ -335,7 +330,6 @@ void FixDEMFEM::setup(int vflag) try
   check_critical_dt();
   if (absorb_gamma > 0.0) absorb_check_dt();
   post_force(vflag);
-  gather_nodal();
   refresh_local_array();
   if (balance_pending) report_balance();
   balance_pending = 0;
@@ -375,16 +369,17 @@ void FixDEMFEM::initial_integrate(int /*vflag*/)
     for (int d = 0; d < 3; d++) pa[i][PA_THETA + d] += dtv * omega[i][d];
   }
 
-  nodal_synced = 0;
-  for (int a : int_nodes) {
-    if (node_role[a] == DEMFEM_NODE_PRESCRIBED) continue;
-    for (size_t k = (size_t) a * ndof; k < (size_t) (a + 1) * ndof; k++) {
-      if (dof_hold[k] == HOLD_NONE) V[k] = dfac * V[k] + dtf * A[k];
-      if (dof_hold[k] != HOLD_VALUE) U[k] += dtv * V[k];
+  row_cache_node = -1;
+  for (size_t j = 0; j < int_nodes.size(); j++) {    // (free nodes: int_nodes holds no other)
+    const int *hold = &dof_hold[(size_t) int_nodes[j] * ndof];
+    const size_t o = (size_t) int_rows[j] * ndof;
+    for (int d = 0; d < ndof; d++) {
+      if (hold[d] == HOLD_NONE) V[o + d] = dfac * V[o + d] + dtf * A[o + d];
+      if (hold[d] != HOLD_VALUE) U[o + d] += dtv * V[o + d];
     }
   }
   apply_bc_values();
-  exchange_halo(U.data(), false);
+  exchange_halo(U.data());
   refit_positions();
   refit_velocities();
   absorb_book();
@@ -406,11 +401,11 @@ void FixDEMFEM::post_force(int /*vflag*/)
 
   weight_gravity();
   if (absorb_gamma > 0.0) absorb_forces();
-  pull_back(absorb_gamma > 0.0 ? absorb_fnode.data() : nullptr);
+  pull_back(absorb_gamma > 0.0 ? absorb_fz.data() : nullptr);
   std::string why;
   if (!zone_mass_solve(fit_fx.data(), Fx.data(), fit_a.data(), A.data(), &why))
     lib_error("effective mass solve", why.c_str());
-  nodal_synced = 0;
+  row_cache_node = -1;
 
   for (int i = 0; i < nlocal; i++) {
     if (role[i] == ROLE_GHOST) {
@@ -455,10 +450,12 @@ void FixDEMFEM::final_integrate()
     }
     if (dim == 2) v[i][2] = omega[i][0] = omega[i][1] = 0.0;
   }
-  for (int a : int_nodes) {
-    if (node_role[a] == DEMFEM_NODE_PRESCRIBED) continue;
-    for (size_t k = (size_t) a * ndof; k < (size_t) (a + 1) * ndof; k++)
-      if (dof_hold[k] == HOLD_NONE) V[k] = (V[k] + dtf * A[k]) * dnorm;
+  row_cache_node = -1;
+  for (size_t j = 0; j < int_nodes.size(); j++) {
+    const int *hold = &dof_hold[(size_t) int_nodes[j] * ndof];
+    const size_t o = (size_t) int_rows[j] * ndof;
+    for (int d = 0; d < ndof; d++)
+      if (hold[d] == HOLD_NONE) V[o + d] = (V[o + d] + dtf * A[o + d]) * dnorm;
   }
   apply_bc_values();
   refit_velocities();
@@ -506,7 +503,7 @@ double FixDEMFEM::fe_ke_local() const
   double ke = 0.0;
   for (int l = 0; l < nowned; l++)
     for (int d = 0; d < ndof; d++) {
-      const double v = V[(size_t) lnode[l] * ndof + d];
+      const double v = V[(size_t) l * ndof + d];
       ke += Mw[(size_t) l * ndof + d] * v * v;
     }
   return 0.5 * ke;
@@ -589,11 +586,12 @@ double FixDEMFEM::compute_vector(int n) try
 }
 
 // nodal array: Y(3) u(3) phi(3) v(3) phidot(3) f(3) role moment(3); in 2d the z components
-// are 0 and the one microrotation is the z one
-void FixDEMFEM::node_row(int a, double *row) const
+// are 0 and the one microrotation is the z one.  Of stored row r
+void FixDEMFEM::node_row(int r, double *row) const
 {
+  const int a = stored_node(r);
   const double *Y = demfem_mesh_coords(mesh) + (size_t) a * dim;
-  const size_t o = (size_t) a * ndof;
+  const size_t o = (size_t) r * ndof, og = (size_t) a * ndof;
   const int nrot = ndof - dim, r0 = 3 - nrot;
   for (int c = 0; c < NARRCOL; c++) row[c] = 0.0;
   for (int d = 0; d < dim; d++) {
@@ -611,18 +609,47 @@ void FixDEMFEM::node_row(int a, double *row) const
     row[18] = 1.0;
   else
     for (int d = 0; d < ndof; d++)
-      if (dof_hold[o + d] != HOLD_NONE) row[18] = 2.0;
+      if (dof_hold[og + d] != HOLD_NONE) row[18] = 2.0;
 }
 
-// rows and columns out of range read as 0 (29Sep2021's library passes them on unchecked); the
-// first read after the nodal state changed gathers it (all ranks read global arrays together)
+// the row of node a on every rank: its owner's, summed over the ranks (one contributor, exact);
+// before the first run every rank has it (the reference position, a restart's state).
+// Collective
+void FixDEMFEM::fetch_row(int a, double *row)
+{
+  double mine[NARRCOL] = {0.0};
+  if (!part) {
+    const double *Y = demfem_mesh_coords(mesh) + (size_t) a * dim;
+    const size_t nd = (size_t) nn * ndof, o = (size_t) a * ndof;
+    const int nrot = ndof - dim, r0 = 3 - nrot;
+    for (int d = 0; d < dim; d++) mine[d] = Y[d];
+    if (!restart_state.empty()) {    // (as node_row: u, phi, v, phidot)
+      for (int d = 0; d < dim; d++)
+        mine[3 + d] = restart_state[o + d], mine[9 + d] = restart_state[nd + o + d];
+      for (int k = 0; k < nrot; k++)
+        mine[6 + r0 + k] = restart_state[o + dim + k],
+        mine[12 + r0 + k] = restart_state[nd + o + dim + k];
+    }
+    std::copy_n(mine, NARRCOL, row);
+    return;
+  }
+  const int r = stored_row(a);
+  if (r >= 0 && r < nowned) node_row(r, mine);
+  MPI_Allreduce(mine, row, NARRCOL, MPI_DOUBLE, MPI_SUM, world);
+}
+
+// rows and columns out of range read as 0 (29Sep2021's library passes them on unchecked); a
+// row is fetched from its owner once per change of the nodal state (all ranks read global
+// arrays together, as thermo output and variables do)
 double FixDEMFEM::compute_array(int a, int c)
 {
   if (a < 0 || a >= nn || c < 0 || c >= NARRCOL) return 0.0;
-  gather_nodal();
-  double row[NARRCOL];
-  node_row(a, row);
-  return row[c];
+  if (a != row_cache_node) {
+    row_cache.resize(NARRCOL);
+    fetch_row(a, row_cache.data());
+    row_cache_node = a;
+  }
+  return row_cache[c];
 }
 
 /* ---------------------------------------------------------------------- */
@@ -630,10 +657,12 @@ double FixDEMFEM::compute_array(int a, int c)
 void *FixDEMFEM::extract(const char *name, int &dimout)
 {
   dimout = 1;
-  if (strcmp(name, "displacement") == 0) return U.data();
-  if (strcmp(name, "velocity") == 0) return V.data();
-  if (strcmp(name, "acceleration") == 0) return A.data();
-  if (strcmp(name, "force") == 0) return Fx.data();
+  // the nodal state's stored rows (owned nodes first, in the order of owned_nodes), or null
+  // before the first run
+  if (strcmp(name, "displacement") == 0) return part ? U.data() : nullptr;
+  if (strcmp(name, "velocity") == 0) return part ? V.data() : nullptr;
+  if (strcmp(name, "acceleration") == 0) return part ? A.data() : nullptr;
+  if (strcmp(name, "force") == 0) return part ? Fx.data() : nullptr;
   if (strcmp(name, "mass") == 0) return part ? Mw.data() : nullptr;    // the owned nodes' rows
   if (strcmp(name, "coords") == 0) return (void *) demfem_mesh_coords(mesh);
   // the nodes this rank owns (global ids; their state is current during a run), or null

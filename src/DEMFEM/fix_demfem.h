@@ -155,7 +155,9 @@ class FixDEMFEM : public Fix {
   // ---- mesh and models (replicated on every rank: the mesh, the locator, Z's coupling)
   demfem_mesh *mesh;
   demfem_fe *fe;    // the whole mesh's materials and face loads, until the roles are set
-  demfem_locator *loc;
+  demfem_locator *loc;    // through locator(); null when not needed (release_locator)
+  demfem_locator *locator();
+  void release_locator();
   demfem_coupling *cpl;
   demfem_held *held;
 
@@ -257,8 +259,12 @@ class FixDEMFEM : public Fix {
   void check_prestress_balance();
   void report_balance();
 
-  // ---- nodal state [nn][ndof]; the masses, loads and the step's forces [owned nodes][ndof]
+  // ---- nodal state [stored rows][ndof] (no rows before the first run): the rows are this
+  // rank's local nodes (lnode: owned, then halo), then the nodes of Z that are not local
+  // (zextra); stored_row() and stored_node() map between mesh nodes and rows.  The masses,
+  // loads and the step's FE forces [owned nodes][ndof]
   std::vector<double> U, V, A, Fx;
+  std::vector<double> restart_state;    // U then V [nn][ndof] from a restart, until the first run
   std::vector<double> Mw;        // the weighted lumped mass (and rotational inertia)
   std::vector<double> Fext;      // the face loads
   std::vector<double> Vw;        // int (1 - w) N_a dV, per DOF (body force densities)
@@ -272,6 +278,9 @@ class FixDEMFEM : public Fix {
   std::vector<double> fit_m, fit_I, ghost_m, ghost_I;
   std::vector<double> commbuf;
   double resid[6];
+  std::vector<size_t> held_dofs;    // the held DOFs of the stored rows (row * ndof + component)
+  std::vector<int> held_hold;       // their HOLD_VALUE or HOLD_VELOCITY
+  std::vector<double> held_val;     // their bc values
 
   void build();
   void check_roles();
@@ -287,12 +296,12 @@ class FixDEMFEM : public Fix {
   void refit_positions();
   void refit_velocities();
   void apply_bc_values();
-  void compute_node_force(const double *);
+  void compute_node_force();
   void pull_back(const double * = nullptr);
 
   // ---- the distributed continuum (fix_demfem_dist.cpp; demfem_formulation.rst, section 13).
-  // Nodal arrays are indexed by global node; valid are the entries of this rank's local
-  // nodes and of Z (every step), and all entries after gather_nodal (output, between runs).
+  // The nodal state is stored for this rank's local nodes and Z only; an owner's rows are
+  // current (the halo's after exchange_halo); no rank holds the whole mesh's state.
   demfem_partition *part;    // owner computes: the held elements and nodes, exchange lists
   demfem_mesh *lmesh;        // the held elements in the local numbering (none: null)
   demfem_wfe *lwfe;          // their weighted FE model (the only one): forces, masses, loads
@@ -300,29 +309,37 @@ class FixDEMFEM : public Fix {
   std::vector<int> lnode;    // [local nodes] global id: the owned nodes, then the halo
   int nowned;
   std::vector<int> int_nodes;    // the nodes this rank integrates: owned outside Z, then Z
-  int nown_out;                  // how many of them are owned outside Z
-  std::vector<int> out_own;      // [nown_out] their rows among the owned nodes
-  std::vector<double> Uloc, Floc;
+  std::vector<int> int_rows;     // their stored rows
+  int nown_out;                  // how many of them are owned outside Z (their rows: < nowned)
+  std::vector<double> Floc;      // the held elements' internal forces [local nodes][ndof]
   // the coupling zone Z (replicated): prescribed nodes, every node of an element that holds a
   // ghost or fit particle, the absorbing band's nodes; cpl and held are in its numbering
-  std::vector<int> znode;    // [nz] global ids, increasing
-  std::vector<int> zof;      // [nn] position in Z, or -1
+  std::vector<int> znode;     // [nz] global ids, increasing
+  std::vector<int> zextra;    // the nodes of Z that are not local, increasing (rows after lnode)
+  std::vector<int> zrow;      // [nz] stored row of each node of Z
+  std::vector<int> zslot;     // [stored rows] position in Z, or -1
   std::vector<double> zu, zr;    // [nz][ndof] scratch
-  std::vector<size_t> held_dofs;    // every held node DOF (global), increasing
-  std::vector<double> held_val;     // their bc values
   std::vector<int> halo_off;        // [2 nbr + 1]: send then receive offsets (nodes)
   std::vector<double> halo_buf;
   std::vector<MPI_Request> halo_req;    // [2 nbr]: receives then sends
-  int nodal_synced;    // all entries valid (gather_nodal since the last change)
   double e_local[3];   // this rank's strain, load-potential and F0.U sums
+  // the global array's row of one node, fetched from its owner (compute_array), kept until the
+  // nodal state changes (-1: none)
+  int row_cache_node;
+  std::vector<double> row_cache;
 
   void setup_partition();
   void setup_zone(const std::vector<int32_t> &, const std::vector<int32_t> &);
+  void setup_storage();
+  int stored_row(int) const;
+  int stored_node(int) const;
+  int zone_index(int) const;
   void make_local_model();
   bool counts_element(int32_t) const;
   void check_continuum_mass();
-  void exchange_halo(double *, bool);
-  void gather_nodal();
+  void exchange_halo(double *);
+  std::vector<double> gather_owned(const double *, int);
+  void fetch_row(int, double *);
   void to_zone(const double *, double *) const;
   void from_zone(const double *, double *) const;
   double diagonal_acceleration(size_t, size_t, double) const;
@@ -338,10 +355,16 @@ class FixDEMFEM : public Fix {
   int restart_found_elsewhere;    // read_restart left a fix demfem record (constructor)
   int restart_record_present();
 
-  // ---- minimize (fix_demfem_minimize.cpp): node DOF index (node * ndof + component) of each
-  // extra global DOF (free nodes, no bc), their values at the start of the line search
-  std::vector<int> min_dofs;
-  std::vector<double> min_U0;
+  // ---- minimize (fix_demfem_minimize.cpp): the extra global DOFs are the free nodal DOFs
+  // without a bc, in mesh order (nmin_dofs, the same on every rank); of those this rank
+  // stores: the extra DOF (min_extra) and the stored DOF (min_stored, row * ndof +
+  // component), the owned ones first (nmin_owned); their values at the start of the line
+  // search; the extra DOFs' forces, summed over the owners (replicated, as LAMMPS's extra
+  // global DOFs are)
+  int nmin_dofs, nmin_owned;
+  std::vector<int> min_extra;
+  std::vector<size_t> min_stored;
+  std::vector<double> min_U0, min_force;
   void init_minimize();
 
   // ---- integration, energies
@@ -394,9 +417,8 @@ class FixDEMFEM : public Fix {
   // element and shape functions of each band atom met so far, by tag: X does not change, so
   // each atom is located once, not at every step (cleared when the roles are set)
   std::unordered_map<tagint, AbsorbAtom> absorb_site;
-  std::vector<double> absorb_fnode;       // the band's forces on all nodes [nn][ndof]
-  std::vector<int> absorb_nodes;          // the nodes of the band's elements (fixed)
-  std::vector<double> absorb_fband;       // their forces [absorb_nodes][ndof], summed over ranks
+  std::vector<int> absorb_nodes;          // the nodes of the band's elements (fixed; in Z)
+  std::vector<double> absorb_fz;          // this rank's band forces on Z's nodes [nz][ndof]
   double absorbed;                        // work of the absorbing forces, this rank's share
   void parse_absorb(int &, int, char **);
   double absorb_gamma_at(const double *) const;
@@ -415,7 +437,7 @@ class FixDEMFEM : public Fix {
   // between runs
   std::vector<double> local_block;
   std::vector<double *> local_rows;
-  void node_row(int, double *) const;    // one row of the global array (fix_demfem.cpp)
+  void node_row(int, double *) const;    // the global array's row of a stored row (fix_demfem.cpp)
   void init_local_array();
   void alloc_local_array(int);
   void refresh_local_array();

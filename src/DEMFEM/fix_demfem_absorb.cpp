@@ -118,7 +118,7 @@ void FixDEMFEM::absorb_band(std::vector<AbsorbAtom> &band, bool check)
       b = known->second;
     } else {
       double xi[3];
-      if (demfem_locate(loc, X, &b.elem, xi, nullptr) != DEMFEM_OK) {
+      if (demfem_locate(locator(), X, &b.elem, xi, nullptr) != DEMFEM_OK) {
         if (tag[i] < outside) {
           outside = tag[i];
           msg = fmt::format("Fix demfem {}: the absorbing band reaches free particles outside "
@@ -151,17 +151,16 @@ void FixDEMFEM::absorb_fine(const AbsorbAtom &b, double *s) const
     s[2] = omega[2];
   else
     for (int d = 0; d < 3; d++) s[3 + d] = omega[d];
-  for (int a = 0; a < npe; a++) {
-    const double *Va = &V[(size_t) conn[a] * ndof];
+  for (int a = 0; a < npe; a++) {    // (the band's nodes are in Z: stored on every rank)
+    const double *Va = &V[(size_t) zrow[zone_index(conn[a])] * ndof];
     for (int c = 0; c < ndof; c++) s[c] -= b.N[a] * Va[c];
   }
 }
 
 /* ----------------------------------------------------------------------
    post_force: the band's forces at the current (half-step) velocities: -g on the particles'
-   force and torque, +N_a g into absorb_fnode.  Only the nodes of the band's elements can
-   receive them, so only those are summed over ranks (a reduction of the band's size, not the
-   mesh's).
+   force and torque, +N_a g into absorb_fz, this rank's share of the forces on Z's nodes (the
+   band's nodes are in Z), which pull_back sums over the ranks with Z's FE forces.
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::absorb_forces()
@@ -169,8 +168,7 @@ void FixDEMFEM::absorb_forces()
   double **f = atom->f;
   double **torque = atom->torque;
   absorb_band(absorb_list, false);
-  for (int a : absorb_nodes)    // the only nonzero rows
-    for (int c = 0; c < ndof; c++) absorb_fnode[(size_t) a * ndof + c] = 0.0;
+  std::fill(absorb_fz.begin(), absorb_fz.end(), 0.0);
   const int32_t *conn = demfem_mesh_connectivity(mesh);
   for (auto &b : absorb_list) {
     absorb_fine(b, b.s);
@@ -181,18 +179,10 @@ void FixDEMFEM::absorb_forces()
     else
       for (int d = 0; d < 3; d++) torque[b.i][d] -= b.g[3 + d];
     for (int a = 0; a < npe; a++) {
-      double *Fa = &absorb_fnode[(size_t) conn[(size_t) b.elem * npe + a] * ndof];
+      double *Fa = &absorb_fz[(size_t) zone_index(conn[(size_t) b.elem * npe + a]) * ndof];
       for (int c = 0; c < ndof; c++) Fa[c] += b.N[a] * b.g[c];
     }
   }
-  for (size_t k = 0; k < absorb_nodes.size(); k++)
-    for (int c = 0; c < ndof; c++)
-      absorb_fband[k * ndof + c] = absorb_fnode[(size_t) absorb_nodes[k] * ndof + c];
-  MPI_Allreduce(MPI_IN_PLACE, absorb_fband.data(), (int) absorb_fband.size(), MPI_DOUBLE, MPI_SUM,
-                world);
-  for (size_t k = 0; k < absorb_nodes.size(); k++)
-    for (int c = 0; c < ndof; c++)
-      absorb_fnode[(size_t) absorb_nodes[k] * ndof + c] = absorb_fband[k * ndof + c];
 }
 
 /* ----------------------------------------------------------------------
@@ -249,7 +239,6 @@ double FixDEMFEM::absorb_fine_ke()
 
 void FixDEMFEM::absorb_setup()
 {
-  absorb_fnode.assign((size_t) nn * ndof, 0.0);
   absorb_site.clear();
   std::vector<AbsorbAtom> band;
   absorb_band(band, true);
@@ -264,7 +253,6 @@ void FixDEMFEM::absorb_setup()
   absorb_nodes.clear();
   for (int a = 0; a < nn; a++)
     if (any[a]) absorb_nodes.push_back(a);
-  absorb_fband.assign(absorb_nodes.size() * ndof, 0.0);
   if (comm->me == 0) {
     if (all == 0)
       error->warning(FLERR, "Fix demfem {}: the absorbing band (gamma > 0 for s > {} along "

@@ -372,7 +372,7 @@ void FixDEMFEM::setup_prestress()
   }
   error_at_min_tag(bad, bad_msg);
   demfem_error err;
-  std::vector<double> f0l(Uloc.size(), 0.0);
+  std::vector<double> f0l(Floc.size(), 0.0);
   if (lwfe && demfem_wfe_prestress_force(lwfe, sig.data(), f0l.data(), &err))
     error->one(FLERR, "Fix demfem: prestress: {}", err.message);
   F0.assign(f0l.begin(), f0l.begin() + (size_t) nowned * ndof);    // (the owned nodes' rows)
@@ -439,6 +439,7 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
   const int *mask = atom->mask;
   double **x = atom->x;
   double n = 0.0;
+  demfem_locator *L = locator();
   pair->for_each_contact([&](int i, int j, const double *F) {
     if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return;
     double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
@@ -449,7 +450,7 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
     wrap_into_box(M);    // the midpoint of a contact through a periodic boundary
     int32_t e;
     double xi[3];
-    if (demfem_locate(loc, M, &e, xi, nullptr) != DEMFEM_OK || !covered[e]) return;
+    if (demfem_locate(L, M, &e, xi, nullptr) != DEMFEM_OK || !covered[e]) return;
     for (int a = 0; a < 3; a++)
       for (int b = 0; b < 3; b++) {
         S[(size_t) e * 9 + 3 * a + b] -= del[a] * F[b];
@@ -457,6 +458,7 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
       }
     n += 1.0;
   });
+  release_locator();
   S[(size_t) ne * 9] = n;
   MPI_Allreduce(S.data(), Sall.data(), (int) S.size(), MPI_DOUBLE, MPI_SUM, world);
   T1 = &Sall[(size_t) ne * 9 + 1];
@@ -760,18 +762,24 @@ void FixDEMFEM::report_balance()
     return;
   }
 
-  double anode = 0.0;
-  int worst_node = -1;
-  for (int a = 0; a < nn; a++) {
+  // the free nodes over their owners (the lowest-numbered of equal ones)
+  struct {
+    double a;
+    int node;
+  } wnode = {0.0, -1}, wnode_all;
+  for (int l = 0; l < nowned; l++) {
+    const int a = lnode[l];
     if (node_role[a] != DEMFEM_NODE_FREE) continue;
     double an = 0.0;
     for (int c = 0; c < dim; c++)
       if (dof_hold[(size_t) a * ndof + c] == HOLD_NONE)
-        an += A[(size_t) a * ndof + c] * A[(size_t) a * ndof + c];
-    if (sqrt(an) > anode) anode = sqrt(an), worst_node = a;
+        an += A[(size_t) l * ndof + c] * A[(size_t) l * ndof + c];
+    if (sqrt(an) > wnode.a) wnode = {sqrt(an), a};
   }
+  MPI_Allreduce(&wnode, &wnode_all, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
+  const int worst_node = wnode_all.node;
   const double fmean = sall[0] / sall[1], mmean = sall[2] / np_all;
-  const double rp = amax_all * mmean / fmean, rn = anode * mmean / fmean;
+  const double rp = amax_all * mmean / fmean, rn = wnode_all.a * mmean / fmean;
 
   double sp[9], vol, nc, scatter, mismatch = -1.0;
   const bool measured = !restart_nodal && packing_stress(sp, vol, nc, scatter);

@@ -66,8 +66,7 @@ void FixDEMFEM::setup_partition()
   if (demfem_partition_num_elems(part) > 0 &&
       demfem_partition_local_mesh(part, mesh, &lmesh, &err))
     error->one(FLERR, "Fix demfem: local mesh: {}", err.message);
-  Uloc.assign((size_t) nl * ndof + 1, 0.0);
-  Floc.assign(Uloc.size(), 0.0);
+  Floc.assign((size_t) nl * ndof + 1, 0.0);
   Fnode.assign((size_t) nowned * ndof + 1, 0.0);
 
   const int nb = demfem_partition_num_neighbors(part);
@@ -82,30 +81,81 @@ void FixDEMFEM::setup_partition()
 }
 
 /* ----------------------------------------------------------------------
-   Z from the columns of the interpolation rows; the nodes this rank
-   integrates: its owned nodes outside Z, then every free node of Z
+   Z from the columns of the interpolation rows; the stored rows (the local
+   nodes, then Z's other nodes); the nodes this rank integrates: its owned
+   nodes outside Z, then every free node of Z
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<int32_t> &gcol)
 {
-  std::vector<char> in(nn, 0);
+  std::vector<char> in(nn, 0);    // (a transient of the setup)
   for (int a = 0; a < nn; a++) in[a] = (node_role[a] == DEMFEM_NODE_PRESCRIBED);
   for (size_t k = 0; k < (size_t) nfit * npe; k++) in[fcol[k]] = 1;
   for (size_t k = 0; k < (size_t) nghost * npe; k++) in[gcol[k]] = 1;
   for (int a : absorb_nodes) in[a] = 1;
   znode.clear();
-  zof.assign(nn, -1);
   for (int a = 0; a < nn; a++)
-    if (in[a]) zof[a] = (int) znode.size(), znode.push_back(a);
+    if (in[a]) znode.push_back(a);
+  const int nl = (int) lnode.size();
+  zextra.clear();
+  zrow.assign(znode.size(), -1);
+  for (size_t z = 0; z < znode.size(); z++) {
+    int l = demfem_partition_local_index(part, znode[z]);
+    if (l < 0) l = nl + (int) zextra.size(), zextra.push_back(znode[z]);
+    zrow[z] = l;
+  }
+  zslot.assign((size_t) nl + zextra.size(), -1);
+  for (size_t z = 0; z < znode.size(); z++) zslot[zrow[z]] = (int) z;
   int_nodes.clear();
-  out_own.clear();
+  int_rows.clear();
   for (int l = 0; l < nowned; l++)
-    if (zof[lnode[l]] < 0) int_nodes.push_back(lnode[l]), out_own.push_back(l);
+    if (zslot[l] < 0) int_nodes.push_back(lnode[l]), int_rows.push_back(l);
   nown_out = (int) int_nodes.size();
-  for (int a : znode)
-    if (node_role[a] == DEMFEM_NODE_FREE) int_nodes.push_back(a);
+  for (size_t z = 0; z < znode.size(); z++)
+    if (node_role[znode[z]] == DEMFEM_NODE_FREE) int_nodes.push_back(znode[z]), int_rows.push_back(zrow[z]);
   zu.assign(znode.size() * ndof + 1, 0.0);
   zr.assign(zu.size(), 0.0);
+}
+
+/* ----------------------------------------------------------------------
+   the nodal state on the stored rows, zero or a restart's (which every rank
+   read whole; freed here)
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::setup_storage()
+{
+  const size_t nrow = zslot.size();
+  for (auto *X : {&U, &V, &A, &Fx}) X->assign(nrow * ndof + 1, 0.0);
+  if (absorb_gamma > 0.0) absorb_fz.assign(znode.size() * ndof + 1, 0.0);
+  if (restart_state.empty()) return;
+  const size_t nd = (size_t) nn * ndof;
+  for (size_t r = 0; r < nrow; r++) {
+    const size_t o = (size_t) stored_node((int) r) * ndof;
+    std::copy_n(&restart_state[o], ndof, &U[r * ndof]);
+    std::copy_n(&restart_state[nd + o], ndof, &V[r * ndof]);
+  }
+  std::vector<double>().swap(restart_state);
+}
+
+// the stored row of mesh node a, or -1 (not stored on this rank); the node of a stored row
+int FixDEMFEM::stored_row(int a) const
+{
+  const int l = demfem_partition_local_index(part, a);
+  if (l >= 0) return l;
+  const auto it = std::lower_bound(zextra.begin(), zextra.end(), a);
+  return (it != zextra.end() && *it == a) ? (int) (lnode.size() + (it - zextra.begin())) : -1;
+}
+
+int FixDEMFEM::stored_node(int r) const
+{
+  return r < (int) lnode.size() ? lnode[r] : zextra[r - lnode.size()];
+}
+
+// the position of mesh node a in Z, or -1
+int FixDEMFEM::zone_index(int a) const
+{
+  const auto it = std::lower_bound(znode.begin(), znode.end(), a);
+  return (it != znode.end() && *it == a) ? (int) (it - znode.begin()) : -1;
 }
 
 /* ----------------------------------------------------------------------
@@ -196,7 +246,7 @@ void FixDEMFEM::check_continuum_mass()
   std::string msg;
   for (int j = 0; j < nown_out && first == MAXTAGINT; j++)
     for (int d : {0, ndof - 1}) {
-      const double m = Mw[(size_t) out_own[j] * ndof + d];
+      const double m = Mw[(size_t) int_rows[j] * ndof + d];
       if (m > 0.0) continue;
       first = int_nodes[j];
       msg = fmt::format("Fix demfem: effective mass: M_eff is singular: free node {} has zero "
@@ -209,13 +259,13 @@ void FixDEMFEM::check_continuum_mass()
 }
 
 /* ----------------------------------------------------------------------
-   one forward exchange: X of the halo nodes from their owners; X [node]
-   [ndof] by global node, or (local) by local node
+   one forward exchange: X of the halo nodes from their owners; X [local
+   nodes][ndof] (the stored rows begin with them)
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::exchange_halo(double *X, bool local)
+void FixDEMFEM::exchange_halo(double *X)
 {
-  auto at = [&](int32_t l) { return X + (size_t) (local ? l : lnode[l]) * ndof; };
+  auto at = [&](int32_t l) { return X + (size_t) l * ndof; };
   const int nb = demfem_partition_num_neighbors(part);
   if (nb == 0) return;
   MPI_Request *req = halo_req.data();
@@ -243,40 +293,47 @@ void FixDEMFEM::exchange_halo(double *X, bool local)
 }
 
 /* ----------------------------------------------------------------------
-   every entry of U, V, A, Fx valid on every rank, from the owners (exact:
-   one nonzero contributor per entry); for output, restart, minimize and
-   between runs.  A collective of the mesh's size: not on every step.
+   the owned rows of X [owned nodes][width] (in lnode order) of every rank,
+   on rank 0 in mesh order [nn][width] (elsewhere: empty).  For the writers
+   (dump_mesh, restart files): rank 0 holds the whole mesh's rows while it
+   writes them.  Collective.
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::gather_nodal()
+std::vector<double> FixDEMFEM::gather_owned(const double *X, int width)
 {
-  if (nodal_synced || !part) return;
-  if (comm->nprocs > 1) {
-    std::vector<double> mine(U.size());
-    for (auto *X : {&U, &V, &A, &Fx}) {
-      std::fill(mine.begin(), mine.end(), 0.0);
-      for (int l = 0; l < nowned; l++) {
-        const size_t o = (size_t) lnode[l] * ndof;
-        std::copy_n(&(*X)[o], ndof, &mine[o]);
-      }
-      MPI_Allreduce(mine.data(), X->data(), (int) mine.size(), MPI_DOUBLE, MPI_SUM, world);
-    }
-  }
-  nodal_synced = 1;
+  const int np = comm->nprocs, me = comm->me;
+  std::vector<int> counts(np), displ(np);
+  MPI_Gather(&nowned, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, world);
+  int total = 0;
+  for (int p = 0; p < np; p++) displ[p] = total, total += counts[p];
+  std::vector<int> ids(me == 0 ? total + 1 : 1);
+  MPI_Gatherv(lnode.data(), nowned, MPI_INT, ids.data(), counts.data(), displ.data(), MPI_INT, 0,
+              world);
+  for (int p = 0; p < np; p++) counts[p] *= width, displ[p] *= width;
+  std::vector<double> rows(me == 0 ? (size_t) total * width + 1 : 1);
+  MPI_Gatherv(X, nowned * width, MPI_DOUBLE, rows.data(), counts.data(), displ.data(), MPI_DOUBLE,
+              0, world);
+  std::vector<double> out;
+  if (me != 0) return out;
+  out.assign((size_t) nn * width, 0.0);
+  for (int k = 0; k < total; k++)
+    std::copy_n(&rows[(size_t) k * width], width, &out[(size_t) ids[k] * width]);
+  return out;
 }
 
 /* ---------------------------------------------------------------------- */
 
+// between the stored rows and Z's numbering
 void FixDEMFEM::to_zone(const double *X, double *Z) const
 {
   for (size_t z = 0; z < znode.size(); z++)
-    std::copy_n(X + (size_t) znode[z] * ndof, ndof, Z + z * ndof);
+    std::copy_n(X + (size_t) zrow[z] * ndof, ndof, Z + z * ndof);
 }
 
 void FixDEMFEM::from_zone(const double *Z, double *X) const
 {
   for (size_t z = 0; z < znode.size(); z++)
-    std::copy_n(Z + z * ndof, ndof, X + (size_t) znode[z] * ndof);
+    std::copy_n(Z + z * ndof, ndof, X + (size_t) zrow[z] * ndof);
 }
 
 // a = f / m of node DOF k (global) outside Z, owned row o, as the coupling's solve has it
@@ -289,7 +346,7 @@ double FixDEMFEM::diagonal_acceleration(size_t k, size_t o, double f) const
 
 /* ----------------------------------------------------------------------
    M_eff a = r with the held DOFs: Z through the coupling, this rank's
-   owned nodes outside Z by division; node arrays [nn][ndof].  A failure of
+   owned nodes outside Z by division; node arrays [stored rows][ndof].  A failure of
    the solve: false, and its message in *why
 ------------------------------------------------------------------------- */
 
@@ -305,8 +362,8 @@ bool FixDEMFEM::zone_mass_solve(const double *fit_r, const double *node_r, doubl
   from_zone(zu.data(), node_a);
   for (int j = 0; j < nown_out; j++)
     for (int d = 0; d < ndof; d++) {
-      const size_t k = (size_t) int_nodes[j] * ndof + d;
-      node_a[k] = diagonal_acceleration(k, (size_t) out_own[j] * ndof + d, node_r[k]);
+      const size_t o = (size_t) int_rows[j] * ndof + d;    // (an owned row)
+      node_a[o] = diagonal_acceleration((size_t) int_nodes[j] * ndof + d, o, node_r[o]);
     }
   return true;
 }

@@ -170,7 +170,7 @@ bool FixDEMFEM::dt_mass_solve(const std::vector<double> &r, std::vector<double> 
   for (int j = 0; j < nown_out; j++)
     for (int d = 0; d < ndof; d++)
       a[o + (size_t) j * ndof + d] =
-          diagonal_acceleration((size_t) int_nodes[j] * ndof + d, (size_t) out_own[j] * ndof + d,
+          diagonal_acceleration((size_t) int_nodes[j] * ndof + d, (size_t) int_rows[j] * ndof + d,
                                 r[o + (size_t) j * ndof + d]);
   demfem_error err;
   if (demfem_held_mass_solve(held, r.data() + dt_offset_fit(), r.data() + dt_offset_zone(),
@@ -203,13 +203,13 @@ void FixDEMFEM::dt_stiffness(const std::vector<double> &xvec, std::vector<double
   if (demfem_coupling_apply(cpl, xvec.data() + dt_offset_fit(), zu.data(), gq.data(), &err))
     zone_error("critical time step: B x", err.message);
   for (size_t l = 0, j = 0; l < lnode.size(); l++) {
-    const int z = zof[lnode[l]];
+    const int z = zslot[l];
     if (z >= 0)
       std::copy_n(&zu[(size_t) z * ndof], ndof, &U1[l * ndof]);
     else if ((int) l < nowned)
       std::copy_n(&xvec[on + j++ * ndof], ndof, &U1[l * ndof]);
   }
-  exchange_halo(U1.data(), true);
+  exchange_halo(U1.data());
 
   // per-atom displacement and rotation, and the scale of the difference step
   std::vector<double> d((size_t) nlocal * 6, 0.0);
@@ -286,7 +286,7 @@ void FixDEMFEM::dt_stiffness(const std::vector<double> &xvec, std::vector<double
   std::vector<double> &Kc = dt_work_f;
   if (lwfe) demfem_wfe_force(lwfe, U1.data(), Kc.data(), nullptr);
   for (int l = 0, j = 0; l < nowned; l++) {
-    const int z = zof[lnode[l]];
+    const int z = zslot[l];
     if (z >= 0)
       std::copy_n(&Kc[(size_t) l * ndof], ndof, &buf[nF + nG + (size_t) z * ndof]);
     else
@@ -332,8 +332,8 @@ std::string FixDEMFEM::estimate_critical_dt()
     if (role[i] >= ROLE_FREE) rmin = std::min(rmin, atom->radius[i]);
   }
   MPI_Allreduce(&rmin, &s0.rmin, 1, MPI_DOUBLE, MPI_MIN, world);
-  dt_work_u.assign(Uloc.size(), 0.0);
-  dt_work_f.assign(Uloc.size(), 0.0);
+  dt_work_u.assign(Floc.size(), 0.0);
+  dt_work_f.assign(Floc.size(), 0.0);
 
   // start: deterministic components on every free DOF, keyed by the particles' reference
   // positions and the node numbers (not by atom IDs, which depend on the rank count)

@@ -382,7 +382,10 @@ int FixDEMFEM::modify_node(int narg, char **arg)
     error->all(FLERR, "fix_modify {} node: node {} is prescribed by the particle fit", id, a);
   if (dof_hold[(size_t) a * ndof + c] != HOLD_NONE)
     error->all(FLERR, "fix_modify {} node: {} of node {} is held by a bc", id, arg[2], a);
-  U[(size_t) a * ndof + c] = utils::numeric(FLERR, arg[3], false, lmp);
+  const double value = utils::numeric(FLERR, arg[3], false, lmp);
+  const int r = stored_row(a);    // (its owner, the ranks with it in the halo, or every rank: Z)
+  if (r >= 0) U[(size_t) r * ndof + c] = value;
+  row_cache_node = -1;
   refit_positions();
   refresh_local_array();
   return 4;
@@ -415,15 +418,18 @@ int FixDEMFEM::modify_affine(int narg, char **arg)
   const int used = k;
   std::vector<double> &Z = vel ? V : U;
   const double *Y = demfem_mesh_coords(mesh);
-  for (int a = 0; a < nn; a++) {
+  const int nrow = (int) zslot.size();
+  for (int r = 0; r < nrow; r++) {    // (the stored rows)
+    const int a = stored_node(r);
     if (node_role[a] == DEMFEM_NODE_PRESCRIBED) continue;
     for (int i = 0; i < dim; i++) {
       double u = t[i];
       for (int j = 0; j < dim; j++) u += G[i][j] * Y[a * dim + j];
-      Z[(size_t) a * ndof + i] = u;
+      Z[(size_t) r * ndof + i] = u;
     }
-    for (int i = 0; i < nrot; i++) Z[(size_t) a * ndof + dim + i] = phi[i];
+    for (int i = 0; i < nrot; i++) Z[(size_t) r * ndof + dim + i] = phi[i];
   }
+  row_cache_node = -1;
   double **x = atom->x;
   double **v = atom->v;
   double **omega = atom->omega;

@@ -28,8 +28,10 @@ using namespace LAMMPS_NS;
    sum_c w_c U_c (pair style) + int (1-w) W dV - F_ext.D (this fix, through
    fix_modify energy yes) over the generalized coordinates x = (Q, D): the
    positions of the free particles (LAMMPS's own minimizer DOFs, atom->x) and
-   the free nodal DOFs without a bc (extra global DOFs, replicated on every
-   rank like the mesh).  Slaved DOFs are functions of x as in the dynamics,
+   the free nodal DOFs without a bc (extra global DOFs, which LAMMPS keeps
+   on every rank: their forces are summed from the owners at every force
+   evaluation, a reduction of their number, and each rank moves the DOFs it
+   stores).  Slaved DOFs are functions of x as in the dynamics,
    y = B x: before each force evaluation (min_pre_force) the prescribed nodes
    are refitted and the ghost positions set, and the ghosts' halo copies
    re-communicated (the minimizer moved the atoms and communicated before any
@@ -100,20 +102,36 @@ void FixDEMFEM::init_minimize()
                    "beyond half the skin and break it; use e.g. min_modify dmax {:.3g}", dmax,
                    neighbor->skin, 0.1 * neighbor->skin);
 
-  min_dofs.clear();
-  for (size_t k = 0; k < U.size(); k++)
+  // the extra DOFs in mesh order; the stored ones, owned rows first
+  std::vector<int> extra_of(dof_hold.size(), -1);    // (a transient of the setup)
+  nmin_dofs = 0;
+  for (size_t k = 0; k < dof_hold.size(); k++)
     if (node_role[k / ndof] != DEMFEM_NODE_PRESCRIBED && dof_hold[k] == HOLD_NONE)
-      min_dofs.push_back((int) k);
-  min_U0.assign(min_dofs.size(), 0.0);
+      extra_of[k] = nmin_dofs++;
+  min_extra.clear();
+  min_stored.clear();
+  const int nrow = (int) zslot.size();
+  for (int pass = 0; pass < 2; pass++)
+    for (int r = pass ? nowned : 0; r < (pass ? nrow : nowned); r++)
+      for (int d = 0; d < ndof; d++) {
+        const int e = extra_of[(size_t) stored_node(r) * ndof + d];
+        if (e < 0) continue;
+        min_extra.push_back(e);
+        min_stored.push_back((size_t) r * ndof + d);
+      }
+  nmin_owned = 0;
+  for (size_t j = 0; j < min_stored.size() && min_stored[j] < (size_t) nowned * ndof; j++) nmin_owned++;
+  min_U0.assign(min_stored.size(), 0.0);
+  min_force.assign((size_t) nmin_dofs + 1, 0.0);
   if (comm->me == 0)
     utils::logmesg(lmp, "Fix demfem {}: minimize over the free particle positions and {} free "
                    "nodal DOFs (extra global DOFs; particle rotations are not minimized)\n", id,
-                   min_dofs.size());
+                   nmin_dofs);
 }
 
 int FixDEMFEM::min_dof()
 {
-  return (int) min_dofs.size();
+  return nmin_dofs;
 }
 
 // Min::setup calls the min_pre_force fixes' setup_pre_force (only in minimize)
@@ -151,8 +169,11 @@ void FixDEMFEM::min_post_force(int /*vflag*/)
   const int nlocal = atom->nlocal;
 
   pull_back();
-  nodal_synced = 0;
-  gather_nodal();    // the extra DOFs are global: every rank needs every free node's force
+  row_cache_node = -1;
+  // the extra DOFs are global: every rank needs every free node's force, from its owner
+  std::fill(min_force.begin(), min_force.end(), 0.0);
+  for (int j = 0; j < nmin_owned; j++) min_force[min_extra[j]] = Fx[min_stored[j]];
+  MPI_Allreduce(MPI_IN_PLACE, min_force.data(), nmin_dofs, MPI_DOUBLE, MPI_SUM, world);
   for (int i = 0; i < nlocal; i++) {
     if (role[i] == ROLE_GHOST) {
       for (int d = 0; d < 3; d++) f[i][d] = torque[i][d] = 0.0;
@@ -166,18 +187,21 @@ void FixDEMFEM::min_post_force(int /*vflag*/)
 // the energy is in thermo pe already (fix_modify energy yes, checked in init): return 0
 double FixDEMFEM::min_energy(double *fextra)
 {
-  for (size_t k = 0; k < min_dofs.size(); k++) fextra[k] = Fx[min_dofs[k]];
+  std::copy_n(min_force.data(), nmin_dofs, fextra);
   return 0.0;
 }
 
 void FixDEMFEM::min_store()
 {
-  for (size_t k = 0; k < min_dofs.size(); k++) min_U0[k] = U[min_dofs[k]];
+  for (size_t j = 0; j < min_stored.size(); j++) min_U0[j] = U[min_stored[j]];
 }
 
+// every stored copy moves (owner, halo and Z alike: hextra is the same on every rank)
 void FixDEMFEM::min_step(double alpha, double *hextra)
 {
-  for (size_t k = 0; k < min_dofs.size(); k++) U[min_dofs[k]] = min_U0[k] + alpha * hextra[k];
+  for (size_t j = 0; j < min_stored.size(); j++)
+    U[min_stored[j]] = min_U0[j] + alpha * hextra[min_extra[j]];
+  row_cache_node = -1;
 }
 
 // the same limit as for the atoms, dmax (min_modify dmax), on every nodal DOF (a
@@ -185,7 +209,7 @@ void FixDEMFEM::min_step(double alpha, double *hextra)
 double FixDEMFEM::max_alpha(double *hextra)
 {
   double hmax = 0.0;
-  for (size_t k = 0; k < min_dofs.size(); k++) hmax = std::max(hmax, std::fabs(hextra[k]));
+  for (int k = 0; k < nmin_dofs; k++) hmax = std::max(hmax, std::fabs(hextra[k]));
   const double dmax = min_dmax(update->minimize);
   return hmax > 0.0 ? dmax / hmax : 1.0e20;
 }

@@ -95,48 +95,47 @@ void FixDEMFEM::alloc_local_array(int nrows)
 
 void FixDEMFEM::refresh_local_array()
 {
-  for (int l = 0; l < size_local_rows; l++) node_row(lnode[l], local_rows[l]);
+  for (int l = 0; l < size_local_rows; l++) node_row(l, local_rows[l]);    // (owned rows)
 }
 
 void FixDEMFEM::post_run()
 {
-  gather_nodal();    // between runs every rank has the whole nodal state (extract, fix_modify)
   refresh_local_array();
 }
 
 void FixDEMFEM::end_of_step() try
 {
-  // (write_restart gathers the nodal state itself: every rank calls it)
   const bool local = (update->ntimestep % local_freq == 0);
   const bool dump = dump_every && update->ntimestep % dump_every == 0;
-  if (dump) gather_nodal();
-  if (local) refresh_local_array();
+  if (local || dump) refresh_local_array();
   if (dump) write_mesh(update->ntimestep);
 } catch (LAMMPSException &) {
   flush_output(lmp);
   throw;
 }
 
-// written by rank 0; a failure is raised on all ranks (an error->one would lose its message)
+// the owners' rows of the global array (the local array, refreshed) gathered to rank 0, which
+// writes them; a failure is raised on all ranks (an error->one would lose its message)
 void FixDEMFEM::write_mesh(bigint step)
 {
   std::string problem;
+  const std::vector<double> rows = gather_owned(local_block.data(), size_local_cols);
   if (comm->me == 0) {
     std::string file = dump_file;
     auto star = file.find('*');
     if (star != std::string::npos) file.replace(star, 1, std::to_string(step));
-    const int nrot = ndof - dim;
+    const int nrot = ndof - dim, r0 = 3 - nrot;
     std::vector<double> disp((size_t) nn * 3, 0.0), vel((size_t) nn * 3, 0.0),
         frc((size_t) nn * 3, 0.0), rot((size_t) nn * nrot), nrole(nn), cw(node_w);
     for (int a = 0; a < nn; a++) {
-      const size_t o = (size_t) a * ndof;
+      const double *row = &rows[(size_t) a * size_local_cols];
       for (int d = 0; d < dim; d++) {
-        disp[a * 3 + d] = U[o + d];
-        vel[a * 3 + d] = V[o + d];
-        frc[a * 3 + d] = Fx[o + d];
+        disp[a * 3 + d] = row[3 + d];
+        vel[a * 3 + d] = row[9 + d];
+        frc[a * 3 + d] = row[15 + d];
       }
-      for (int d = 0; d < nrot; d++) rot[(size_t) a * nrot + d] = U[o + dim + d];
-      nrole[a] = compute_array(a, 18);
+      for (int d = 0; d < nrot; d++) rot[(size_t) a * nrot + d] = row[6 + r0 + d];
+      nrole[a] = row[18];
       cw[a] = 1.0 - cw[a];    // continuum share 1 - w
     }
     demfem_vtu_field pf[6] = {{"displacement", 3, disp.data()}, {"rotation", nrot, rot.data()},
@@ -170,7 +169,13 @@ uint64_t FixDEMFEM::mesh_checksum() const
 
 void FixDEMFEM::write_restart(FILE *fp)
 {
-  gather_nodal();
+  // U then V of the owned rows, on rank 0 for the whole mesh
+  std::vector<double> mine((size_t) nowned * 2 * ndof + 1);
+  for (int l = 0; l < nowned; l++) {
+    std::copy_n(&U[(size_t) l * ndof], ndof, &mine[(size_t) l * 2 * ndof]);
+    std::copy_n(&V[(size_t) l * ndof], ndof, &mine[(size_t) l * 2 * ndof + ndof]);
+  }
+  const std::vector<double> uv = gather_owned(mine.data(), 2 * ndof);
   const double absorbed_all = absorbed_work();
   if (comm->me != 0) return;
   const uint64_t h = mesh_checksum();
@@ -180,8 +185,10 @@ void FixDEMFEM::write_restart(FILE *fp)
   buf.insert(buf.end(), sigma_measured, sigma_measured + MEASURED_SIZE);
   buf.insert(buf.end(), h_ref, h_ref + 6);
   buf.insert(buf.end(), boxlo_ref, boxlo_ref + 3);
-  buf.insert(buf.end(), U.begin(), U.end());
-  buf.insert(buf.end(), V.begin(), V.end());
+  for (int c = 0; c < 2; c++)
+    for (int a = 0; a < nn; a++)
+      buf.insert(buf.end(), uv.data() + (size_t) (2 * a + c) * ndof,
+                 uv.data() + (size_t) (2 * a + c + 1) * ndof);
   buf.push_back(absorbed_all);    // after the nodal state: the work of the absorbing band
   int size = (int) (buf.size() * sizeof(double));
   fwrite(&size, sizeof(int), 1, fp);
@@ -205,9 +212,8 @@ void FixDEMFEM::restart(char *buf)
   std::copy(d + RESTART_MEASURED, d + RESTART_BOX, sigma_measured);
   std::copy(d + RESTART_BOX, d + RESTART_BOX + 6, h_ref);
   std::copy(d + RESTART_BOX + 6, d + RESTART_HEADER, boxlo_ref);
-  const size_t nd = U.size();
-  std::copy(d + RESTART_HEADER, d + RESTART_HEADER + nd, U.begin());
-  std::copy(d + RESTART_HEADER + nd, d + RESTART_HEADER + 2 * nd, V.begin());
+  const size_t nd = (size_t) nn * ndof;    // (U, V: kept whole until the first run stores its rows)
+  restart_state.assign(d + RESTART_HEADER, d + RESTART_HEADER + 2 * nd);
   absorbed = (comm->me == 0) ? d[RESTART_HEADER + 2 * nd] : 0.0;    // summed over ranks
   restart_nodal = 1;
 }
@@ -328,14 +334,15 @@ double FixDEMFEM::memory_usage()
 {
   double bytes = (double) atom->nmax * (PA_NCOL * sizeof(double) + 2 * sizeof(int));
   bytes += (double) nn * dim * sizeof(double) + (double) demfem_mesh_num_elems(mesh) * npe * sizeof(int32_t);
-  for (const auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &held_val, &F0, &Fbody, &Uloc,
-                        &Floc, &zu, &zr, &halo_buf, &absorb_fnode, &absorb_fband, &local_block,
-                        &node_w, &ghost_w, &seg_X, &commbuf, &dt_work_u, &dt_work_f})
+  for (const auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &held_val, &F0, &Fbody,
+                        &restart_state, &Floc, &zu, &zr, &halo_buf, &absorb_fz, &local_block,
+                        &node_w, &ghost_w, &seg_X, &commbuf, &dt_work_u, &dt_work_f, &min_U0,
+                        &min_force, &row_cache})
     bytes += bytes_of(*v);
-  for (const auto *v : {&node_role, &dof_hold, &lnode, &int_nodes, &znode, &zof,
-                        &halo_off, &absorb_nodes})
+  for (const auto *v : {&node_role, &dof_hold, &lnode, &int_nodes, &int_rows, &znode, &zextra,
+                        &zrow, &zslot, &halo_off, &absorb_nodes, &held_hold, &min_extra})
     bytes += bytes_of(*v);
-  bytes += bytes_of(held_dofs) + bytes_of(local_rows);
+  bytes += bytes_of(held_dofs) + bytes_of(min_stored) + bytes_of(local_rows);
   for (const auto *v : {&fit_q, &fit_v, &fit_f, &fit_fx, &fit_a, &ghost_q, &ghost_v, &ghost_f})
     bytes += bytes_of(*v);
   bytes += (double) seg_cache.size() * 48.0;

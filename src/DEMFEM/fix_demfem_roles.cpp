@@ -52,6 +52,7 @@ void FixDEMFEM::build()
   assign_roles();
   if (absorb_gamma > 0.0) absorb_setup();    // (before the slots: Z holds the band's nodes)
   assign_slots();
+  setup_storage();
   setup_bcs();
   setup_loads();
   F0.clear();
@@ -135,7 +136,7 @@ void FixDEMFEM::assign_roles()
     const int inO = region_match(overlap_id, X);
     int32_t e;
     double xi[3];
-    const int inside = (demfem_locate(loc, X, &e, xi, nullptr) == DEMFEM_OK);
+    const int inside = (demfem_locate(locator(), X, &e, xi, nullptr) == DEMFEM_OK);
     if (inO) counts[0]++;
     int r = ROLE_FREE;
     if (inO && inside)
@@ -260,16 +261,17 @@ void FixDEMFEM::assign_slots()
   std::vector<int32_t> fcol((size_t) nfit * npe + 1), gcol((size_t) nghost * npe + 1);
   std::vector<double> fval((size_t) nfit * npe + 1), gval((size_t) nghost * npe + 1);
   Xfit.push_back(0.0), Xghost.push_back(0.0);
-  if (demfem_locate_rows(loc, nfit, Xfit.data(), fptr.data(), fcol.data(), fval.data(), &err) ||
-      demfem_locate_rows(loc, nghost, Xghost.data(), gptr.data(), gcol.data(), gval.data(), &err))
+  if (demfem_locate_rows(locator(), nfit, Xfit.data(), fptr.data(), fcol.data(), fval.data(), &err) ||
+      demfem_locate_rows(locator(), nghost, Xghost.data(), gptr.data(), gcol.data(), gval.data(), &err))
     lib_error("interpolation rows", err.message);
+  release_locator();
   fit_m.push_back(0.0), fit_I.push_back(0.0), ghost_m.push_back(0.0), ghost_I.push_back(0.0);
   fw.push_back(0.0), gw.push_back(0.0);
   // the coupling operators on the coupling zone Z, in its numbering
   setup_zone(fcol, gcol);
   const int32_t nz = (int32_t) znode.size();
-  for (size_t k = 0; k < (size_t) nfit * npe; k++) fcol[k] = zof[fcol[k]];
-  for (size_t k = 0; k < (size_t) nghost * npe; k++) gcol[k] = zof[gcol[k]];
+  for (size_t k = 0; k < (size_t) nfit * npe; k++) fcol[k] = zone_index(fcol[k]);
+  for (size_t k = 0; k < (size_t) nghost * npe; k++) gcol[k] = zone_index(gcol[k]);
   std::vector<int> zrole(nz + 1);
   for (int32_t z = 0; z < nz; z++) zrole[z] = node_role[znode[z]];
   demfem_csr_view Nfit = {nfit, fptr.data(), fcol.data(), fval.data()};
@@ -280,7 +282,7 @@ void FixDEMFEM::assign_slots()
 
   // the held elements' model, and the weighted lumped mass and nodal volume of every node
   make_local_model();
-  std::vector<double> ml(Uloc.size(), 0.0), vl(Uloc.size(), 0.0);
+  std::vector<double> ml(Floc.size(), 0.0), vl(Floc.size(), 0.0);
   const double one[3] = {1.0, 1.0, 1.0};
   if (lwfe) {
     demfem_wfe_lumped_mass(lwfe, ml.data());
@@ -293,7 +295,7 @@ void FixDEMFEM::assign_slots()
   // (masses, then inertias: one reduction)
   std::vector<double> zm(2 * (size_t) nz + 1, 0.0), zsum(zm.size(), 0.0);
   for (int l = 0; l < nowned; l++) {
-    const int z = zof[lnode[l]];
+    const int z = zslot[l];
     if (z < 0) continue;
     zm[z] = Mw[(size_t) l * ndof];
     zm[nz + z] = Mw[(size_t) l * ndof + ndof - 1];
@@ -308,8 +310,8 @@ void FixDEMFEM::assign_slots()
 }
 
 /* ----------------------------------------------------------------------
-   boundary conditions on free nodes: the held DOFs (a later bc wins) and
-   their values
+   boundary conditions on free nodes: the held DOFs (a later bc wins), and
+   the values of those on the stored rows
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::setup_bcs()
@@ -344,8 +346,15 @@ void FixDEMFEM::setup_bcs()
     }
   }
   held_dofs.clear();
+  held_hold.clear();
   held_val.clear();
-  for (const auto &kv : value) held_dofs.push_back(kv.first), held_val.push_back(kv.second);
+  for (const auto &kv : value) {
+    const int r = stored_row((int) (kv.first / ndof));
+    if (r < 0) continue;
+    held_dofs.push_back((size_t) r * ndof + kv.first % ndof);
+    held_hold.push_back(dof_hold[kv.first]);
+    held_val.push_back(kv.second);
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -460,6 +469,28 @@ void FixDEMFEM::wrap_periodic(const double *h, const double *lo, const int *peri
   }
 }
 
+/* ----------------------------------------------------------------------
+   the point locator of the whole mesh (replicated): built when the roles,
+   the packing's stress or the absorbing band need it, and kept only while
+   an absorbing band does (its particles are located as they arrive on a
+   rank), so that it is not part of a run's memory otherwise
+------------------------------------------------------------------------- */
+
+demfem_locator *FixDEMFEM::locator()
+{
+  demfem_error err;    // (only an allocation can fail, on this rank)
+  if (!loc && demfem_locator_create(mesh, &loc, &err))
+    error->one(FLERR, "Fix demfem: locator: {}", err.message);
+  return loc;
+}
+
+void FixDEMFEM::release_locator()
+{
+  if (absorb_gamma > 0.0) return;
+  demfem_locator_destroy(loc);
+  loc = nullptr;
+}
+
 /* ---------------------------------------------------------------------- */
 
 // -1: no such region; else 0/1 = X outside/inside (X may be null: existence check)
@@ -491,10 +522,10 @@ void FixDEMFEM::apply_bc_values()
 {
   for (size_t h = 0; h < held_dofs.size(); h++) {
     const size_t k = held_dofs[h];
-    if (dof_hold[k] == HOLD_VALUE) {
+    if (held_hold[h] == HOLD_VALUE) {
       U[k] = held_val[h];
       V[k] = 0.0;
-    } else if (dof_hold[k] == HOLD_VELOCITY)
+    } else
       V[k] = held_val[h];
   }
 }
@@ -587,28 +618,25 @@ void FixDEMFEM::refit_velocities()
 
 /* ----------------------------------------------------------------------
    FE internal and external forces on the owned nodes, from the held
-   elements: Fnode = Fext + Fbody - K_c U - F0 (+ extra), [owned][ndof]; this rank's shares
+   elements: Fnode = Fext + Fbody - K_c U - F0, [owned][ndof]; this rank's shares
    of the strain energy 1/2 U.K_c U + F0.U and of the loads' potential
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::compute_node_force(const double *extra)
+void FixDEMFEM::compute_node_force()
 {
-  for (size_t l = 0; l < lnode.size(); l++)
-    std::copy_n(&U[(size_t) lnode[l] * ndof], ndof, &Uloc[l * ndof]);
-  if (lwfe) demfem_wfe_force(lwfe, Uloc.data(), Floc.data(), nullptr);
+  if (lwfe) demfem_wfe_force(lwfe, U.data(), Floc.data(), nullptr);    // (the local rows)
   update_body_loads();
   const bool body = !Fbody.empty(), pre = !F0.empty();
   double es = 0.0, ext = 0.0, e0 = 0.0;
   for (int l = 0; l < nowned; l++) {
     for (int d = 0; d < ndof; d++) {
-      const size_t k = (size_t) lnode[l] * ndof + d;
       const size_t o = (size_t) l * ndof + d;
       const double fl = Fext[o] + (body ? Fbody[o] : 0.0), f0 = pre ? F0[o] : 0.0;
       const double fi = Floc[o];
-      Fnode[o] = fl - fi - f0 + (extra ? extra[k] : 0.0);
-      es += U[k] * fi;
-      ext -= fl * U[k];
-      e0 += f0 * U[k];
+      Fnode[o] = fl - fi - f0;
+      es += U[o] * fi;
+      ext -= fl * U[o];
+      e0 += f0 * U[o];
     }
   }
   e_local[0] = 0.5 * es;
@@ -622,11 +650,12 @@ void FixDEMFEM::compute_node_force(const double *extra)
    nodal forces pulled back to the fit particles (fit_fx) and the free nodes
    (Fx); the per-atom generalized force PA_GF (fit: B^T f_y, other free: the
    weighted contact force and torque, ghosts: 0).  Used by post_force and
-   min_post_force; extra_node_force (the absorbing band's) is added to the
-   FE nodal forces.
+   min_post_force; zone_force [nz][ndof] (this rank's share of the absorbing
+   band's forces, which act on Z's nodes only) is added to Z's nodal forces
+   before they are summed over the ranks.
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::pull_back(const double *extra_node_force)
+void FixDEMFEM::pull_back(const double *zone_force)
 {
   double **f = atom->f;
   double **torque = atom->torque;
@@ -645,12 +674,14 @@ void FixDEMFEM::pull_back(const double *extra_node_force)
   }
   // with Z's nodal forces, from their owners; commbuf holds 2 (nF + nG + nZ) + 1 values:
   // the second half receives the sum
-  compute_node_force(extra_node_force);
+  compute_node_force();
   for (int l = 0; l < nowned; l++) {    // (outside Z the pull-back is the identity)
-    const int z = zof[lnode[l]];
-    double *dst = (z >= 0) ? &commbuf[nF + nG + (size_t) z * ndof] : &Fx[(size_t) lnode[l] * ndof];
+    const int z = zslot[l];
+    double *dst = (z >= 0) ? &commbuf[nF + nG + (size_t) z * ndof] : &Fx[(size_t) l * ndof];
     std::copy_n(&Fnode[(size_t) l * ndof], ndof, dst);
   }
+  if (zone_force)
+    for (size_t k = 0; k < nZ; k++) commbuf[nF + nG + k] += zone_force[k];
   double *sum = commbuf.data() + nF + nG + nZ;
   MPI_Allreduce(commbuf.data(), sum, (int) (nF + nG + nZ), MPI_DOUBLE, MPI_SUM, world);
   std::copy(sum, sum + nF, fit_f.begin());

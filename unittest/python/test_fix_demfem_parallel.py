@@ -20,10 +20,11 @@ field's scale (measured values are printed).
 Memory per rank (MemoryPerRank): on a mesh-dominated strip, the per-rank memory that LAMMPS
 reports for the fix (the coupled run's maximum over the ranks minus that of the same particles
 under fix nve/sphere) falls from 1 to 2 and 4 ranks by what the arrays of the owned nodes save,
-computed from the partition the fix logs: the local array's 22 doubles and a row pointer per
-node, the masses, loads, nodal volumes and FE forces (4 doubles per DOF), and the held nodes'
-displacement and force copies (2 doubles per DOF).  With the whole-mesh storage they held
-before (the local array on rank 0, every array of the mesh's size) it does not fall at all.
+computed from the partition the fix logs: per owned node the local array's 22 doubles and a
+row pointer, the masses, loads, nodal volumes and FE forces (4 doubles per DOF); per local
+node (owned and halo) the nodal state U, V, A, Fx and the held elements' forces (5 doubles
+per DOF).  With the whole-mesh storage they held before (the local array on rank 0, every
+array of the mesh's size) it does not fall at all.
 """
 
 import os
@@ -326,15 +327,19 @@ class MemoryPerRank(unittest.TestCase):
             mem, log = self.fix_memory(nprocs)
             _, _, _, owned, halo = held_elements(log)
             self.assertEqual(sum(owned), MEM_NODES)
-            # what each rank saves against one rank, from the layout of the owned-node arrays;
-            # the rank that saves least sets the maximum
+            # what each rank saves against one rank, from the layout of the arrays of the owned
+            # nodes (the local array's row and pointer; Fext, Fnode, Mw, Vw), of the local
+            # nodes (Floc; the nodal state U, V, A, Fx, and the Z position of each stored row),
+            # and the integrated nodes' ids and rows (two ints per owned node); the rank that
+            # saves least sets the maximum.  Neglected: Z's nodes that a rank stores beyond its
+            # local nodes (a few dozen of these 4179)
             row, dof = 22 * 8 + 8, MEM_NDOF * 8
-            saved = min(row * (MEM_NODES - o) + 4 * dof * (MEM_NODES - o) +
-                        2 * dof * (MEM_NODES - o - h) for o, h in zip(owned, halo))
+            saved = min((row + 4 * dof + 8) * (MEM_NODES - o) +
+                        (5 * dof + 4) * (MEM_NODES - o - h) for o, h in zip(owned, halo))
             print("\n  %d ranks: fix memory per rank (max) %.3f MB, serial %.3f MB; saved %.3f MB, "
-                  "expected from the owned arrays %.3f MB" % (nprocs, mem / 2**20, serial / 2**20,
-                                                               (serial - mem) / 2**20, saved / 2**20))
-            # LAMMPS prints the figures to 1 kB; the halo's rows of Uloc and Floc are counted
+                  "expected from the owned and local arrays %.3f MB" %
+                  (nprocs, mem / 2**20, serial / 2**20, (serial - mem) / 2**20, saved / 2**20))
+            # LAMMPS prints the figures to 1 kB
             self.assertGreater(serial - mem, 0.9 * saved)
             self.assertLess(serial - mem, 1.1 * saved)
 

@@ -65,6 +65,13 @@ static void fill_lists(const demfem_partition *p, const int64_t *keys, size_t n,
   ptr[p->n_nbr] = (int32_t) j;
 }
 
+/* a block allocated for the worst case cut to what it holds (on failure it stays as it was) */
+static void shrink(void **block, size_t bytes)
+{
+  void *smaller = realloc(*block, bytes);
+  if (smaller) *block = smaller;
+}
+
 demfem_code demfem_partition_create(const demfem_mesh *mesh, int nranks, const int *node_owner,
                                     int me, demfem_partition **part, demfem_error *err)
 {
@@ -103,6 +110,8 @@ demfem_code demfem_partition_create(const demfem_mesh *mesh, int nranks, const i
     p->elems[p->n_elems++] = e;
     for (int a = 0; a < npe; a++) local[c[a]] = 0; /* held */
   }
+  shrink((void **) &p->elems, ((size_t) p->n_elems + 1) * sizeof *p->elems);
+  shrink((void **) &p->counted, (size_t) p->n_elems + 1);
 
   /* local nodes: owned (every node this rank owns, also one in no element), then halo */
   p->local_nodes = malloc(((size_t) nn + 1) * sizeof *p->local_nodes);
@@ -112,6 +121,7 @@ demfem_code demfem_partition_create(const demfem_mesh *mesh, int nranks, const i
   p->n_local = p->n_owned;
   for (int32_t n = 0; n < nn; n++)
     if (local[n] == 0 && node_owner[n] != me) p->local_nodes[p->n_local++] = n;
+  shrink((void **) &p->local_nodes, ((size_t) p->n_local + 1) * sizeof *p->local_nodes);
   for (int32_t n = 0; n < nn; n++) local[n] = -1;
   for (int32_t l = 0; l < p->n_local; l++) local[p->local_nodes[l]] = l;
   p->by_global = malloc(((size_t) p->n_local + 1) * sizeof *p->by_global);
