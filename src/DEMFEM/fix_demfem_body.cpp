@@ -432,10 +432,15 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
   auto pair = dynamic_cast<PairDEMFEMGranular *>(force->pair_match("demfem/granular", 1));
   const int ne = demfem_mesh_num_elems(mesh);
   const std::vector<int> covered = covered_elements();
-  // per element 9 sums, the count, then the first moments sum_c X_d s_c [9][3]
-  const size_t nS = (size_t) ne * 9 + 1 + 27;
+  // per covered element (numbered in mesh order: the reduction has their size, not the mesh's)
+  // 9 sums, the count, then the first moments sum_c X_d s_c [9][3]
+  std::vector<int> cov(ne, -1);
+  int ncov = 0;
+  for (int e = 0; e < ne; e++)
+    if (covered[e]) cov[e] = ncov++;
+  const size_t nS = (size_t) ncov * 9 + 1 + 27;
   std::vector<double> S(nS, 0.0), Sall(nS, 0.0);
-  double *T1 = &S[(size_t) ne * 9 + 1];
+  double *T1 = &S[(size_t) ncov * 9 + 1];
   const int *mask = atom->mask;
   double **x = atom->x;
   double n = 0.0;
@@ -453,15 +458,15 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
     if (demfem_locate(L, M, &e, xi, nullptr) != DEMFEM_OK || !covered[e]) return;
     for (int a = 0; a < 3; a++)
       for (int b = 0; b < 3; b++) {
-        S[(size_t) e * 9 + 3 * a + b] -= del[a] * F[b];
+        S[(size_t) cov[e] * 9 + 3 * a + b] -= del[a] * F[b];
         for (int d = 0; d < 3; d++) T1[(3 * a + b) * 3 + d] -= del[a] * F[b] * M[d];
       }
     n += 1.0;
   });
   release_locator();
-  S[(size_t) ne * 9] = n;
+  S[(size_t) ncov * 9] = n;
   MPI_Allreduce(S.data(), Sall.data(), (int) S.size(), MPI_DOUBLE, MPI_SUM, world);
-  T1 = &Sall[(size_t) ne * 9 + 1];
+  T1 = &Sall[(size_t) ncov * 9 + 1];
 
   std::vector<double> ve = element_volumes();
   vol = 0.0;
@@ -469,9 +474,9 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
   for (int e = 0; e < ne; e++) {
     if (!covered[e]) continue;
     vol += ve[e];
-    for (int k = 0; k < 9; k++) sum[k] += Sall[(size_t) e * 9 + k];
+    for (int k = 0; k < 9; k++) sum[k] += Sall[(size_t) cov[e] * 9 + k];
   }
-  ncontact = Sall[(size_t) ne * 9];
+  ncontact = Sall[(size_t) ncov * 9];
   if (vol == 0.0 || ncontact == 0.0) return false;
   for (int k = 0; k < 9; k++) sigma[k] = 0.0;
   for (int a = 0; a < dim; a++)
@@ -484,7 +489,7 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
     for (int a = 0; a < dim; a++)
       for (int b = 0; b < dim; b++) {
         const double se =
-            0.5 * (Sall[(size_t) e * 9 + 3 * a + b] + Sall[(size_t) e * 9 + 3 * b + a]) / ve[e];
+            0.5 * (Sall[(size_t) cov[e] * 9 + 3 * a + b] + Sall[(size_t) cov[e] * 9 + 3 * b + a]) / ve[e];
         dev += (se - sigma[3 * a + b]) * (se - sigma[3 * a + b]) * ve[e];
       }
   }
