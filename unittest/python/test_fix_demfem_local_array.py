@@ -22,7 +22,9 @@ Checked on a Q4 (2d) and an H8 (3d) mesh box:
    4 Jul 2026, compute reduce sum over the local reference x is the grid's sum;
 6. on 2 and 4 ranks, each rank's view holds as many rows as the rank owns nodes (the fix's
    log line), fewer than the mesh's, and together the views hold every node of the grid once:
-   no rank keeps a block of the whole mesh.
+   no rank keeps a block of the whole mesh.  After an affine map and a run, the global
+   array's element path (each row fetched from its owner) is the same on every rank, and
+   bitwise each rank's view rows.
 """
 
 import json
@@ -157,7 +159,7 @@ import json, sys
 import numpy as np
 import demfem_testing as dt
 from test_fix_demfem_kinematics import SETUP_2D, new_lmp
-from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
+from lammps import LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY, LMP_SIZE_ROWS
 from lammps import lammps
 lmp = lammps(cmdargs=["-log", "log.lammps", "-screen", "none", "-nocite"])
 pre = dt.preload_plugin()
@@ -166,8 +168,17 @@ if pre:
 lmp.commands_string(SETUP_2D.format(etype="Q4", mass="lumped"))
 view = lmp.numpy.extract_fix("cpl", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
 me = lmp.extract_setting("world_rank")
+out = {"shape": list(view.shape), "Y": view[:, :2].tolist()}
+lmp.command("fix_modify cpl affine 0.010 -0.004 0.006 -0.002 0.02 -0.01")
+lmp.command("velocity all create 0.05 4928 loop geom")
+lmp.command("run 20")
+# every rank reads every element, in the same order (the reads are collective)
+nrow = lmp.extract_fix("cpl", LMP_STYLE_GLOBAL, LMP_SIZE_ROWS)
+out["global"] = [[lmp.extract_fix("cpl", LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, r, c)
+                  for c in range(22)] for r in range(nrow)]
+out["rows"] = view.tolist()
 with open("rank%d.json" % me, "w") as fh:
-    json.dump({"shape": list(view.shape), "Y": view[:, :2].tolist()}, fh)
+    json.dump(out, fh)
 lmp.close()
 # not lmp.finalize(): with 4 Jul 2026 it also calls lammps_python_finalize, i.e. Py_Finalize
 # from inside this interpreter (a segfault)
@@ -278,6 +289,15 @@ thermo_modify norm no
         self.assertLess(max(owned), nn)
         rows = [tuple(y) for r in ranks for y in r["Y"]]
         np.testing.assert_allclose(np.array(sorted(rows)), grid(2), rtol=0, atol=1e-14)
+        # the global array: the same on every rank, and each owner's view rows bitwise
+        full = np.array(ranks[0]["global"])
+        self.assertEqual(full.shape, (nn, NCOL))
+        self.assertGreater(np.abs(full[:, 9:11]).max(), 0.0)    # the nodes move
+        for r in ranks:
+            np.testing.assert_array_equal(np.array(r["global"]), full)
+            by_y = {tuple(row[:2]): row for row in full.tolist()}
+            for row in r["rows"]:
+                self.assertEqual(row, by_y[tuple(row[:2])])
 
     def test_python_view_two_ranks(self):
         self.python_views(2)
