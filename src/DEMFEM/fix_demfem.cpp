@@ -89,6 +89,7 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   for (int &n : elem_counts) n = 0;
   row_cache_node = -1;
   for (double &e : e_local) e = 0.0;
+  e_reduced = 0;
   restart_found_elsewhere = 0;
   dt_crit = dt_crit_resid = dt_crit_cost = 0.0;
   dt_lanczos_iter = 0;

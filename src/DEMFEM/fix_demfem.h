@@ -323,6 +323,7 @@ class FixDEMFEM : public Fix {
   std::vector<double> halo_buf;
   std::vector<MPI_Request> halo_req;    // [2 nbr]: receives then sends
   double e_local[3];   // this rank's strain, load-potential and F0.U sums
+  int e_reduced;       // e_strain, e_ext hold their sums (since the last compute_node_force)
   // the global array's row of one node, fetched from its owner (compute_array), kept until the
   // nodal state changes (-1: none)
   int row_cache_node;

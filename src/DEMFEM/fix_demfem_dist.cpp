@@ -396,15 +396,18 @@ void FixDEMFEM::zone_error(const char *what, const char *msg)
 
 /* ----------------------------------------------------------------------
    the strain energy and the loads' potential: the owned DOFs' sums of
-   compute_node_force over the ranks (collective)
+   compute_node_force over the ranks (collective), reduced once per force
+   evaluation however many outputs read them
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::continuum_energies()
 {
+  if (e_reduced) return;
   double all[3];
   MPI_Allreduce(e_local, all, 3, MPI_DOUBLE, MPI_SUM, world);
   e_strain = all[0] + all[2];
   e_ext = all[1];
+  e_reduced = 1;
 }
 
 /* ----------------------------------------------------------------------

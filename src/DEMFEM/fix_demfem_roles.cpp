@@ -642,6 +642,7 @@ void FixDEMFEM::compute_node_force()
   e_local[0] = 0.5 * es;
   e_local[1] = ext;
   e_local[2] = e0;
+  e_reduced = 0;
 }
 
 /* ----------------------------------------------------------------------
