@@ -169,13 +169,21 @@ uint64_t FixDEMFEM::mesh_checksum() const
 
 void FixDEMFEM::write_restart(FILE *fp)
 {
-  // U then V of the owned rows, on rank 0 for the whole mesh
-  std::vector<double> mine((size_t) nowned * 2 * ndof + 1);
+  // U then V [nn][ndof] on rank 0, from the owners' rows (write_restart initializes LAMMPS
+  // first, which partitions the mesh at the fix's first init)
+  const size_t nd = (size_t) nn * ndof;
+  std::vector<double> mine((size_t) nowned * 2 * ndof + 1), state;
   for (int l = 0; l < nowned; l++) {
     std::copy_n(&U[(size_t) l * ndof], ndof, &mine[(size_t) l * 2 * ndof]);
     std::copy_n(&V[(size_t) l * ndof], ndof, &mine[(size_t) l * 2 * ndof + ndof]);
   }
   const std::vector<double> uv = gather_owned(mine.data(), 2 * ndof);
+  if (comm->me == 0) {
+    state.resize(2 * nd);
+    for (int a = 0; a < nn; a++)
+      for (int c = 0; c < 2; c++)
+        std::copy_n(&uv[(size_t) (2 * a + c) * ndof], ndof, &state[c * nd + (size_t) a * ndof]);
+  }
   const double absorbed_all = absorbed_work();
   if (comm->me != 0) return;
   const uint64_t h = mesh_checksum();
@@ -185,10 +193,7 @@ void FixDEMFEM::write_restart(FILE *fp)
   buf.insert(buf.end(), sigma_measured, sigma_measured + MEASURED_SIZE);
   buf.insert(buf.end(), h_ref, h_ref + 6);
   buf.insert(buf.end(), boxlo_ref, boxlo_ref + 3);
-  for (int c = 0; c < 2; c++)
-    for (int a = 0; a < nn; a++)
-      buf.insert(buf.end(), uv.data() + (size_t) (2 * a + c) * ndof,
-                 uv.data() + (size_t) (2 * a + c + 1) * ndof);
+  buf.insert(buf.end(), state.begin(), state.end());
   buf.push_back(absorbed_all);    // after the nodal state: the work of the absorbing band
   int size = (int) (buf.size() * sizeof(double));
   fwrite(&size, sizeof(int), 1, fp);

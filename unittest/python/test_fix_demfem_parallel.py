@@ -2,7 +2,8 @@
 run, and with the lumped effective mass), and a write_restart / read_restart split (also with the
 weight given as an atom-style variable), agree with one
 uninterrupted serial run over 1000 steps (doc/src/demfem_formulation.rst, sections 13 and 14;
-issue 4 item 7).
+issue 4 item 7).  After read_restart and before the first run, the global array shows the
+file's nodal state, bitwise what the run's setup then reads from the nodes' owners (2 ranks).
 
 System: the bonded 2d hexagonal strip of examples/fix-demfem-basic (particles 0 <= x < 30,
 Q4 mesh 16 <= x <= 60, linear weight over the overlap 18.75..30.25, consistent M_eff) with no
@@ -220,6 +221,28 @@ class Parallel(Compare):
         r2 = dt.run_lammps(part2_variable_script(), nprocs=1, workdir=r1.workdir)
         self.assertIn("weight = atom-style variable w", r2.log)
         self.compare(r2, "restart split, weight v_w, 2 -> 1 ranks")
+
+    def test_nodal_state_read_before_a_run(self):
+        # between read_restart and the first run the global array shows the file's nodal
+        # state (which the fix holds whole until that run cuts it to each rank's rows); at the
+        # run's setup the free nodes' displacements and velocities are the same, now read
+        # from their owners
+        r1 = dt.run_lammps(part1_script(), nprocs=1)
+        cols = ["f_cpl[%d][%d]" % (a, c) for a in (60, 100, 114) for c in (4, 5, 9, 10, 11)]
+        before = "".join('variable b%d equal %s\nvariable f%d format b%d %%.17g\n'
+                         'print "before %d ${f%d}"\n' % (k, c, k, k, k, k)
+                         for k, c in enumerate(cols))
+        r2 = dt.run_lammps(HEAD + "read_restart split.restart\n"
+                           + "region overlap block 18.75 30.25 INF INF INF INF units box\n"
+                           + FIX + before
+                           + "thermo_style custom step %s\nthermo_modify format float %%.17g\n"
+                             "run 0\n" % " ".join(cols), nprocs=2, workdir=r1.workdir)
+        printed = [float(re.search(r"^before %d (\S+)$" % k, r2.log, re.M).group(1))
+                   for k in range(len(cols))]
+        at_setup = [r2.thermo[-1][c][0] for c in cols]
+        print("\n  [nodal state before a run] %s" % printed[:5])
+        self.assertEqual(printed, at_setup)
+        self.assertGreater(min(abs(v) for v in printed), 0.0)
 
     def test_restart_written_in_parallel(self):
         # written on 4 ranks, continued on 2; without the "run 0 post no" above, the bonded
