@@ -502,20 +502,224 @@ demfem_code demfem_mesh_face_set_elems(const demfem_mesh *mesh, const char *name
   return DEMFEM_OK;
 }
 
+static const set_list *sets_of(const demfem_mesh *mesh, demfem_set_kind kind)
+{
+  return kind == DEMFEM_SET_NODE ? &mesh->node_sets
+         : kind == DEMFEM_SET_ELEM ? &mesh->elem_sets
+                                   : &mesh->face_sets;
+}
+
 int demfem_mesh_num_sets(const demfem_mesh *mesh, demfem_set_kind kind)
 {
-  const set_list *l = kind == DEMFEM_SET_NODE ? &mesh->node_sets
-                      : kind == DEMFEM_SET_ELEM ? &mesh->elem_sets
-                                                : &mesh->face_sets;
-  return l->count;
+  return sets_of(mesh, kind)->count;
 }
 
 const char *demfem_mesh_set_name(const demfem_mesh *mesh, demfem_set_kind kind, int i)
 {
-  const set_list *l = kind == DEMFEM_SET_NODE ? &mesh->node_sets
-                      : kind == DEMFEM_SET_ELEM ? &mesh->elem_sets
-                                                : &mesh->face_sets;
+  const set_list *l = sets_of(mesh, kind);
   return (i >= 0 && i < l->count) ? l->sets[i].name : NULL;
+}
+
+/* ---------------------------------------------------------------- pack */
+
+/* Layout (native byte order, no padding; every field copied with memcpy, so
+ * the buffer needs no alignment):
+ *   int32 magic, type, num_nodes, num_elems, number of node, elem, face sets
+ *   double coords[num_nodes][dim]; int32 conn[num_elems][npe]
+ *   per set, node sets first, then element sets, then face sets:
+ *     int32 name length L, int32 n; char name[L] (no NUL);
+ *     int32 ids[n][width] (width npf for faces, else 1); faces: int32 elems[n] */
+#define PACK_MAGIC 0x48534d44 /* "DMSH" read little-endian */
+#define PACK_HEAD 7
+
+static const demfem_set_kind SET_KINDS[3] = {DEMFEM_SET_NODE, DEMFEM_SET_ELEM, DEMFEM_SET_FACE};
+
+static int set_width(const demfem_mesh *mesh, demfem_set_kind kind)
+{
+  return kind == DEMFEM_SET_FACE ? mesh->npf : 1;
+}
+
+static size_t packed_set_size(const demfem_mesh *mesh, demfem_set_kind kind, const named_set *s)
+{
+  size_t ids = (size_t)s->n * set_width(mesh, kind) + (kind == DEMFEM_SET_FACE ? (size_t)s->n : 0);
+  return 2 * sizeof(int32_t) + strlen(s->name) + ids * sizeof(int32_t);
+}
+
+size_t demfem_mesh_packed_size(const demfem_mesh *mesh)
+{
+  size_t size = PACK_HEAD * sizeof(int32_t) + (size_t)mesh->num_nodes * mesh->dim * sizeof(double) +
+                (size_t)mesh->num_elems * mesh->npe * sizeof(int32_t);
+  for (int k = 0; k < 3; ++k) {
+    const set_list *l = sets_of(mesh, SET_KINDS[k]);
+    for (int i = 0; i < l->count; ++i) size += packed_set_size(mesh, SET_KINDS[k], &l->sets[i]);
+  }
+  return size;
+}
+
+static unsigned char *put(unsigned char *p, const void *src, size_t n)
+{
+  if (n) memcpy(p, src, n);
+  return p + n;
+}
+
+demfem_code demfem_mesh_pack(const demfem_mesh *mesh, void *buf, size_t size, demfem_error *err)
+{
+  if (!mesh || !buf) return demfem_error_set(err, DEMFEM_ERR_ARG, "demfem_mesh_pack: NULL argument");
+  size_t need = demfem_mesh_packed_size(mesh);
+  if (size < need)
+    return demfem_error_set(err, DEMFEM_ERR_ARG, "demfem_mesh_pack: buffer of %zu bytes, need %zu",
+                            size, need);
+  const int32_t head[PACK_HEAD] = {PACK_MAGIC, (int32_t)mesh->type, mesh->num_nodes,
+                                   mesh->num_elems, mesh->node_sets.count, mesh->elem_sets.count,
+                                   mesh->face_sets.count};
+  unsigned char *p = put(buf, head, sizeof head);
+  p = put(p, mesh->coords, (size_t)mesh->num_nodes * mesh->dim * sizeof *mesh->coords);
+  p = put(p, mesh->conn, (size_t)mesh->num_elems * mesh->npe * sizeof *mesh->conn);
+  for (int k = 0; k < 3; ++k) {
+    const set_list *l = sets_of(mesh, SET_KINDS[k]);
+    for (int i = 0; i < l->count; ++i) {
+      const named_set *s = &l->sets[i];
+      const int32_t sh[2] = {(int32_t)strlen(s->name), s->n};
+      p = put(p, sh, sizeof sh);
+      p = put(p, s->name, (size_t)sh[0]);
+      p = put(p, s->ids, (size_t)s->n * set_width(mesh, SET_KINDS[k]) * sizeof *s->ids);
+      if (SET_KINDS[k] == DEMFEM_SET_FACE) p = put(p, s->elems, (size_t)s->n * sizeof *s->elems);
+    }
+  }
+  return DEMFEM_OK;
+}
+
+typedef struct reader {
+  const unsigned char *p;
+  size_t left;
+} reader;
+
+/* copy n bytes to dst; 0 if fewer are left */
+static int take(reader *r, void *dst, size_t n)
+{
+  if (n > r->left) return 0;
+  if (n) memcpy(dst, r->p, n);
+  r->p += n;
+  r->left -= n;
+  return 1;
+}
+
+static demfem_code truncated(demfem_error *err)
+{
+  return demfem_error_set(err, DEMFEM_ERR_PARSE, "demfem_mesh_unpack: truncated buffer");
+}
+
+/* 1 if every ids[i] is in [0, bound) */
+static int in_range(const int32_t *ids, size_t n, int32_t bound)
+{
+  for (size_t i = 0; i < n; ++i)
+    if (ids[i] < 0 || ids[i] >= bound) return 0;
+  return 1;
+}
+
+/* read the next set of `kind` from r into m */
+static demfem_code unpack_set(demfem_mesh *m, demfem_set_kind kind, reader *r, demfem_error *err)
+{
+  static const char *const KIND_NAMES[3] = {"node", "element", "face"};
+  int32_t sh[2];
+  if (!take(r, sh, sizeof sh)) return truncated(err);
+  if (sh[0] <= 0 || sh[1] < 0)
+    return demfem_error_set(err, DEMFEM_ERR_PARSE,
+                            "demfem_mesh_unpack: %s set of name length %d and size %d",
+                            KIND_NAMES[kind], (int)sh[0], (int)sh[1]);
+  const int face = kind == DEMFEM_SET_FACE;
+  const size_t nids = (size_t)sh[1] * set_width(m, kind), nel = face ? (size_t)sh[1] : 0;
+  if (r->left < (size_t)sh[0] + (nids + nel) * sizeof(int32_t)) return truncated(err);
+  char *name = malloc((size_t)sh[0] + 1);
+  int32_t *ids = malloc((nids + nel + 1) * sizeof *ids);
+  demfem_code rc = DEMFEM_OK;
+  if (!name || !ids) {
+    rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "demfem_mesh_unpack: out of memory");
+    goto done;
+  }
+  take(r, name, (size_t)sh[0]);
+  name[sh[0]] = '\0';
+  take(r, ids, (nids + nel) * sizeof *ids);
+  if (memchr(name, '\0', (size_t)sh[0])) {
+    rc = demfem_error_set(err, DEMFEM_ERR_PARSE, "demfem_mesh_unpack: %s set name holds a NUL",
+                          KIND_NAMES[kind]);
+    goto done;
+  }
+  const int32_t bound = kind == DEMFEM_SET_ELEM ? m->num_elems : m->num_nodes;
+  if (!in_range(ids, nids, bound) || !in_range(ids + nids, nel, m->num_elems)) {
+    rc = demfem_error_set(err, DEMFEM_ERR_PARSE, "demfem_mesh_unpack: %s set \"%s\": id out of range",
+                          KIND_NAMES[kind], name);
+    goto done;
+  }
+  set_list *l = kind == DEMFEM_SET_NODE ? &m->node_sets
+                : kind == DEMFEM_SET_ELEM ? &m->elem_sets
+                                          : &m->face_sets;
+  named_set *s;
+  rc = add_set(l, KIND_NAMES[kind], name, sh[1], ids, set_width(m, kind), &s, err);
+  if (rc) goto done;
+  l->count++;
+  if (face) {
+    /* the stored orientation and adjacent elements as packed, not searched again */
+    s->elems = malloc((nel + 1) * sizeof *s->elems);
+    if (!s->elems) {
+      drop_last(l);
+      rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "demfem_mesh_unpack: out of memory");
+      goto done;
+    }
+    memcpy(s->elems, ids + nids, nel * sizeof *s->elems);
+  }
+done:
+  free(name);
+  free(ids);
+  return rc;
+}
+
+demfem_code demfem_mesh_unpack(const void *buf, size_t size, demfem_mesh **mesh, demfem_error *err)
+{
+  if (!mesh) return demfem_error_set(err, DEMFEM_ERR_ARG, "demfem_mesh_unpack: mesh is NULL");
+  *mesh = NULL;
+  if (!buf) return demfem_error_set(err, DEMFEM_ERR_ARG, "demfem_mesh_unpack: buffer is NULL");
+  reader r = {buf, size};
+  int32_t head[PACK_HEAD];
+  if (!take(&r, head, sizeof head)) return truncated(err);
+  if (head[0] != PACK_MAGIC)
+    return demfem_error_set(err, DEMFEM_ERR_PARSE,
+                            "demfem_mesh_unpack: not a packed mesh (or of the other byte order)");
+  if (head[1] < DEMFEM_T3 || head[1] > DEMFEM_H8 || head[2] <= 0 || head[3] <= 0 || head[4] < 0 ||
+      head[5] < 0 || head[6] < 0)
+    return demfem_error_set(err, DEMFEM_ERR_PARSE,
+                            "demfem_mesh_unpack: bad header (type %d, %d nodes, %d elements, "
+                            "%d, %d, %d sets)",
+                            (int)head[1], (int)head[2], (int)head[3], (int)head[4], (int)head[5],
+                            (int)head[6]);
+  const demfem_elem_type type = (demfem_elem_type)head[1];
+  const size_t nc = (size_t)head[2] * demfem_elem_dim(type);
+  const size_t ne = (size_t)head[3] * demfem_elem_num_nodes(type);
+  if (r.left < nc * sizeof(double) + ne * sizeof(int32_t)) return truncated(err);
+  double *coords = malloc(nc * sizeof *coords);
+  int32_t *conn = malloc(ne * sizeof *conn);
+  demfem_mesh *m = NULL;
+  demfem_code rc;
+  if (!coords || !conn)
+    rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "demfem_mesh_unpack: out of memory");
+  else {
+    take(&r, coords, nc * sizeof *coords);
+    take(&r, conn, ne * sizeof *conn);
+    rc = demfem_mesh_create(type, head[2], coords, head[3], conn, &m, err);
+  }
+  free(coords);
+  free(conn);
+  for (int k = 0; k < 3 && !rc; ++k)
+    for (int32_t i = 0; i < head[4 + k] && !rc; ++i) rc = unpack_set(m, SET_KINDS[k], &r, err);
+  if (!rc && r.left)
+    rc = demfem_error_set(err, DEMFEM_ERR_PARSE, "demfem_mesh_unpack: %zu bytes after the mesh",
+                          r.left);
+  if (rc) {
+    demfem_mesh_destroy(m);
+    return rc;
+  }
+  *mesh = m;
+  return DEMFEM_OK;
 }
 
 /* ---------------------------------------------------------------- box */

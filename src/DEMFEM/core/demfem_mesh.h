@@ -26,6 +26,7 @@
 #ifndef DEMFEM_MESH_H
 #define DEMFEM_MESH_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "demfem_error.h"
@@ -160,6 +161,24 @@ typedef enum demfem_set_kind { DEMFEM_SET_NODE = 0, DEMFEM_SET_ELEM = 1, DEMFEM_
  * in insertion order. */
 int demfem_mesh_num_sets(const demfem_mesh *mesh, demfem_set_kind kind);
 const char *demfem_mesh_set_name(const demfem_mesh *mesh, demfem_set_kind kind, int i);
+
+/* Serialization, to hand a mesh to other processes of the same machine type
+ * (fix demfem: rank 0 reads a Gmsh file and broadcasts it).  The buffer holds
+ * the element type, coordinates, connectivity and every set (name, ids and,
+ * for face sets, the adjacent elements) in insertion order, in the native
+ * byte order; it starts with a magic number, so that a buffer from a machine
+ * of the other byte order is rejected.  demfem_mesh_packed_size gives its
+ * size in bytes; demfem_mesh_pack writes it into buf[size] (size smaller than
+ * that: DEMFEM_ERR_ARG); demfem_mesh_unpack makes a new mesh from it, equal
+ * to the packed one bitwise: same arrays, set names, ids and order (the face
+ * sets keep their stored orientation and adjacent elements, not recomputed).
+ * A malformed buffer (truncated, trailing bytes, ids out of range) is
+ * DEMFEM_ERR_PARSE; the mesh checks of demfem_mesh_create apply.  Cost linear
+ * in the size. */
+size_t demfem_mesh_packed_size(const demfem_mesh *mesh);
+demfem_code demfem_mesh_pack(const demfem_mesh *mesh, void *buf, size_t size, demfem_error *err);
+demfem_code demfem_mesh_unpack(const void *buf, size_t size, demfem_mesh **mesh,
+                               demfem_error *err);
 
 #ifdef __cplusplus
 }
