@@ -620,13 +620,13 @@ static int in_range(const int32_t *ids, size_t n, int32_t bound)
 /* read the next set of `kind` from r into m */
 static demfem_code unpack_set(demfem_mesh *m, demfem_set_kind kind, reader *r, demfem_error *err)
 {
-  static const char *const KIND_NAMES[3] = {"node", "element", "face"};
+  const char *what = kind == DEMFEM_SET_NODE ? "node" : kind == DEMFEM_SET_ELEM ? "element" : "face";
   int32_t sh[2];
   if (!take(r, sh, sizeof sh)) return truncated(err);
   if (sh[0] <= 0 || sh[1] < 0)
     return demfem_error_set(err, DEMFEM_ERR_PARSE,
                             "demfem_mesh_unpack: %s set of name length %d and size %d",
-                            KIND_NAMES[kind], (int)sh[0], (int)sh[1]);
+                            what, (int)sh[0], (int)sh[1]);
   const int face = kind == DEMFEM_SET_FACE;
   const size_t nids = (size_t)sh[1] * set_width(m, kind), nel = face ? (size_t)sh[1] : 0;
   if (r->left < (size_t)sh[0] + (nids + nel) * sizeof(int32_t)) return truncated(err);
@@ -642,20 +642,20 @@ static demfem_code unpack_set(demfem_mesh *m, demfem_set_kind kind, reader *r, d
   take(r, ids, (nids + nel) * sizeof *ids);
   if (memchr(name, '\0', (size_t)sh[0])) {
     rc = demfem_error_set(err, DEMFEM_ERR_PARSE, "demfem_mesh_unpack: %s set name holds a NUL",
-                          KIND_NAMES[kind]);
+                          what);
     goto done;
   }
   const int32_t bound = kind == DEMFEM_SET_ELEM ? m->num_elems : m->num_nodes;
   if (!in_range(ids, nids, bound) || !in_range(ids + nids, nel, m->num_elems)) {
     rc = demfem_error_set(err, DEMFEM_ERR_PARSE, "demfem_mesh_unpack: %s set \"%s\": id out of range",
-                          KIND_NAMES[kind], name);
+                          what, name);
     goto done;
   }
   set_list *l = kind == DEMFEM_SET_NODE ? &m->node_sets
                 : kind == DEMFEM_SET_ELEM ? &m->elem_sets
                                           : &m->face_sets;
   named_set *s;
-  rc = add_set(l, KIND_NAMES[kind], name, sh[1], ids, set_width(m, kind), &s, err);
+  rc = add_set(l, what, name, sh[1], ids, set_width(m, kind), &s, err);
   if (rc) goto done;
   l->count++;
   if (face) {
