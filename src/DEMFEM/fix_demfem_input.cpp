@@ -20,9 +20,11 @@
 #include "demfem_gmsh.h"
 #include "demfem_mesh.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <set>
+#include <vector>
 
 using namespace LAMMPS_NS;
 
@@ -30,6 +32,17 @@ namespace {
 int is_axis(const char *s)
 {
   return (strcmp(s, "x") == 0 || strcmp(s, "y") == 0 || strcmp(s, "z") == 0);
+}
+
+// MPI_Bcast of rank 0's bytes (resized on the others), in pieces of at most MAXSMALLINT
+// bytes: MPI counts are int
+void bcast_bytes(std::vector<unsigned char> &bytes, MPI_Comm comm)
+{
+  bigint n = bytes.size();
+  MPI_Bcast(&n, 1, MPI_LMP_BIGINT, 0, comm);
+  bytes.resize(n);
+  for (bigint at = 0; at < n; at += MAXSMALLINT)
+    MPI_Bcast(bytes.data() + at, (int) std::min(n - at, (bigint) MAXSMALLINT), MPI_BYTE, 0, comm);
 }
 
 const std::set<std::string> KEYWORDS = {
@@ -241,8 +254,24 @@ void FixDEMFEM::parse_mesh(int &iarg, int narg, char **arg)
   if (iarg + 3 > narg) error->all(FLERR, "Fix demfem: mesh needs box ... or gmsh <file>");
   demfem_error err;
   if (strcmp(arg[iarg + 1], "gmsh") == 0) {
-    std::string file = arg[iarg + 2];
-    if (demfem_gmsh_read(file.c_str(), &mesh, &err))
+    // rank 0 reads and parses the file and broadcasts the mesh, packed; every rank (rank 0
+    // too) makes its mesh from the same bytes, and an error found on rank 0 is raised on all
+    const std::string file = arg[iarg + 2];
+    std::vector<unsigned char> packed;
+    std::string problem;
+    if (comm->me == 0) {
+      demfem_mesh *read = nullptr;
+      demfem_code rc = demfem_gmsh_read(file.c_str(), &read, &err);
+      if (rc == DEMFEM_OK) {
+        packed.resize(demfem_mesh_packed_size(read));
+        rc = demfem_mesh_pack(read, packed.data(), packed.size(), &err);
+        demfem_mesh_destroy(read);
+      }
+      if (rc) problem = fmt::format("Fix demfem: cannot use mesh file {}: {}", file, err.message);
+    }
+    error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);
+    bcast_bytes(packed, world);
+    if (demfem_mesh_unpack(packed.data(), packed.size(), &mesh, &err))
       error->all(FLERR, "Fix demfem: cannot use mesh file {}: {}", file, err.message);
     iarg += 3;
     return;
