@@ -5,13 +5,14 @@
 
    Parallel scheme (doc/src/demfem_formulation.rst, section 13): the
    continuum is distributed (owner computes, fix_demfem_dist.cpp); the
-   coupling zone is replicated.  The ghost and fit particles own one "slot"
-   each in global arrays, assigned once by sorted atom ID.  Every step each
-   rank writes the slots of the atoms it owns and the forces of the zone's
-   nodes it owns, MPI_Allreduce(SUM) completes the arrays (each entry has
-   exactly one nonzero contributor, so the sum is exact), every rank then
-   applies the coupling operators and updates the zone redundantly (bitwise
-   the same on every rank), and writes back only its own atoms.
+   coupling zone is replicated on the ranks that touch it (zcomm).  The ghost
+   and fit particles own one "slot" each in global arrays, assigned once by
+   sorted atom ID.  Every step each of those ranks writes the slots of the
+   atoms it owns and the forces of the zone's nodes it owns, MPI_Allreduce
+   (SUM) over zcomm completes the arrays (each entry has exactly one nonzero
+   contributor, so the sum is exact), each applies the coupling operators
+   and updates the zone redundantly (bitwise the same on all of them), and
+   writes back only its own atoms.
 ------------------------------------------------------------------------- */
 
 #include "fix_demfem.h"
@@ -88,6 +89,8 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   elem_materials = 0;
   for (int &n : elem_counts) n = 0;
   row_cache_node = -1;
+  zcomm = MPI_COMM_NULL;
+  zmember = zone_ranks = zone_changes = 0;
   for (double &e : e_local) e = 0.0;
   e_reduced = 0;
   restart_found_elsewhere = 0;
@@ -167,6 +170,7 @@ FixDEMFEM::~FixDEMFEM()
   memory->destroy(pa);
   memory->destroy(role);
   memory->destroy(slot);
+  if (zcomm != MPI_COMM_NULL) MPI_Comm_free(&zcomm);
   demfem_held_destroy(held);
   demfem_coupling_destroy(cpl);
   demfem_wfe_destroy(lwfe);
@@ -190,6 +194,8 @@ int FixDEMFEM::setmask()
   mask |= MIN_POST_FORCE;
   mask |= MIN_ENERGY;
   mask |= END_OF_STEP;
+  mask |= PRE_NEIGHBOR;
+  mask |= MIN_PRE_NEIGHBOR;
   return mask;
 }
 
@@ -284,6 +290,9 @@ void FixDEMFEM::init() try
     build();
   }
   check_roles();
+  update_zone_comm();    // (atoms may have moved between runs)
+  zone_changes = 0;
+  zone_ranks_range[0] = zone_ranks_range[1] = zone_ranks;
   set_pair_weights();
   apply_bc_values();
   refit_positions();
@@ -371,7 +380,8 @@ void FixDEMFEM::initial_integrate(int /*vflag*/)
   }
 
   row_cache_node = -1;
-  for (size_t j = 0; j < int_nodes.size(); j++) {    // (free nodes: int_nodes holds no other)
+  const size_t nint = zmember ? int_nodes.size() : nown_out;    // (Z's free nodes: its ranks)
+  for (size_t j = 0; j < nint; j++) {    // (free nodes: int_nodes holds no other)
     const int *hold = &dof_hold[(size_t) int_nodes[j] * ndof];
     const size_t o = (size_t) int_rows[j] * ndof;
     for (int d = 0; d < ndof; d++) {
@@ -380,8 +390,7 @@ void FixDEMFEM::initial_integrate(int /*vflag*/)
     }
   }
   apply_bc_values();
-  exchange_halo(U.data());
-  refit_positions();
+  refit_positions();    // (then the halo exchange)
   refit_velocities();
   absorb_book();
 }
@@ -405,7 +414,7 @@ void FixDEMFEM::post_force(int /*vflag*/)
   pull_back(absorb_gamma > 0.0 ? absorb_fz.data() : nullptr);
   std::string why;
   if (!zone_mass_solve(fit_fx.data(), Fx.data(), fit_a.data(), A.data(), &why))
-    lib_error("effective mass solve", why.c_str());
+    zone_step_error("effective mass solve", why.c_str());
   row_cache_node = -1;
 
   for (int i = 0; i < nlocal; i++) {
@@ -452,7 +461,8 @@ void FixDEMFEM::final_integrate()
     if (dim == 2) v[i][2] = omega[i][0] = omega[i][1] = 0.0;
   }
   row_cache_node = -1;
-  for (size_t j = 0; j < int_nodes.size(); j++) {
+  const size_t nint = zmember ? int_nodes.size() : nown_out;
+  for (size_t j = 0; j < nint; j++) {
     const int *hold = &dof_hold[(size_t) int_nodes[j] * ndof];
     const size_t o = (size_t) int_rows[j] * ndof;
     for (int d = 0; d < ndof; d++)
@@ -574,8 +584,8 @@ double FixDEMFEM::compute_vector(int n) try
     case 7: return nghost;
     case 8: return nfit;
     case 9: return nprescribed;
-    case 10: return resid[0];
-    case 11: return resid[1];
+    case 10:    // (the fit is the zone's ranks', and rank 0 is one of them)
+    case 11: MPI_Bcast(resid, 2, MPI_DOUBLE, 0, world); return resid[n - 10];
     case 12: return nfree;
     case 13: return absorbed_work();
     case 14: return absorb_fine_ke();

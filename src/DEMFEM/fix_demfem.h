@@ -102,6 +102,9 @@ class FixDEMFEM : public Fix {
   void unpack_forward_comm(int, int, double *) override;
   double memory_usage() override;
   void pre_force(int) override;
+  void setup_pre_neighbor() override;
+  void pre_neighbor() override;
+  void min_pre_neighbor() override;
 
   // the weight of the contact of atoms i and j (owned or ghost) for pair demfem/granular with
   // contact_weight segment: the mean of w over their reference segment when both are in the
@@ -294,6 +297,7 @@ class FixDEMFEM : public Fix {
   static void wrap_periodic(const double *h, const double *lo, const int *periodic, double *X);
   void set_pair_weights();
   void refit_positions();
+  void refit_zone_positions();
   void refit_velocities();
   void apply_bc_values();
   void compute_node_force();
@@ -347,6 +351,13 @@ class FixDEMFEM : public Fix {
   bool zone_mass_solve(const double *, const double *, double *, double *, std::string *);
   std::string zone_message(const char *) const;
   void zone_error(const char *, const char *);
+  void zone_step_error(const char *, const char *);
+  // the ranks of the zone's per-step reductions (members: zmember; elsewhere zcomm is null)
+  MPI_Comm zcomm;
+  int zmember, zone_ranks;
+  int zone_changes, zone_ranks_range[2];    // during a run: the changes, the fewest and most ranks
+  int zone_member() const;
+  void update_zone_comm();
   void continuum_energies();
   void report_partition();
 

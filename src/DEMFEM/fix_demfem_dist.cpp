@@ -11,16 +11,18 @@
    as halo: one point-to-point forward exchange.
 
    The coupling zone Z (prescribed nodes, the nodes under ghost and fit
-   particles, the absorbing band's nodes) stays replicated: its nodal forces
-   are summed over the ranks with the slot forces (one MPI_Allreduce of
-   |Z| ndof values more), and the coupling algebra (fit, M_eff, held DOFs)
-   runs on Z on every rank, as it did on the whole mesh.  Outside Z no ghost
+   particles, the absorbing band's nodes) stays replicated on the zone's
+   ranks (zcomm, update_zone_comm): its nodal forces are summed over them
+   with the slot forces (|Z| ndof values more in that MPI_Allreduce), and the
+   coupling algebra (fit, M_eff, held DOFs) runs on Z on each of them, as it
+   did on the whole mesh.  Outside Z no ghost
    or fit particle touches a node, so its effective mass is its weighted
    lumped mass, with either mass option: a division.
 ------------------------------------------------------------------------- */
 
 #include "fix_demfem.h"
 
+#include "atom.h"
 #include "comm.h"
 #include "error.h"
 #include "utils.h"
@@ -354,12 +356,14 @@ bool FixDEMFEM::zone_mass_solve(const double *fit_r, const double *node_r, doubl
                                 double *node_a, std::string *why)
 {
   demfem_error err;
-  to_zone(node_r, zr.data());
-  if (demfem_held_mass_solve(held, fit_r, zr.data(), fit_a, zu.data(), &err)) {
-    *why = zone_message(err.message);
-    return false;
+  if (zmember) {
+    to_zone(node_r, zr.data());
+    if (demfem_held_mass_solve(held, fit_r, zr.data(), fit_a, zu.data(), &err)) {
+      *why = zone_message(err.message);
+      return false;
+    }
+    from_zone(zu.data(), node_a);
   }
-  from_zone(zu.data(), node_a);
   for (int j = 0; j < nown_out; j++)
     for (int d = 0; d < ndof; d++) {
       const size_t o = (size_t) int_rows[j] * ndof + d;    // (an owned row)
@@ -392,6 +396,89 @@ std::string FixDEMFEM::zone_message(const char *msg) const
 void FixDEMFEM::zone_error(const char *what, const char *msg)
 {
   lib_error(what, zone_message(msg).c_str());
+}
+
+/* ----------------------------------------------------------------------
+   a failure of the zone's algebra during a step, found alike on every rank
+   of zcomm: raised on all ranks when they all are the zone's; else rank 0
+   (always one of them) writes it to the screen and the log and aborts, as
+   error->all would wait for ranks that never come
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::zone_step_error(const char *what, const char *msg)
+{
+  int zsize;
+  MPI_Comm_size(zcomm, &zsize);
+  if (zsize == comm->nprocs) zone_error(what, msg);
+  if (comm->me == 0) error->one(FLERR, "Fix demfem: {}: {}", what, zone_message(msg));
+  MPI_Barrier(zcomm);    // (until rank 0's abort ends the run)
+}
+
+/* ----------------------------------------------------------------------
+   the ranks of the coupling zone's per-step reductions (zcomm): those that
+   own a node of Z, a fit or ghost particle, or (absorb) a band particle, and
+   rank 0 (so that a failure of the zone reaches the log).  Ownership of atoms
+   changes only when they migrate: checked at every reneighboring (one scalar
+   reduction); a rank that joins receives Z's nodal state (U, V, A) from rank
+   0, as the zone's algebra keeps no other state between steps.  Collective.
+------------------------------------------------------------------------- */
+
+int FixDEMFEM::zone_member() const
+{
+  if (comm->me == 0) return 1;
+  for (int l = 0; l < nowned; l++)
+    if (zslot[l] >= 0) return 1;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (role[i] == ROLE_FIT || role[i] == ROLE_GHOST) return 1;
+    if (absorb_gamma > 0.0 && role[i] == ROLE_FREE) {
+      double X[3];
+      reference_in_box(i, X);
+      if (absorb_gamma_at(X) > 0.0) return 1;
+    }
+  }
+  return 0;
+}
+
+void FixDEMFEM::update_zone_comm()
+{
+  if (!built) return;
+  const int mine = zone_member();
+  int change = (zcomm == MPI_COMM_NULL && mine) || mine != zmember, any;
+  MPI_Allreduce(&change, &any, 1, MPI_INT, MPI_MAX, world);
+  if (!any) return;
+  MPI_Comm next;
+  MPI_Comm_split(world, mine ? 0 : MPI_UNDEFINED, comm->me, &next);    // (rank 0 first)
+  if (mine) {
+    const size_t nz = znode.size() * ndof;
+    std::vector<double> state(3 * nz + 1);
+    for (int k = 0; k < 3; k++) to_zone((k == 0 ? U : k == 1 ? V : A).data(), &state[k * nz]);
+    MPI_Bcast(state.data(), (int) (3 * nz), MPI_DOUBLE, 0, next);
+    for (int k = 0; k < 3; k++) from_zone(&state[k * nz], (k == 0 ? U : k == 1 ? V : A).data());
+  }
+  if (zcomm != MPI_COMM_NULL) MPI_Comm_free(&zcomm);
+  zcomm = next;
+  zmember = mine;
+  int nz_ranks = mine, all;
+  MPI_Allreduce(&nz_ranks, &all, 1, MPI_INT, MPI_SUM, world);
+  zone_ranks = all;
+  zone_changes++;
+  zone_ranks_range[0] = std::min(zone_ranks_range[0], all);
+  zone_ranks_range[1] = std::max(zone_ranks_range[1], all);
+}
+
+void FixDEMFEM::setup_pre_neighbor()
+{
+  update_zone_comm();
+}
+
+void FixDEMFEM::pre_neighbor()
+{
+  update_zone_comm();
+}
+
+void FixDEMFEM::min_pre_neighbor()
+{
+  update_zone_comm();
 }
 
 /* ----------------------------------------------------------------------

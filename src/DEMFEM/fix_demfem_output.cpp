@@ -101,6 +101,10 @@ void FixDEMFEM::refresh_local_array()
 void FixDEMFEM::post_run()
 {
   refresh_local_array();
+  if (comm->me == 0 && comm->nprocs > 1)
+    utils::logmesg(lmp, "Fix demfem {}: the coupling zone's reductions ran on {} to {} of {} ranks "
+                   "(their set changed {} times as particles migrated)\n", id,
+                   zone_ranks_range[0], zone_ranks_range[1], comm->nprocs, zone_changes);
 }
 
 void FixDEMFEM::end_of_step() try

@@ -536,6 +536,12 @@ void FixDEMFEM::apply_bc_values()
 
 void FixDEMFEM::refit_positions()
 {
+  if (zmember) refit_zone_positions();
+  exchange_halo(U.data());    // (the prescribed nodes' refit reaches their halo copies)
+}
+
+void FixDEMFEM::refit_zone_positions()
+{
   double **x = atom->x;
   imageint *image = atom->image;
   const int nlocal = atom->nlocal;
@@ -551,12 +557,12 @@ void FixDEMFEM::refit_positions()
     else
       for (int d = 0; d < 3; d++) q[3 + d] = pa[i][PA_THETA + d];
   }
-  MPI_Allreduce(commbuf.data(), fit_q.data(), nfit * ndof, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(commbuf.data(), fit_q.data(), nfit * ndof, MPI_DOUBLE, MPI_SUM, zcomm);
 
   demfem_error err;
   double r[6] = {0, 0, 0, 0, 0, 0};
   to_zone(U.data(), zu.data());
-  if (demfem_coupling_fit(cpl, fit_q.data(), zu.data(), r, &err)) zone_error("fit", err.message);
+  if (demfem_coupling_fit(cpl, fit_q.data(), zu.data(), r, &err)) zone_step_error("fit", err.message);
   from_zone(zu.data(), U.data());
   resid[0] = resid[1] = 0.0;
   for (int d = 0; d < ndof; d++) {
@@ -564,7 +570,7 @@ void FixDEMFEM::refit_positions()
     R = std::max(R, r[d]);
   }
   if (demfem_coupling_ghosts(cpl, zu.data(), ghost_q.data(), &err))
-    zone_error("ghosts", err.message);
+    zone_step_error("ghosts", err.message);
 
   for (int i = 0; i < nlocal; i++) {
     if (role[i] != ROLE_GHOST) continue;
@@ -585,6 +591,7 @@ void FixDEMFEM::refit_positions()
 
 void FixDEMFEM::refit_velocities()
 {
+  if (!zmember) return;
   double **v = atom->v;
   double **omega = atom->omega;
   const int nlocal = atom->nlocal;
@@ -598,11 +605,11 @@ void FixDEMFEM::refit_velocities()
     else
       for (int d = 0; d < 3; d++) q[3 + d] = omega[i][d];
   }
-  MPI_Allreduce(commbuf.data(), fit_v.data(), nfit * ndof, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(commbuf.data(), fit_v.data(), nfit * ndof, MPI_DOUBLE, MPI_SUM, zcomm);
   demfem_error err;
   to_zone(V.data(), zu.data());
   if (demfem_coupling_apply(cpl, fit_v.data(), zu.data(), ghost_v.data(), &err))
-    zone_error("velocity fit", err.message);
+    zone_step_error("velocity fit", err.message);
   from_zone(zu.data(), V.data());
   for (int i = 0; i < nlocal; i++) {
     if (role[i] != ROLE_GHOST) continue;
@@ -674,25 +681,26 @@ void FixDEMFEM::pull_back(const double *zone_force)
       for (int d = 0; d < 3; d++) q[3 + d] = torque[i][d];
   }
   // with Z's nodal forces, from their owners; commbuf holds 2 (nF + nG + nZ) + 1 values:
-  // the second half receives the sum
+  // the second half receives the sum (over the zone's ranks: the others own no Z node)
   compute_node_force();
   for (int l = 0; l < nowned; l++) {    // (outside Z the pull-back is the identity)
     const int z = zslot[l];
     double *dst = (z >= 0) ? &commbuf[nF + nG + (size_t) z * ndof] : &Fx[(size_t) l * ndof];
     std::copy_n(&Fnode[(size_t) l * ndof], ndof, dst);
   }
-  if (zone_force)
-    for (size_t k = 0; k < nZ; k++) commbuf[nF + nG + k] += zone_force[k];
-  double *sum = commbuf.data() + nF + nG + nZ;
-  MPI_Allreduce(commbuf.data(), sum, (int) (nF + nG + nZ), MPI_DOUBLE, MPI_SUM, world);
-  std::copy(sum, sum + nF, fit_f.begin());
-  std::copy(sum + nF, sum + nF + nG, ghost_f.begin());
-
-  demfem_error err;
-  if (demfem_coupling_pullback(cpl, fit_f.data(), ghost_f.data(), sum + nF + nG, fit_fx.data(),
-                               zr.data(), &err))
-    zone_error("pull-back", err.message);
-  from_zone(zr.data(), Fx.data());
+  if (zmember) {
+    if (zone_force)
+      for (size_t k = 0; k < nZ; k++) commbuf[nF + nG + k] += zone_force[k];
+    double *sum = commbuf.data() + nF + nG + nZ;
+    MPI_Allreduce(commbuf.data(), sum, (int) (nF + nG + nZ), MPI_DOUBLE, MPI_SUM, zcomm);
+    std::copy(sum, sum + nF, fit_f.begin());
+    std::copy(sum + nF, sum + nF + nG, ghost_f.begin());
+    demfem_error err;
+    if (demfem_coupling_pullback(cpl, fit_f.data(), ghost_f.data(), sum + nF + nG,
+                                 fit_fx.data(), zr.data(), &err))
+      zone_step_error("pull-back", err.message);
+    from_zone(zr.data(), Fx.data());
+  }
 
   for (int i = 0; i < nlocal; i++) {
     double *gf = &pa[i][PA_GF];

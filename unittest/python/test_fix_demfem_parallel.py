@@ -18,6 +18,11 @@ them differently on different rank counts), every node's displacement (dump_mesh
 total energy.  The bar is round-off: relative differences below 1e-10 of the displacement
 field's scale (measured values are printed).
 
+The zone's ranks (ZoneRanks): with the strip drifting into subdomains that own no mesh
+node, the coupling zone's reductions run on fewer ranks than the run's (the log's count), a
+rank joins during the run, and the run still equals the serial one (without the zone's
+state a joining rank receives, positions differ by 3.7).
+
 Memory per rank (MemoryPerRank): on a mesh-dominated strip, the per-rank memory that LAMMPS
 reports for the fix (the coupled run's maximum over the ranks minus that of the same particles
 under fix nve/sphere) falls from 1 to 2 and 4 ranks by what the arrays of the owned nodes save,
@@ -315,6 +320,53 @@ class Distributed(Compare):
         r = dt.run_lammps(wide_script(), nprocs=4)
         self.check_partition(r, 4)
         self.compare(r, "wide box, 4 ranks")
+
+
+def zone_ranks(log):
+    """the coupling zone's ranks logged after each run: [(fewest, most, ranks, changes)]"""
+    return [tuple(int(v) for v in m) for m in re.findall(
+        r"coupling zone's reductions ran on (\d+) to (\d+) of (\d+) ranks \(their set changed "
+        r"(\d+) times", log)]
+
+
+# the strip drifting to the left (-x) by 8 in a box widened to x = -11: the fit particles
+# (reference 16 <= X <= 18) and then ghosts (X >= 18.75) cross into subdomains that own no
+# node of the mesh (x >= 16).  A joining rank's ghosts interpolate Z's nodal state, so without
+# the state it receives the run departs from the serial one by the drift itself (x 3.7 of 8)
+LEFT = (full_script().replace("vaffine 0 0 0 0 2.0 0.0 0.0", "vaffine 0 0 0 0 -4.0 0.0 0.0")
+        .replace(WIDE, "region       box block -11 36 -1 9 -0.5 0.5 units box"))
+assert LEFT.count("-4.0") == 1 and "block -11 36" in LEFT
+
+
+@unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
+class ZoneRanks(Compare):
+    """the coupling zone's reductions run on the ranks that own a node of Z, a fit or ghost
+    particle (and rank 0), not on all; a rank that a fit particle migrates to joins them with
+    Z's state, and the run still equals the serial one"""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.ref = dt.run_lammps(LEFT, nprocs=1)
+
+    def check(self, nprocs):
+        r = dt.run_lammps(LEFT, nprocs=nprocs)
+        runs = zone_ranks(r.log)
+        print("\n  %d ranks: the zone's ranks per run (fewest, most, of, changes): %s"
+              % (nprocs, runs))
+        self.assertEqual(len(runs), 2)    # run 0, run 1000
+        fewest, most, of, changes = runs[-1]
+        self.assertEqual(of, nprocs)
+        self.assertLess(runs[0][1], nprocs)    # not every rank
+        self.assertGreater(changes, 0)    # a rank joined during the run
+        self.assertGreater(most, fewest)
+        self.compare(r, "drift to -x, %d ranks, the zone on %d to %d of them"
+                     % (nprocs, fewest, most))
+
+    def test_four_ranks(self):
+        self.check(4)
+
+    def test_eight_ranks(self):
+        self.check(8)
 
 
 MEM_SCRIPT = dt.sq_strip_2d(402, 41, 11.9, 39.9) + """
