@@ -597,24 +597,25 @@ double FixDEMFEM::compute_vector(int n) try
 }
 
 // nodal array: Y(3) u(3) phi(3) v(3) phidot(3) f(3) role moment(3); in 2d the z components
-// are 0 and the one microrotation is the z one.  Of stored row r
-void FixDEMFEM::node_row(int r, double *row) const
+// are 0 and the one microrotation is the z one.  Of node a, from its DOFs' displacements u,
+// velocities v and generalized forces f (null: zero)
+void FixDEMFEM::node_row(int a, const double *u, const double *v, const double *f,
+                         double *row) const
 {
-  const int a = stored_node(r);
   const double *Y = demfem_mesh_coords(mesh) + (size_t) a * dim;
-  const size_t o = (size_t) r * ndof, og = (size_t) a * ndof;
+  const size_t og = (size_t) a * ndof;
   const int nrot = ndof - dim, r0 = 3 - nrot;
   for (int c = 0; c < NARRCOL; c++) row[c] = 0.0;
   for (int d = 0; d < dim; d++) {
     row[d] = Y[d];
-    row[3 + d] = U[o + d];
-    row[9 + d] = V[o + d];
-    row[15 + d] = Fx[o + d];
+    if (u) row[3 + d] = u[d];
+    if (v) row[9 + d] = v[d];
+    if (f) row[15 + d] = f[d];
   }
   for (int r = 0; r < nrot; r++) {
-    row[6 + r0 + r] = U[o + dim + r];
-    row[12 + r0 + r] = V[o + dim + r];
-    row[19 + r0 + r] = Fx[o + dim + r];
+    if (u) row[6 + r0 + r] = u[dim + r];
+    if (v) row[12 + r0 + r] = v[dim + r];
+    if (f) row[19 + r0 + r] = f[dim + r];
   }
   if (node_role[a] == DEMFEM_NODE_PRESCRIBED)
     row[18] = 1.0;
@@ -623,29 +624,28 @@ void FixDEMFEM::node_row(int r, double *row) const
       if (dof_hold[og + d] != HOLD_NONE) row[18] = 2.0;
 }
 
+// the row of stored row r
+void FixDEMFEM::stored_node_row(int r, double *row) const
+{
+  const size_t o = (size_t) r * ndof;
+  node_row(stored_node(r), &U[o], &V[o], &Fx[o], row);
+}
+
 // the row of node a on every rank: its owner's, summed over the ranks (one contributor, exact);
 // before the first run every rank has it (the reference position, a restart's state).
 // Collective
 void FixDEMFEM::fetch_row(int a, double *row)
 {
-  double mine[NARRCOL] = {0.0};
   if (!part) {
-    const double *Y = demfem_mesh_coords(mesh) + (size_t) a * dim;
-    const size_t nd = (size_t) nn * ndof, o = (size_t) a * ndof;
-    const int nrot = ndof - dim, r0 = 3 - nrot;
-    for (int d = 0; d < dim; d++) mine[d] = Y[d];
-    if (!restart_state.empty()) {    // (as node_row: u, phi, v, phidot)
-      for (int d = 0; d < dim; d++)
-        mine[3 + d] = restart_state[o + d], mine[9 + d] = restart_state[nd + o + d];
-      for (int k = 0; k < nrot; k++)
-        mine[6 + r0 + k] = restart_state[o + dim + k],
-        mine[12 + r0 + k] = restart_state[nd + o + dim + k];
-    }
-    std::copy_n(mine, NARRCOL, row);
+    const bool rs = !restart_state.empty();
+    const size_t o = (size_t) a * ndof, nd = (size_t) nn * ndof;
+    node_row(a, rs ? &restart_state[o] : nullptr, rs ? &restart_state[nd + o] : nullptr, nullptr,
+             row);
     return;
   }
+  double mine[NARRCOL] = {0.0};
   const int r = stored_row(a);
-  if (r >= 0 && r < nowned) node_row(r, mine);
+  if (r >= 0 && r < nowned) stored_node_row(r, mine);
   MPI_Allreduce(mine, row, NARRCOL, MPI_DOUBLE, MPI_SUM, world);
 }
 

@@ -449,7 +449,9 @@ class FixDEMFEM : public Fix {
   // between runs
   std::vector<double> local_block;
   std::vector<double *> local_rows;
-  void node_row(int, double *) const;    // the global array's row of a stored row (fix_demfem.cpp)
+  // the global array's row of a node from its values; of a stored row (fix_demfem.cpp)
+  void node_row(int, const double *, const double *, const double *, double *) const;
+  void stored_node_row(int, double *) const;
   void init_local_array();
   void alloc_local_array(int);
   void refresh_local_array();

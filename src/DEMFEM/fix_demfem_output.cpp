@@ -95,7 +95,7 @@ void FixDEMFEM::alloc_local_array(int nrows)
 
 void FixDEMFEM::refresh_local_array()
 {
-  for (int l = 0; l < size_local_rows; l++) node_row(l, local_rows[l]);    // (owned rows)
+  for (int l = 0; l < size_local_rows; l++) stored_node_row(l, local_rows[l]);    // (owned rows)
 }
 
 void FixDEMFEM::post_run()
@@ -173,21 +173,9 @@ uint64_t FixDEMFEM::mesh_checksum() const
 
 void FixDEMFEM::write_restart(FILE *fp)
 {
-  // U then V [nn][ndof] on rank 0, from the owners' rows (write_restart initializes LAMMPS
-  // first, which partitions the mesh at the fix's first init)
-  const size_t nd = (size_t) nn * ndof;
-  std::vector<double> mine((size_t) nowned * 2 * ndof + 1), state;
-  for (int l = 0; l < nowned; l++) {
-    std::copy_n(&U[(size_t) l * ndof], ndof, &mine[(size_t) l * 2 * ndof]);
-    std::copy_n(&V[(size_t) l * ndof], ndof, &mine[(size_t) l * 2 * ndof + ndof]);
-  }
-  const std::vector<double> uv = gather_owned(mine.data(), 2 * ndof);
-  if (comm->me == 0) {
-    state.resize(2 * nd);
-    for (int a = 0; a < nn; a++)
-      for (int c = 0; c < 2; c++)
-        std::copy_n(&uv[(size_t) (2 * a + c) * ndof], ndof, &state[c * nd + (size_t) a * ndof]);
-  }
+  // U and V [nn][ndof] on rank 0, from the owners' rows (the stored rows begin with them;
+  // write_restart initializes LAMMPS first, which partitions the mesh at the fix's first init)
+  const std::vector<double> u = gather_owned(U.data(), ndof), v = gather_owned(V.data(), ndof);
   const double absorbed_all = absorbed_work();
   if (comm->me != 0) return;
   const uint64_t h = mesh_checksum();
@@ -197,7 +185,8 @@ void FixDEMFEM::write_restart(FILE *fp)
   buf.insert(buf.end(), sigma_measured, sigma_measured + MEASURED_SIZE);
   buf.insert(buf.end(), h_ref, h_ref + 6);
   buf.insert(buf.end(), boxlo_ref, boxlo_ref + 3);
-  buf.insert(buf.end(), state.begin(), state.end());
+  buf.insert(buf.end(), u.begin(), u.end());
+  buf.insert(buf.end(), v.begin(), v.end());
   buf.push_back(absorbed_all);    // after the nodal state: the work of the absorbing band
   int size = (int) (buf.size() * sizeof(double));
   fwrite(&size, sizeof(int), 1, fp);
