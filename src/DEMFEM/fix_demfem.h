@@ -420,6 +420,7 @@ class FixDEMFEM : public Fix {
   struct AbsorbAtom {
     int i;                       // local atom index (valid from post_force to the next step)
     int32_t elem;                // the element that contains X
+    int zn[DEMFEM_MAX_NPE];      // the positions of its nodes in Z (absorb_zone_nodes)
     double N[DEMFEM_MAX_NPE];    // shape functions at X
     double cm, cI;               // gamma w m / ftm2v, gamma w I / ftm2v
     double s[6];                 // fine-scale velocity after the last kick [ndof]
@@ -436,6 +437,7 @@ class FixDEMFEM : public Fix {
   double absorb_gamma_at(const double *) const;
   void absorb_band(std::vector<AbsorbAtom> &, bool);
   void absorb_fine(const AbsorbAtom &, double *) const;
+  void absorb_zone_nodes(AbsorbAtom &) const;
   void absorb_setup();
   void absorb_check_dt();
   void absorb_forces();

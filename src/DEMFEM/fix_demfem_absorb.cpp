@@ -130,6 +130,7 @@ void FixDEMFEM::absorb_band(std::vector<AbsorbAtom> &band, bool check)
         continue;
       }
       demfem_shape(type, xi, b.N, nullptr);
+      absorb_zone_nodes(b);
       absorb_site[tag[i]] = b;
     }
     b.i = i;
@@ -141,18 +142,25 @@ void FixDEMFEM::absorb_band(std::vector<AbsorbAtom> &band, bool check)
   if (check) error_at_min_tag(outside, msg);
 }
 
+// the Z positions of the nodes of a band particle's element (the band's nodes are in Z; -1
+// before Z is set: setup_storage sets those of the sites met by absorb_setup)
+void FixDEMFEM::absorb_zone_nodes(AbsorbAtom &b) const
+{
+  const int32_t *conn = demfem_mesh_connectivity(mesh) + (size_t) b.elem * npe;
+  for (int a = 0; a < npe; a++) b.zn[a] = zone_index(conn[a]);
+}
+
 // the fine-scale velocity s = (v - v^h, omega - omega^h) of a band particle, ndof components
 void FixDEMFEM::absorb_fine(const AbsorbAtom &b, double *s) const
 {
-  const int32_t *conn = demfem_mesh_connectivity(mesh) + (size_t) b.elem * npe;
   const double *v = atom->v[b.i], *omega = atom->omega[b.i];
   for (int d = 0; d < dim; d++) s[d] = v[d];
   if (dim == 2)
     s[2] = omega[2];
   else
     for (int d = 0; d < 3; d++) s[3 + d] = omega[d];
-  for (int a = 0; a < npe; a++) {    // (the band's nodes are in Z: stored on every rank)
-    const double *Va = &V[(size_t) zrow[zone_index(conn[a])] * ndof];
+  for (int a = 0; a < npe; a++) {    // (the band's nodes are in Z: stored on its ranks)
+    const double *Va = &V[(size_t) zrow[b.zn[a]] * ndof];
     for (int c = 0; c < ndof; c++) s[c] -= b.N[a] * Va[c];
   }
 }
@@ -169,7 +177,6 @@ void FixDEMFEM::absorb_forces()
   double **torque = atom->torque;
   absorb_band(absorb_list, false);
   std::fill(absorb_fz.begin(), absorb_fz.end(), 0.0);
-  const int32_t *conn = demfem_mesh_connectivity(mesh);
   for (auto &b : absorb_list) {
     absorb_fine(b, b.s);
     for (int c = 0; c < ndof; c++) b.g[c] = (c < dim ? b.cm : b.cI) * b.s[c];
@@ -179,7 +186,7 @@ void FixDEMFEM::absorb_forces()
     else
       for (int d = 0; d < 3; d++) torque[b.i][d] -= b.g[3 + d];
     for (int a = 0; a < npe; a++) {
-      double *Fa = &absorb_fz[(size_t) zone_index(conn[(size_t) b.elem * npe + a]) * ndof];
+      double *Fa = &absorb_fz[(size_t) b.zn[a] * ndof];
       for (int c = 0; c < ndof; c++) Fa[c] += b.N[a] * b.g[c];
     }
   }

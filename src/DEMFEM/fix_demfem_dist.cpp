@@ -129,6 +129,7 @@ void FixDEMFEM::setup_storage()
   const size_t nrow = zslot.size();
   for (auto *X : {&U, &V, &A, &Fx}) X->assign(nrow * ndof + 1, 0.0);
   if (absorb_gamma > 0.0) absorb_fz.assign(znode.size() * ndof + 1, 0.0);
+  for (auto &site : absorb_site) absorb_zone_nodes(site.second);    // (met before Z was set)
   if (restart_state.empty()) return;
   const size_t nd = (size_t) nn * ndof;
   for (size_t r = 0; r < nrow; r++) {
