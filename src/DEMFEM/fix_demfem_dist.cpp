@@ -444,27 +444,27 @@ void FixDEMFEM::update_zone_comm()
 {
   if (!built) return;
   const int mine = zone_member();
-  int change = (zcomm == MPI_COMM_NULL && mine) || mine != zmember, any;
-  MPI_Allreduce(&change, &any, 1, MPI_INT, MPI_MAX, world);
-  if (!any) return;
+  // the ranks that change and the members, in one reduction
+  int count[2] = {(zcomm == MPI_COMM_NULL && mine) || mine != zmember, mine}, all[2];
+  MPI_Allreduce(count, all, 2, MPI_INT, MPI_SUM, world);
+  if (!all[0]) return;
   MPI_Comm next;
   MPI_Comm_split(world, mine ? 0 : MPI_UNDEFINED, comm->me, &next);    // (rank 0 first)
   if (mine) {
     const size_t nz = znode.size() * ndof;
     std::vector<double> state(3 * nz + 1);
-    for (int k = 0; k < 3; k++) to_zone((k == 0 ? U : k == 1 ? V : A).data(), &state[k * nz]);
+    std::vector<double> *X[3] = {&U, &V, &A};
+    for (int k = 0; k < 3; k++) to_zone(X[k]->data(), &state[k * nz]);
     MPI_Bcast(state.data(), (int) (3 * nz), MPI_DOUBLE, 0, next);
-    for (int k = 0; k < 3; k++) from_zone(&state[k * nz], (k == 0 ? U : k == 1 ? V : A).data());
+    for (int k = 0; k < 3; k++) from_zone(&state[k * nz], X[k]->data());
   }
   if (zcomm != MPI_COMM_NULL) MPI_Comm_free(&zcomm);
   zcomm = next;
   zmember = mine;
-  int nz_ranks = mine, all;
-  MPI_Allreduce(&nz_ranks, &all, 1, MPI_INT, MPI_SUM, world);
-  zone_ranks = all;
+  zone_ranks = all[1];
   zone_changes++;
-  zone_ranks_range[0] = std::min(zone_ranks_range[0], all);
-  zone_ranks_range[1] = std::max(zone_ranks_range[1], all);
+  zone_ranks_range[0] = std::min(zone_ranks_range[0], zone_ranks);
+  zone_ranks_range[1] = std::max(zone_ranks_range[1], zone_ranks);
 }
 
 void FixDEMFEM::setup_pre_neighbor()
