@@ -651,9 +651,7 @@ static demfem_code unpack_set(demfem_mesh *m, demfem_set_kind kind, reader *r, d
                           what, name);
     goto done;
   }
-  set_list *l = kind == DEMFEM_SET_NODE ? &m->node_sets
-                : kind == DEMFEM_SET_ELEM ? &m->elem_sets
-                                          : &m->face_sets;
+  set_list *l = (set_list *)sets_of(m, kind); /* (m is ours to change) */
   named_set *s;
   rc = add_set(l, what, name, sh[1], ids, set_width(m, kind), &s, err);
   if (rc) goto done;
