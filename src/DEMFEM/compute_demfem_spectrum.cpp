@@ -233,8 +233,9 @@ void ComputeDEMFEMSpectrum::bin_nodes()
   if (!owned) return;
   const int ndof = *(int *) f->extract("ndof", dimout);
   const int nowned = *(int *) f->extract("num_owned", dimout);
+  // the stored rows of the reference positions, the nodal state and the masses begin with the
+  // owned nodes
   const double *X = (const double *) f->extract("coords", dimout);
-  // the stored rows of the nodal state and the masses begin with the owned nodes
   const double *U = (const double *) f->extract("displacement", dimout);
   const double *V = (const double *) f->extract("velocity", dimout);
   const double *M = (const double *) f->extract("mass", dimout);
@@ -242,7 +243,7 @@ void ComputeDEMFEMSpectrum::bin_nodes()
   for (int l = 0; l < nowned; l++) {
     for (int v = 0; v < nv; v++)
       point[v] = (values[v].kind == VELOCITY ? V : U)[(size_t) l * ndof + values[v].index];
-    demfem_spectrum_add(sp, X[(size_t) owned[l] * dim + coord.index], M[(size_t) l * ndof],
+    demfem_spectrum_add(sp, X[(size_t) l * dim + coord.index], M[(size_t) l * ndof],
                         point.data());
   }
 }

@@ -71,7 +71,7 @@ const char cite_fix_demfem[] =
 FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
     Fix(lmp, narg, arg), mesh(nullptr), fe(nullptr), loc(nullptr), cpl(nullptr),
     held(nullptr), part(nullptr), lmesh(nullptr), lwfe(nullptr), pa(nullptr), role(nullptr),
-    slot(nullptr)
+    slot(nullptr), band_mesh(nullptr), band_loc(nullptr)
 {
   if (lmp->citeme) lmp->citeme->add(cite_fix_demfem);
   if (narg < 4) error->all(FLERR, "Illegal fix demfem command: too few arguments");
@@ -105,7 +105,11 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   parse_args(narg, arg);
 
   nn = demfem_mesh_num_nodes(mesh);
+  mesh_type = demfem_mesh_elem_type(mesh);
+  mesh_elems = demfem_mesh_num_elems(mesh);
   npe = demfem_elem_num_nodes(demfem_mesh_elem_type(mesh));
+  mesh_hash = mesh_checksum();
+  reference_packing.measured = false;
   node_role.assign(nn, DEMFEM_NODE_FREE);
   dof_hold.assign((size_t) nn * ndof, HOLD_NONE);    // (the nodal state: at the first run)
 
@@ -171,6 +175,8 @@ FixDEMFEM::~FixDEMFEM()
   memory->destroy(role);
   memory->destroy(slot);
   if (zcomm != MPI_COMM_NULL) MPI_Comm_free(&zcomm);
+  demfem_locator_destroy(band_loc);
+  demfem_mesh_destroy(band_mesh);
   demfem_held_destroy(held);
   demfem_coupling_destroy(cpl);
   demfem_wfe_destroy(lwfe);
@@ -382,8 +388,8 @@ void FixDEMFEM::initial_integrate(int /*vflag*/)
   row_cache_node = -1;
   const size_t nint = zmember ? int_nodes.size() : nown_out;    // (Z's free nodes: its ranks)
   for (size_t j = 0; j < nint; j++) {    // (free nodes: int_nodes holds no other)
-    const int *hold = &dof_hold[(size_t) int_nodes[j] * ndof];
     const size_t o = (size_t) int_rows[j] * ndof;
+    const int *hold = &row_hold[o];
     for (int d = 0; d < ndof; d++) {
       if (hold[d] == HOLD_NONE) V[o + d] = dfac * V[o + d] + dtf * A[o + d];
       if (hold[d] != HOLD_VALUE) U[o + d] += dtv * V[o + d];
@@ -463,8 +469,8 @@ void FixDEMFEM::final_integrate()
   row_cache_node = -1;
   const size_t nint = zmember ? int_nodes.size() : nown_out;
   for (size_t j = 0; j < nint; j++) {
-    const int *hold = &dof_hold[(size_t) int_nodes[j] * ndof];
     const size_t o = (size_t) int_rows[j] * ndof;
+    const int *hold = &row_hold[o];
     for (int d = 0; d < ndof; d++)
       if (hold[d] == HOLD_NONE) V[o + d] = (V[o + d] + dtf * A[o + d]) * dnorm;
   }
@@ -597,13 +603,12 @@ double FixDEMFEM::compute_vector(int n) try
 }
 
 // nodal array: Y(3) u(3) phi(3) v(3) phidot(3) f(3) role moment(3); in 2d the z components
-// are 0 and the one microrotation is the z one.  Of node a, from its DOFs' displacements u,
+// are 0 and the one microrotation is the z one.  Of a node at reference position Y with role
+// column `code` (0 free, 1 prescribed, 2 a bc holds a DOF), from its DOFs' displacements u,
 // velocities v and generalized forces f (null: zero)
-void FixDEMFEM::node_row(int a, const double *u, const double *v, const double *f,
-                         double *row) const
+void FixDEMFEM::node_row(const double *Y, int code, const double *u, const double *v,
+                         const double *f, double *row) const
 {
-  const double *Y = demfem_mesh_coords(mesh) + (size_t) a * dim;
-  const size_t og = (size_t) a * ndof;
   const int nrot = ndof - dim, r0 = 3 - nrot;
   for (int c = 0; c < NARRCOL; c++) row[c] = 0.0;
   for (int d = 0; d < dim; d++) {
@@ -617,29 +622,29 @@ void FixDEMFEM::node_row(int a, const double *u, const double *v, const double *
     if (v) row[12 + r0 + r] = v[dim + r];
     if (f) row[19 + r0 + r] = f[dim + r];
   }
-  if (node_role[a] == DEMFEM_NODE_PRESCRIBED)
-    row[18] = 1.0;
-  else
-    for (int d = 0; d < ndof; d++)
-      if (dof_hold[og + d] != HOLD_NONE) row[18] = 2.0;
+  row[18] = code;
 }
 
 // the row of stored row r
 void FixDEMFEM::stored_node_row(int r, double *row) const
 {
   const size_t o = (size_t) r * ndof;
-  node_row(stored_node(r), &U[o], &V[o], &Fx[o], row);
+  int code = (row_role[r] == DEMFEM_NODE_PRESCRIBED) ? 1 : 0;
+  for (int d = 0; d < ndof && !code; d++)
+    if (row_hold[o + d] != HOLD_NONE) code = 2;
+  node_row(&row_X[(size_t) r * dim], code, &U[o], &V[o], &Fx[o], row);
 }
 
 // the row of node a on every rank: its owner's, summed over the ranks (one contributor, exact);
-// before the first run every rank has it (the reference position, a restart's state).
-// Collective
+// before the first run every rank has it (the whole mesh's reference position, a restart's
+// state; no roles nor bcs yet).  Collective
 void FixDEMFEM::fetch_row(int a, double *row)
 {
   if (!part) {
     const bool rs = !restart_state.empty();
     const size_t o = (size_t) a * ndof, nd = (size_t) nn * ndof;
-    node_row(a, rs ? &restart_state[o] : nullptr, rs ? &restart_state[nd + o] : nullptr, nullptr,
+    node_row(demfem_mesh_coords(mesh) + (size_t) a * dim, 0,
+             rs ? &restart_state[o] : nullptr, rs ? &restart_state[nd + o] : nullptr, nullptr,
              row);
     return;
   }
@@ -675,7 +680,7 @@ void *FixDEMFEM::extract(const char *name, int &dimout)
   if (strcmp(name, "acceleration") == 0) return part ? A.data() : nullptr;
   if (strcmp(name, "force") == 0) return part ? Fx.data() : nullptr;
   if (strcmp(name, "mass") == 0) return part ? Mw.data() : nullptr;    // the owned nodes' rows
-  if (strcmp(name, "coords") == 0) return (void *) demfem_mesh_coords(mesh);
+  if (strcmp(name, "coords") == 0) return part ? row_X.data() : nullptr;    // [rows][dim]
   // the nodes this rank owns (global ids; their state is current during a run), or null
   // before the mesh is partitioned (first run)
   if (strcmp(name, "owned_nodes") == 0) return part ? lnode.data() : nullptr;

@@ -155,12 +155,16 @@ class FixDEMFEM : public Fix {
   int modify_node(int, char **);
   int modify_affine(int, char **);
 
-  // ---- mesh and models (replicated on every rank: the mesh, the locator, Z's coupling)
+  // ---- mesh and models.  The whole mesh (replicated) serves the build of the roles, the
+  // partition and the first setup, and is freed then (release_mesh: null from there on)
   demfem_mesh *mesh;
   demfem_fe *fe;    // the whole mesh's materials and face loads, until the roles are set
   demfem_locator *loc;    // through locator(); null when not needed (release_locator)
   demfem_locator *locator();
   void release_locator();
+  void release_mesh();
+  int mesh_type, mesh_elems;    // of the whole mesh, kept when it is freed
+  uint64_t mesh_hash;           // mesh_checksum(), a restart's check
   demfem_coupling *cpl;
   demfem_held *held;
 
@@ -200,7 +204,7 @@ class FixDEMFEM : public Fix {
   int wprofile;    // DEMFEM_WEIGHT_STEP/LINEAR/CUBIC, or WEIGHT_VARIABLE
   double wdir[3], ws0, ws1;
   RefFormula wvar;               // weight v_name
-  std::vector<double> node_w;    // w at the nodes' reference positions (set by build)
+  std::vector<double> node_w;    // w at the nodes' reference positions (build, first setup)
   int weight_index;              // the pair style's weight vector
 
   double weight_at(const double *, std::string *) const;
@@ -261,6 +265,11 @@ class FixDEMFEM : public Fix {
   void setup_reference();
   void check_prestress_balance();
   void report_balance();
+  // the packing's mean stress in the covered elements at the first setup, for report_balance
+  struct PackingFigures {
+    bool measured;
+    double sigma[9], vol, ncontact, scatter;
+  } reference_packing;
 
   // ---- nodal state [stored rows][ndof] (no rows before the first run): the rows are this
   // rank's local nodes (lnode: owned, then halo), then the nodes of Z that are not local
@@ -272,8 +281,14 @@ class FixDEMFEM : public Fix {
   std::vector<double> Fext;      // the face loads
   std::vector<double> Vw;        // int (1 - w) N_a dV, per DOF (body force densities)
   std::vector<double> Fnode;     // the FE nodal forces of the step
+  // the whole mesh's roles and holds [nn], [nn][ndof]: the build's and the first setup's only
   std::vector<int> node_role;    // DEMFEM_NODE_FREE / PRESCRIBED
   std::vector<int> dof_hold;     // HOLD_* per nodal DOF
+  // the same per stored row, from the build on (setup_rows): the role, the holds, the weight
+  // w and the reference position [rows][dim]; the minimizer's extra DOF of each stored DOF
+  // (mesh order), or -1
+  std::vector<int> row_role, row_hold, row_extra;
+  std::vector<double> row_w, row_X;
 
   // ---- roles and slots (fix_demfem_roles.cpp); slot arrays replicated, by sorted atom ID
   int nfit, nghost, nprescribed, nfree;
@@ -336,6 +351,7 @@ class FixDEMFEM : public Fix {
   void setup_partition();
   void setup_zone(const std::vector<int32_t> &, const std::vector<int32_t> &);
   void setup_storage();
+  void setup_rows();
   int stored_row(int) const;
   int stored_node(int) const;
   int zone_index(int) const;
@@ -344,10 +360,11 @@ class FixDEMFEM : public Fix {
   void check_continuum_mass();
   void exchange_halo(double *);
   std::vector<double> gather_owned(const double *, int);
+  std::vector<int32_t> gather_elements();
   void fetch_row(int, double *);
   void to_zone(const double *, double *) const;
   void from_zone(const double *, double *) const;
-  double diagonal_acceleration(size_t, size_t, double) const;
+  double diagonal_acceleration(size_t, double) const;
   bool zone_mass_solve(const double *, const double *, double *, double *, std::string *);
   std::string zone_message(const char *) const;
   void zone_error(const char *, const char *);
@@ -373,7 +390,7 @@ class FixDEMFEM : public Fix {
   // component), the owned ones first (nmin_owned); their values at the start of the line
   // search; the extra DOFs' forces, summed over the owners (replicated, as LAMMPS's extra
   // global DOFs are)
-  int nmin_dofs, nmin_owned;
+  int nmin_dofs, nmin_owned;    // (nmin_dofs: set with row_extra)
   std::vector<int> min_extra;
   std::vector<size_t> min_stored;
   std::vector<double> min_U0, min_force;
@@ -419,7 +436,7 @@ class FixDEMFEM : public Fix {
   int absorb_ramp;
   struct AbsorbAtom {
     int i;                       // local atom index (valid from post_force to the next step)
-    int32_t elem;                // the element that contains X
+    int32_t elem;                // the element of band_mesh that contains X
     int zn[DEMFEM_MAX_NPE];      // the positions of its nodes in Z (absorb_zone_nodes)
     double N[DEMFEM_MAX_NPE];    // shape functions at X
     double cm, cI;               // gamma w m / ftm2v, gamma w I / ftm2v
@@ -431,11 +448,16 @@ class FixDEMFEM : public Fix {
   // each atom is located once, not at every step (cleared when the roles are set)
   std::unordered_map<tagint, AbsorbAtom> absorb_site;
   std::vector<int> absorb_nodes;          // the nodes of the band's elements (fixed; in Z)
+  // the band's elements (those holding a band particle at the build; in increasing id) as a
+  // mesh on absorb_nodes, and its locator: a particle that migrates is located there
+  demfem_mesh *band_mesh;
+  demfem_locator *band_loc;
   std::vector<double> absorb_fz;          // this rank's band forces on Z's nodes [nz][ndof]
   double absorbed;                        // work of the absorbing forces, this rank's share
   void parse_absorb(int &, int, char **);
   double absorb_gamma_at(const double *) const;
-  void absorb_band(std::vector<AbsorbAtom> &, bool);
+  double absorb_gamma_of(int, double *) const;
+  void absorb_band(std::vector<AbsorbAtom> &);
   void absorb_fine(const AbsorbAtom &, double *) const;
   void absorb_zone_nodes(AbsorbAtom &) const;
   void absorb_setup();
@@ -452,7 +474,8 @@ class FixDEMFEM : public Fix {
   std::vector<double> local_block;
   std::vector<double *> local_rows;
   // the global array's row of a node from its values; of a stored row (fix_demfem.cpp)
-  void node_row(int, const double *, const double *, const double *, double *) const;
+  void node_row(const double *, int, const double *, const double *, const double *,
+                double *) const;
   void stored_node_row(int, double *) const;
   void init_local_array();
   void alloc_local_array(int);

@@ -28,6 +28,7 @@
 #include "demfem_locate.h"
 #include "demfem_mesh.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -91,26 +92,33 @@ double FixDEMFEM::absorb_gamma_at(const double *X) const
 }
 
 /* ----------------------------------------------------------------------
-   the band on this rank: the free particles with gamma > 0, their element and shape
-   functions at X.  A band particle outside the mesh has no v^h: an error (check, collective;
-   roles and X do not change, so absorb_setup checks once).
+   gamma at atom i's reference point X (0: not in the band: only free and fit particles are)
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::absorb_band(std::vector<AbsorbAtom> &band, bool check)
+double FixDEMFEM::absorb_gamma_of(int i, double *X) const
+{
+  if (role[i] != ROLE_FREE && role[i] != ROLE_FIT) return 0.0;
+  reference_in_box(i, X);
+  return absorb_gamma_at(X);
+}
+
+/* ----------------------------------------------------------------------
+   the band on this rank: the free particles with gamma > 0, their element of band_mesh and
+   shape functions at X, located once per particle and rank (X and the roles do not change;
+   absorb_setup found every band particle's element, so band_mesh holds it)
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::absorb_band(std::vector<AbsorbAtom> &band)
 {
   band.clear();
   const int nlocal = atom->nlocal;
   const double *rmass = atom->rmass;
   const double *radius = atom->radius;
   const tagint *tag = atom->tag;
-  const auto type = demfem_mesh_elem_type(mesh);
-  tagint outside = MAXTAGINT;
-  std::string msg;
+  const auto type = (demfem_elem_type) mesh_type;
   for (int i = 0; i < nlocal; i++) {
-    if (role[i] != ROLE_FREE && role[i] != ROLE_FIT) continue;
     double X[3];
-    reference_in_box(i, X);
-    const double gam = absorb_gamma_at(X);
+    const double gam = absorb_gamma_of(i, X);
     if (!(gam > 0.0)) continue;
     AbsorbAtom b;
     const auto known = absorb_site.find(tag[i]);
@@ -118,17 +126,10 @@ void FixDEMFEM::absorb_band(std::vector<AbsorbAtom> &band, bool check)
       b = known->second;
     } else {
       double xi[3];
-      if (demfem_locate(locator(), X, &b.elem, xi, nullptr) != DEMFEM_OK) {
-        if (tag[i] < outside) {
-          outside = tag[i];
-          msg = fmt::format("Fix demfem {}: the absorbing band reaches free particles outside "
-                            "the mesh (the first is atom {} at reference point ({}, {}, {}), "
-                            "gamma {}), where no FE velocity is defined; extend the mesh under "
-                            "the whole band or start the ramp of gamma (absorb s0) inside it",
-                            id, tag[i], X[0], X[1], X[2], gam);
-        }
-        continue;
-      }
+      demfem_error err;
+      if (demfem_locate(band_loc, X, &b.elem, xi, &err) != DEMFEM_OK)
+        error->one(FLERR, "Fix demfem {}: atom {} of the absorbing band is not in the band's "
+                   "elements: {}", id, tag[i], err.message);
       demfem_shape(type, xi, b.N, nullptr);
       absorb_zone_nodes(b);
       absorb_site[tag[i]] = b;
@@ -139,15 +140,14 @@ void FixDEMFEM::absorb_band(std::vector<AbsorbAtom> &band, bool check)
     b.cI = b.cm * inertia_factor * radius[i] * radius[i];
     band.push_back(b);
   }
-  if (check) error_at_min_tag(outside, msg);
 }
 
 // the Z positions of the nodes of a band particle's element (the band's nodes are in Z; -1
 // before Z is set: setup_storage sets those of the sites met by absorb_setup)
 void FixDEMFEM::absorb_zone_nodes(AbsorbAtom &b) const
 {
-  const int32_t *conn = demfem_mesh_connectivity(mesh) + (size_t) b.elem * npe;
-  for (int a = 0; a < npe; a++) b.zn[a] = zone_index(conn[a]);
+  const int32_t *conn = demfem_mesh_connectivity(band_mesh) + (size_t) b.elem * npe;
+  for (int a = 0; a < npe; a++) b.zn[a] = zone_index(absorb_nodes[conn[a]]);
 }
 
 // the fine-scale velocity s = (v - v^h, omega - omega^h) of a band particle, ndof components
@@ -175,7 +175,7 @@ void FixDEMFEM::absorb_forces()
 {
   double **f = atom->f;
   double **torque = atom->torque;
-  absorb_band(absorb_list, false);
+  absorb_band(absorb_list);
   std::fill(absorb_fz.begin(), absorb_fz.end(), 0.0);
   for (auto &b : absorb_list) {
     absorb_fine(b, b.s);
@@ -226,7 +226,7 @@ double FixDEMFEM::absorb_fine_ke()
   double ke = 0.0, s[6], all;
   if (absorb_gamma > 0.0 && built) {
     std::vector<AbsorbAtom> band;
-    absorb_band(band, false);
+    absorb_band(band);
     const double *rmass = atom->rmass, *radius = atom->radius;
     for (const auto &b : band) {
       absorb_fine(b, s);
@@ -240,26 +240,80 @@ double FixDEMFEM::absorb_fine_ke()
 }
 
 /* ----------------------------------------------------------------------
-   at the build: the band's size in the log; explicit in time, so warn where gamma dt is
-   not small
+   at the build: the band's elements (the whole mesh's that hold a band particle, over all
+   ranks) and their nodes, as a mesh of their own with its locator; the band's size in the
+   log.  A band particle outside the mesh has no v^h: an error.  Explicit in time, so warn
+   where gamma dt is not small
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::absorb_setup()
 {
   absorb_site.clear();
-  std::vector<AbsorbAtom> band;
-  absorb_band(band, true);
-  int n = (int) band.size(), all;
-  MPI_Allreduce(&n, &all, 1, MPI_INT, MPI_SUM, world);
-  // the nodes of the band's elements, over all ranks (once: roles and X do not change)
-  std::vector<int> mine(nn, 0), any(nn);
+  demfem_locator_destroy(band_loc);
+  demfem_mesh_destroy(band_mesh);
+  band_loc = nullptr;
+  band_mesh = nullptr;
+  std::vector<int> mine;    // this rank's band particles' elements
+  tagint outside = MAXTAGINT;
+  std::string msg;
+  for (int i = 0; i < atom->nlocal; i++) {
+    double X[3], xi[3];
+    const double gam = absorb_gamma_of(i, X);
+    if (!(gam > 0.0)) continue;
+    int32_t e;
+    if (demfem_locate(locator(), X, &e, xi, nullptr) == DEMFEM_OK) {
+      mine.push_back(e);
+    } else if (atom->tag[i] < outside) {
+      outside = atom->tag[i];
+      msg = fmt::format("Fix demfem {}: the absorbing band reaches free particles outside the "
+                        "mesh (the first is atom {} at reference point ({}, {}, {}), gamma {}), "
+                        "where no FE velocity is defined; extend the mesh under the whole band "
+                        "or start the ramp of gamma (absorb s0) inside it",
+                        id, atom->tag[i], X[0], X[1], X[2], gam);
+    }
+  }
+  error_at_min_tag(outside, msg);
+  const int n = (int) mine.size();
+  std::sort(mine.begin(), mine.end());
+  mine.erase(std::unique(mine.begin(), mine.end()), mine.end());
+  const int np = comm->nprocs;
+  std::vector<int> counts(np), displ(np);
+  const int nmine = (int) mine.size();
+  MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  int total = 0;
+  for (int p = 0; p < np; p++) displ[p] = total, total += counts[p];
+  std::vector<int> elems(total + 1);
+  MPI_Allgatherv(mine.data(), nmine, MPI_INT, elems.data(), counts.data(), displ.data(), MPI_INT,
+                 world);
+  elems.resize(total);
+  std::sort(elems.begin(), elems.end());
+  elems.erase(std::unique(elems.begin(), elems.end()), elems.end());
+  // the band's mesh: its elements in increasing id, so that a point on a shared face is found
+  // in the element the whole mesh's locator gives (the lowest id)
   const int32_t *conn = demfem_mesh_connectivity(mesh);
-  for (const auto &b : band)
-    for (int a = 0; a < npe; a++) mine[conn[(size_t) b.elem * npe + a]] = 1;
-  MPI_Allreduce(mine.data(), any.data(), nn, MPI_INT, MPI_MAX, world);
   absorb_nodes.clear();
-  for (int a = 0; a < nn; a++)
-    if (any[a]) absorb_nodes.push_back(a);
+  for (int e : elems) absorb_nodes.insert(absorb_nodes.end(), conn + (size_t) e * npe, conn + (size_t) (e + 1) * npe);
+  std::sort(absorb_nodes.begin(), absorb_nodes.end());
+  absorb_nodes.erase(std::unique(absorb_nodes.begin(), absorb_nodes.end()), absorb_nodes.end());
+  std::vector<double> bx(absorb_nodes.size() * dim + 1);
+  const double *Y = demfem_mesh_coords(mesh);
+  for (size_t k = 0; k < absorb_nodes.size(); k++)
+    std::copy_n(&Y[(size_t) absorb_nodes[k] * dim], dim, &bx[k * dim]);
+  std::vector<int32_t> bconn(elems.size() * npe + 1);
+  for (size_t k = 0; k < elems.size() * npe; k++)
+    bconn[k] = (int32_t) (std::lower_bound(absorb_nodes.begin(), absorb_nodes.end(),
+                                           conn[(size_t) elems[k / npe] * npe + k % npe]) -
+                          absorb_nodes.begin());
+  demfem_error err;
+  if (!elems.empty() &&
+      (demfem_mesh_create((demfem_elem_type) mesh_type, (int32_t) absorb_nodes.size(), bx.data(),
+                          (int32_t) elems.size(), bconn.data(), &band_mesh, &err) ||
+       demfem_locator_create(band_mesh, &band_loc, &err)))
+    lib_error("absorbing band", err.message);
+  std::vector<AbsorbAtom> band;
+  absorb_band(band);    // (every band particle met: its site)
+  int all;
+  MPI_Allreduce(&n, &all, 1, MPI_INT, MPI_SUM, world);
   if (comm->me == 0) {
     if (all == 0)
       error->warning(FLERR, "Fix demfem {}: the absorbing band (gamma > 0 for s > {} along "

@@ -696,11 +696,11 @@ void FixDEMFEM::check_prestress_balance()
   } worst = {0.0, nn}, all;
   for (int l = 0; l < nowned; l++)
     for (int d = 0; d < ndof; d++) {
-      const size_t o = (size_t) l * ndof + d, k = (size_t) lnode[l] * ndof + d;
+      const size_t o = (size_t) l * ndof + d;
       const double fb = Fbody.empty() ? 0.0 : Fbody[o];
       scale = std::max({scale, std::fabs(F0[o]), std::fabs(fb), std::fabs(Fext[o])});
       const int a = lnode[l];
-      if (!pure[a] || node_role[a] != DEMFEM_NODE_FREE || dof_hold[k] != HOLD_NONE) continue;
+      if (!pure[a] || row_role[l] != DEMFEM_NODE_FREE || row_hold[o] != HOLD_NONE) continue;
       const double r = std::fabs(Fext[o] + fb - F0[o]);
       if (r > worst.r) worst = {r, a};
     }
@@ -773,21 +773,22 @@ void FixDEMFEM::report_balance()
     int node;
   } wnode = {0.0, -1}, wnode_all;
   for (int l = 0; l < nowned; l++) {
-    const int a = lnode[l];
-    if (node_role[a] != DEMFEM_NODE_FREE) continue;
+    if (row_role[l] != DEMFEM_NODE_FREE) continue;
     double an = 0.0;
     for (int c = 0; c < dim; c++)
-      if (dof_hold[(size_t) a * ndof + c] == HOLD_NONE)
+      if (row_hold[(size_t) l * ndof + c] == HOLD_NONE)
         an += A[(size_t) l * ndof + c] * A[(size_t) l * ndof + c];
-    if (sqrt(an) > wnode.a) wnode = {sqrt(an), a};
+    if (sqrt(an) > wnode.a) wnode = {sqrt(an), lnode[l]};
   }
   MPI_Allreduce(&wnode, &wnode_all, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
   const int worst_node = wnode_all.node;
   const double fmean = sall[0] / sall[1], mmean = sall[2] / np_all;
   const double rp = amax_all * mmean / fmean, rn = wnode_all.a * mmean / fmean;
 
-  double sp[9], vol, nc, scatter, mismatch = -1.0;
-  const bool measured = !restart_nodal && packing_stress(sp, vol, nc, scatter);
+  const PackingFigures &pk = reference_packing;
+  const bool measured = pk.measured;
+  const double *sp = pk.sigma;
+  double mismatch = -1.0;
   if (measured) {
     double d2 = 0.0, n2 = 0.0;
     for (int k = 0; k < 9; k++) {
@@ -827,8 +828,11 @@ void FixDEMFEM::report_balance()
 
 /* ----------------------------------------------------------------------
    at the first setup after the roles are set (gravity, the variables and the
-   pair forces of the reference are known by then): the body loads, F0, and
-   the check of the continuum's own balance
+   pair forces of the reference are known by then): the body loads, F0, the
+   check of the continuum's own balance, and the packing's stress for
+   report_balance (not after a restart, where the packing has moved; the
+   pair forces do not change within the setup).  The last use of the whole
+   mesh: freed here
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::setup_reference()
@@ -837,4 +841,7 @@ void FixDEMFEM::setup_reference()
   update_body_loads();
   setup_prestress();
   check_prestress_balance();
+  PackingFigures &pk = reference_packing;
+  pk.measured = !restart_nodal && packing_stress(pk.sigma, pk.vol, pk.ncontact, pk.scatter);
+  release_mesh();
 }

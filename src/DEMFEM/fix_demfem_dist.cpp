@@ -140,6 +140,38 @@ void FixDEMFEM::setup_storage()
   std::vector<double>().swap(restart_state);
 }
 
+/* ----------------------------------------------------------------------
+   what the stored rows need of the whole mesh's per-node data after the
+   first setup (release_mesh): roles, holds, weights, reference positions,
+   and the minimizer's extra DOFs, numbered in mesh order as LAMMPS's extra
+   global DOFs are (the same on every rank, whatever the rank count)
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::setup_rows()
+{
+  const int nrow = (int) zslot.size();
+  const double *Y = demfem_mesh_coords(mesh);
+  row_role.resize(nrow);
+  row_w.resize(nrow);
+  row_X.resize((size_t) nrow * dim + 1);
+  row_hold.resize((size_t) nrow * ndof + 1);
+  for (int r = 0; r < nrow; r++) {
+    const int a = stored_node(r);
+    row_role[r] = node_role[a];
+    row_w[r] = node_w[a];
+    std::copy_n(&Y[(size_t) a * dim], dim, &row_X[(size_t) r * dim]);
+    std::copy_n(&dof_hold[(size_t) a * ndof], ndof, &row_hold[(size_t) r * ndof]);
+  }
+  std::vector<int> extra_of(dof_hold.size(), -1);    // (a transient of the build)
+  nmin_dofs = 0;
+  for (size_t k = 0; k < dof_hold.size(); k++)
+    if (node_role[k / ndof] != DEMFEM_NODE_PRESCRIBED && dof_hold[k] == HOLD_NONE)
+      extra_of[k] = nmin_dofs++;
+  row_extra.resize((size_t) nrow * ndof + 1);
+  for (int r = 0; r < nrow; r++)
+    std::copy_n(&extra_of[(size_t) stored_node(r) * ndof], ndof, &row_extra[(size_t) r * ndof]);
+}
+
 // the stored row of mesh node a, or -1 (not stored on this rank); the node of a stored row
 int FixDEMFEM::stored_row(int a) const
 {
@@ -324,6 +356,40 @@ std::vector<double> FixDEMFEM::gather_owned(const double *X, int width)
   return out;
 }
 
+/* ----------------------------------------------------------------------
+   the connectivity of every element [mesh_elems][npe] (mesh node ids), on
+   rank 0 (elsewhere: empty), from the ranks that count them.  For dump_mesh,
+   after the whole mesh is freed.  Collective.
+------------------------------------------------------------------------- */
+
+std::vector<int32_t> FixDEMFEM::gather_elements()
+{
+  const int np = comm->nprocs, me = comm->me;
+  const int32_t ne = demfem_partition_num_elems(part);
+  const int32_t *elems = ne ? demfem_partition_elems(part) : nullptr;
+  const unsigned char *counted = ne ? demfem_partition_elem_counted(part) : nullptr;
+  const int32_t *lconn = lmesh ? demfem_mesh_connectivity(lmesh) : nullptr;
+  std::vector<int32_t> mine;    // per counted element: its id, then its nodes' ids
+  for (int32_t e = 0; e < ne; e++) {
+    if (!counted[e]) continue;
+    mine.push_back(elems[e]);
+    for (int a = 0; a < npe; a++) mine.push_back(lnode[lconn[(size_t) e * npe + a]]);
+  }
+  int n = (int) mine.size();
+  std::vector<int> counts(np), displ(np);
+  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, world);
+  int total = 0;
+  for (int p = 0; p < np; p++) displ[p] = total, total += counts[p];
+  std::vector<int32_t> all(me == 0 ? total + 1 : 1);
+  MPI_Gatherv(mine.data(), n, MPI_INT, all.data(), counts.data(), displ.data(), MPI_INT, 0, world);
+  std::vector<int32_t> conn;
+  if (me != 0) return conn;
+  conn.assign((size_t) mesh_elems * npe, -1);
+  for (int k = 0; k < total; k += npe + 1)
+    std::copy_n(&all[k + 1], npe, &conn[(size_t) all[k] * npe]);
+  return conn;
+}
+
 /* ---------------------------------------------------------------------- */
 
 // between the stored rows and Z's numbering
@@ -339,11 +405,12 @@ void FixDEMFEM::from_zone(const double *Z, double *X) const
     std::copy_n(Z + z * ndof, ndof, X + (size_t) zrow[z] * ndof);
 }
 
-// a = f / m of node DOF k (global) outside Z, owned row o, as the coupling's solve has it
-// (consistent: times the inverse; lumped: divided by the row sum, which is m there); 0 when held
-double FixDEMFEM::diagonal_acceleration(size_t k, size_t o, double f) const
+// a = f / m of the owned nodal DOF o (row * ndof + component) outside Z, as the coupling's
+// solve has it (consistent: times the inverse; lumped: divided by the row sum, which is m
+// there); 0 when held
+double FixDEMFEM::diagonal_acceleration(size_t o, double f) const
 {
-  if (dof_hold[k] != HOLD_NONE) return 0.0;
+  if (row_hold[o] != HOLD_NONE) return 0.0;
   return mass_option == DEMFEM_MASS_LUMPED ? f / Mw[o] : f * (1.0 / Mw[o]);
 }
 
@@ -368,7 +435,7 @@ bool FixDEMFEM::zone_mass_solve(const double *fit_r, const double *node_r, doubl
   for (int j = 0; j < nown_out; j++)
     for (int d = 0; d < ndof; d++) {
       const size_t o = (size_t) int_rows[j] * ndof + d;    // (an owned row)
-      node_a[o] = diagonal_acceleration((size_t) int_nodes[j] * ndof + d, o, node_r[o]);
+      node_a[o] = diagonal_acceleration(o, node_r[o]);
     }
   return true;
 }

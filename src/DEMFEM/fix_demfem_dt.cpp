@@ -170,8 +170,7 @@ bool FixDEMFEM::dt_mass_solve(const std::vector<double> &r, std::vector<double> 
   for (int j = 0; j < nown_out; j++)
     for (int d = 0; d < ndof; d++)
       a[o + (size_t) j * ndof + d] =
-          diagonal_acceleration((size_t) int_nodes[j] * ndof + d, (size_t) int_rows[j] * ndof + d,
-                                r[o + (size_t) j * ndof + d]);
+          diagonal_acceleration((size_t) int_rows[j] * ndof + d, r[o + (size_t) j * ndof + d]);
   demfem_error err;
   if (demfem_held_mass_solve(held, r.data() + dt_offset_fit(), r.data() + dt_offset_zone(),
                              a.data() + dt_offset_fit(), a.data() + dt_offset_zone(), &err)) {
@@ -298,10 +297,10 @@ void FixDEMFEM::dt_stiffness(const std::vector<double> &xvec, std::vector<double
     zone_error("critical time step: pull-back", err.message);
   for (int j = 0; j < nown_out; j++)
     for (int d = 0; d < ndof; d++)
-      if (dof_hold[(size_t) int_nodes[j] * ndof + d] != HOLD_NONE) kx[on + (size_t) j * ndof + d] = 0.0;
+      if (row_hold[(size_t) int_rows[j] * ndof + d] != HOLD_NONE) kx[on + (size_t) j * ndof + d] = 0.0;
   for (size_t z = 0; z < znode.size(); z++)
     for (int d = 0; d < ndof; d++)
-      if (dof_hold[(size_t) znode[z] * ndof + d] != HOLD_NONE) kx[oz + z * ndof + d] = 0.0;
+      if (row_hold[(size_t) zrow[z] * ndof + d] != HOLD_NONE) kx[oz + z * ndof + d] = 0.0;
 }
 
 /* ----------------------------------------------------------------------
@@ -347,17 +346,17 @@ std::string FixDEMFEM::estimate_critical_dt()
     for (int d = 0; d < ndof; d++) dst[d] = start_value(key * ndof + d);
   }
   MPI_Allreduce(fitbuf.data(), vk.data() + dt_offset_fit(), nfit * ndof, MPI_DOUBLE, MPI_SUM, world);
-  auto start_node = [&](int a, double *dst) {
-    if (node_role[a] == DEMFEM_NODE_PRESCRIBED) return;
+  auto start_node = [&](int r, double *dst) {    // (stored row r; keyed by its node's DOFs)
+    if (row_role[r] == DEMFEM_NODE_PRESCRIBED) return;
     for (int d = 0; d < ndof; d++) {
-      const size_t k = (size_t) a * ndof + d;
-      if (dof_hold[k] == HOLD_NONE) dst[d] = start_value(-1.0 - (double) k);
+      const size_t k = (size_t) stored_node(r) * ndof + d;
+      if (row_hold[(size_t) r * ndof + d] == HOLD_NONE) dst[d] = start_value(-1.0 - (double) k);
     }
   };
   for (int j = 0; j < nown_out; j++)
-    start_node(int_nodes[j], &vk[dt_offset_node() + (size_t) j * ndof]);
+    start_node(int_rows[j], &vk[dt_offset_node() + (size_t) j * ndof]);
   for (size_t z = 0; z < znode.size(); z++)
-    start_node(znode[z], &vk[dt_offset_zone() + z * ndof]);
+    start_node(zrow[z], &vk[dt_offset_zone() + z * ndof]);
   std::string why;
   bool ok = dt_mass_solve(vk, pk, why);
   double nrm = ok ? std::sqrt(dt_dot(vk, pk)) : 0.0;

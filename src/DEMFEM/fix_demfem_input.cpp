@@ -407,12 +407,17 @@ int FixDEMFEM::modify_node(int narg, char **arg)
   if (c < 0)
     error->all(FLERR, "fix_modify {} node: unknown component {} ({})", id, arg[2],
                dim == 2 ? "ux, uy or phiz" : "ux, uy, uz, phix, phiy or phiz");
-  if (node_role[a] == DEMFEM_NODE_PRESCRIBED)
+  // the node's role and hold, from its owner
+  const int r = stored_row(a);    // (its owner, the ranks with it in the halo, or every rank: Z)
+  int mine[2] = {0, 0}, known[2];
+  if (r >= 0 && r < nowned)
+    mine[0] = (row_role[r] == DEMFEM_NODE_PRESCRIBED), mine[1] = row_hold[(size_t) r * ndof + c];
+  MPI_Allreduce(mine, known, 2, MPI_INT, MPI_MAX, world);
+  if (known[0])
     error->all(FLERR, "fix_modify {} node: node {} is prescribed by the particle fit", id, a);
-  if (dof_hold[(size_t) a * ndof + c] != HOLD_NONE)
+  if (known[1] != HOLD_NONE)
     error->all(FLERR, "fix_modify {} node: {} of node {} is held by a bc", id, arg[2], a);
   const double value = utils::numeric(FLERR, arg[3], false, lmp);
-  const int r = stored_row(a);    // (its owner, the ranks with it in the halo, or every rank: Z)
   if (r >= 0) U[(size_t) r * ndof + c] = value;
   row_cache_node = -1;
   refit_positions();
@@ -446,14 +451,13 @@ int FixDEMFEM::modify_affine(int narg, char **arg)
   }
   const int used = k;
   std::vector<double> &Z = vel ? V : U;
-  const double *Y = demfem_mesh_coords(mesh);
   const int nrow = (int) zslot.size();
   for (int r = 0; r < nrow; r++) {    // (the stored rows)
-    const int a = stored_node(r);
-    if (node_role[a] == DEMFEM_NODE_PRESCRIBED) continue;
+    if (row_role[r] == DEMFEM_NODE_PRESCRIBED) continue;
+    const double *Y = &row_X[(size_t) r * dim];
     for (int i = 0; i < dim; i++) {
       double u = t[i];
-      for (int j = 0; j < dim; j++) u += G[i][j] * Y[a * dim + j];
+      for (int j = 0; j < dim; j++) u += G[i][j] * Y[j];
       Z[(size_t) r * ndof + i] = u;
     }
     for (int i = 0; i < nrot; i++) Z[(size_t) r * ndof + dim + i] = phi[i];

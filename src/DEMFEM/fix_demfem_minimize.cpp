@@ -102,23 +102,15 @@ void FixDEMFEM::init_minimize()
                    "beyond half the skin and break it; use e.g. min_modify dmax {:.3g}", dmax,
                    neighbor->skin, 0.1 * neighbor->skin);
 
-  // the extra DOFs in mesh order; the stored ones, owned rows first
-  std::vector<int> extra_of(dof_hold.size(), -1);    // (a transient of the setup)
-  nmin_dofs = 0;
-  for (size_t k = 0; k < dof_hold.size(); k++)
-    if (node_role[k / ndof] != DEMFEM_NODE_PRESCRIBED && dof_hold[k] == HOLD_NONE)
-      extra_of[k] = nmin_dofs++;
+  // the extra DOFs (in mesh order: row_extra) that this rank stores, owned rows first (the
+  // stored rows begin with them)
   min_extra.clear();
   min_stored.clear();
-  const int nrow = (int) zslot.size();
-  for (int pass = 0; pass < 2; pass++)
-    for (int r = pass ? nowned : 0; r < (pass ? nrow : nowned); r++)
-      for (int d = 0; d < ndof; d++) {
-        const int e = extra_of[(size_t) stored_node(r) * ndof + d];
-        if (e < 0) continue;
-        min_extra.push_back(e);
-        min_stored.push_back((size_t) r * ndof + d);
-      }
+  for (size_t k = 0; k < zslot.size() * ndof; k++) {
+    if (row_extra[k] < 0) continue;
+    min_extra.push_back(row_extra[k]);
+    min_stored.push_back(k);
+  }
   nmin_owned = 0;
   for (size_t j = 0; j < min_stored.size() && min_stored[j] < (size_t) nowned * ndof; j++) nmin_owned++;
   min_U0.assign(min_stored.size(), 0.0);

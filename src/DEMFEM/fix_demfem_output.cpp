@@ -118,36 +118,45 @@ void FixDEMFEM::end_of_step() try
   throw;
 }
 
-// the owners' rows of the global array (the local array, refreshed) gathered to rank 0, which
-// writes them; a failure is raised on all ranks (an error->one would lose its message)
+// the owners' rows of the global array (the local array, refreshed), their weights and the
+// elements gathered to rank 0, which makes the whole mesh of them for the file (and frees it);
+// a failure is raised on all ranks (an error->one would lose its message)
 void FixDEMFEM::write_mesh(bigint step)
 {
   std::string problem;
   const std::vector<double> rows = gather_owned(local_block.data(), size_local_cols);
+  const std::vector<double> w = gather_owned(row_w.data(), 1);
+  const std::vector<int32_t> conn = gather_elements();
   if (comm->me == 0) {
     std::string file = dump_file;
     auto star = file.find('*');
     if (star != std::string::npos) file.replace(star, 1, std::to_string(step));
     const int nrot = ndof - dim, r0 = 3 - nrot;
     std::vector<double> disp((size_t) nn * 3, 0.0), vel((size_t) nn * 3, 0.0),
-        frc((size_t) nn * 3, 0.0), rot((size_t) nn * nrot), nrole(nn), cw(node_w);
+        frc((size_t) nn * 3, 0.0), rot((size_t) nn * nrot), nrole(nn), cw(nn),
+        Y((size_t) nn * dim);
     for (int a = 0; a < nn; a++) {
       const double *row = &rows[(size_t) a * size_local_cols];
       for (int d = 0; d < dim; d++) {
+        Y[(size_t) a * dim + d] = row[d];
         disp[a * 3 + d] = row[3 + d];
         vel[a * 3 + d] = row[9 + d];
         frc[a * 3 + d] = row[15 + d];
       }
       for (int d = 0; d < nrot; d++) rot[(size_t) a * nrot + d] = row[6 + r0 + d];
       nrole[a] = row[18];
-      cw[a] = 1.0 - cw[a];    // continuum share 1 - w
+      cw[a] = 1.0 - w[a];    // continuum share 1 - w
     }
     demfem_vtu_field pf[6] = {{"displacement", 3, disp.data()}, {"rotation", nrot, rot.data()},
                               {"velocity", 3, vel.data()},     {"force", 3, frc.data()},
                               {"role", 1, nrole.data()},       {"continuum_weight", 1, cw.data()}};
     demfem_error err;
-    if (demfem_vtu_write(file.c_str(), mesh, 6, pf, 0, nullptr, &err))
+    demfem_mesh *whole = nullptr;
+    if (demfem_mesh_create((demfem_elem_type) mesh_type, nn, Y.data(), mesh_elems, conn.data(),
+                           &whole, &err) ||
+        demfem_vtu_write(file.c_str(), whole, 6, pf, 0, nullptr, &err))
       problem = fmt::format("Fix demfem: dump_mesh {}: {}", file, err.message);
+    demfem_mesh_destroy(whole);
   }
   error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);
 }
@@ -178,7 +187,7 @@ void FixDEMFEM::write_restart(FILE *fp)
   const std::vector<double> u = gather_owned(U.data(), ndof), v = gather_owned(V.data(), ndof);
   const double absorbed_all = absorbed_work();
   if (comm->me != 0) return;
-  const uint64_t h = mesh_checksum();
+  const uint64_t h = mesh_hash;
   std::vector<double> buf = {(double) RESTART_MAGIC, (double) nn, (double) ndof,
                              (double) (h >> 32), (double) (h & 0xffffffffULL), dissipated,
                              (double) sigma_measured_set};
@@ -200,11 +209,11 @@ void FixDEMFEM::restart(char *buf)
     error->all(FLERR, "Fix demfem {}: the restart file was written by another version of fix "
                "demfem and cannot be continued", id);
   const uint64_t h = ((uint64_t) d[3] << 32) | (uint64_t) d[4];
-  if ((int) d[1] != nn || (int) d[2] != ndof || h != mesh_checksum())
+  if ((int) d[1] != nn || (int) d[2] != ndof || h != mesh_hash)
     error->all(FLERR, "Fix demfem {}: the restart file holds the state of another mesh ({} nodes x "
                "{} DOFs, checksum {:016x}; this fix has {} x {}, checksum {:016x}): define the "
                "fix with the mesh it had when the restart file was written", id, (int) d[1],
-               (int) d[2], h, nn, ndof, mesh_checksum());
+               (int) d[2], h, nn, ndof, mesh_hash);
   dissipated = d[5];
   sigma_measured_set = (int) d[6];
   std::copy(d + RESTART_MEASURED, d + RESTART_BOX, sigma_measured);
@@ -324,20 +333,20 @@ template <typename T> double bytes_of(const std::vector<T> &v)
 }
 }    // namespace
 
-// what the fix's own arrays hold, and the mesh's coordinates and connectivity (not the rest
-// of libdemfem's objects, whose layouts are private: the mesh's sets and node-to-element map,
-// the locator, the FE model, the partition and the coupling; bench/parallel/README.md has
-// their sizes)
+// what the fix's own arrays hold, and the whole mesh's coordinates and connectivity while it
+// is alive (not the rest of libdemfem's objects, whose layouts are private: the mesh's sets and
+// node-to-element map, the locator, the FE model, the partition and the coupling;
+// bench/parallel/README.md has their sizes)
 double FixDEMFEM::memory_usage()
 {
   double bytes = (double) atom->nmax * (PA_NCOL * sizeof(double) + 2 * sizeof(int));
-  bytes += (double) nn * dim * sizeof(double) + (double) demfem_mesh_num_elems(mesh) * npe * sizeof(int32_t);
+  if (mesh) bytes += (double) nn * dim * sizeof(double) + (double) mesh_elems * npe * sizeof(int32_t);
   for (const auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &held_val, &F0, &Fbody,
                         &restart_state, &Floc, &zu, &zr, &halo_buf, &absorb_fz, &local_block,
-                        &node_w, &ghost_w, &seg_X, &commbuf, &dt_work_u, &dt_work_f, &min_U0,
+                        &node_w, &row_w, &row_X, &ghost_w, &seg_X, &commbuf, &dt_work_u, &dt_work_f, &min_U0,
                         &min_force, &row_cache})
     bytes += bytes_of(*v);
-  for (const auto *v : {&node_role, &dof_hold, &lnode, &int_nodes, &int_rows, &znode, &zextra,
+  for (const auto *v : {&node_role, &dof_hold, &row_role, &row_hold, &row_extra, &lnode, &int_nodes, &int_rows, &znode, &zextra,
                         &zrow, &zslot, &halo_off, &absorb_nodes, &held_hold, &min_extra})
     bytes += bytes_of(*v);
   bytes += bytes_of(held_dofs) + bytes_of(min_stored) + bytes_of(local_rows);

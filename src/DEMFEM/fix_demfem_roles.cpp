@@ -55,12 +55,13 @@ void FixDEMFEM::build()
   setup_storage();
   setup_bcs();
   setup_loads();
+  setup_rows();
   F0.clear();
   balance_pending = 1;    // the prestress and the balance report wait for the first setup
 
   std::vector<int> zhold(znode.size() * ndof + 1, HOLD_NONE);
   for (size_t z = 0; z < znode.size(); z++)
-    std::copy_n(&dof_hold[(size_t) znode[z] * ndof], ndof, &zhold[z * ndof]);
+    std::copy_n(&row_hold[(size_t) zrow[z] * ndof], ndof, &zhold[z * ndof]);
   demfem_error err;
   if (demfem_held_create(cpl, (int32_t) znode.size(), ndof, zhold.data(), &held, &err))
     zone_error("bc", err.message);
@@ -78,8 +79,8 @@ void FixDEMFEM::build()
     utils::logmesg(lmp, "Fix demfem {}: {} mesh, {} nodes ({} prescribed, {} free), {} elements "
                    "({} continuum, {} blended, {} particle-only); particles: {} ghost, {} fit, {} "
                    "free; M_eff {} ({})\n",
-                   id, demfem_elem_name(demfem_mesh_elem_type(mesh)), nn, nprescribed,
-                   nn - nprescribed, demfem_mesh_num_elems(mesh), nfull, nbl, nemp, nghost, nfit,
+                   id, demfem_elem_name((demfem_elem_type) mesh_type), nn, nprescribed,
+                   nn - nprescribed, mesh_elems, nfull, nbl, nemp, nghost, nfit,
                    nfree,
                    demfem_coupling_mass_is_diagonal(cpl) == 1 ? "diagonal" : "non-diagonal",
                    mass_option == DEMFEM_MASS_CONSISTENT ? "consistent" : "lumped");
@@ -471,9 +472,8 @@ void FixDEMFEM::wrap_periodic(const double *h, const double *lo, const int *peri
 
 /* ----------------------------------------------------------------------
    the point locator of the whole mesh (replicated): built when the roles,
-   the packing's stress or the absorbing band need it, and kept only while
-   an absorbing band does (its particles are located as they arrive on a
-   rank), so that it is not part of a run's memory otherwise
+   the packing's stress or the absorbing band's setup need it, and freed
+   after each use, so that it is not part of a run's memory
 ------------------------------------------------------------------------- */
 
 demfem_locator *FixDEMFEM::locator()
@@ -486,9 +486,25 @@ demfem_locator *FixDEMFEM::locator()
 
 void FixDEMFEM::release_locator()
 {
-  if (absorb_gamma > 0.0) return;
   demfem_locator_destroy(loc);
   loc = nullptr;
+}
+
+/* ----------------------------------------------------------------------
+   after the first setup nothing reads the whole mesh: every rank keeps its
+   held elements (lmesh), its stored rows' roles, holds, weights and
+   reference positions (setup_rows), and Z's coupling; the whole mesh and
+   its per-node arrays are freed
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::release_mesh()
+{
+  release_locator();
+  demfem_mesh_destroy(mesh);
+  mesh = nullptr;
+  std::vector<int>().swap(node_role);
+  std::vector<int>().swap(dof_hold);
+  std::vector<double>().swap(node_w);
 }
 
 /* ---------------------------------------------------------------------- */

@@ -404,13 +404,17 @@ class MemoryPerRank(unittest.TestCase):
             self.assertEqual(sum(owned), MEM_NODES)
             # what each rank saves against one rank, from the layout of the arrays of the owned
             # nodes (the local array's row and pointer; Fext, Fnode, Mw, Vw), of the local
-            # nodes (Floc; the nodal state U, V, A, Fx, and the Z position of each stored row),
-            # and the integrated nodes' ids and rows (two ints per owned node); the rank that
-            # saves least sets the maximum.  Neglected: Z's nodes that a rank stores beyond its
-            # local nodes (a few dozen of these 4179)
+            # nodes (Floc; the nodal state U, V, A, Fx, and the Z position of each stored row;
+            # each stored row's role, weight, reference position, and two ints per DOF: its
+            # hold and its minimizer DOF), and the integrated nodes' ids and rows (two ints per
+            # owned node); the rank that saves least sets the maximum.  The whole mesh and its
+            # per-node arrays are freed at the setup, before LAMMPS prints the figure, on every
+            # rank count.  Neglected: Z's nodes that a rank stores beyond its local nodes (a few
+            # dozen of these 4179)
             row, dof = 22 * 8 + 8, MEM_NDOF * 8
+            stored_row = 5 * dof + 4 + 4 + 8 + 2 * 8 + 2 * 4 * MEM_NDOF
             saved = min((row + 4 * dof + 8) * (MEM_NODES - o) +
-                        (5 * dof + 4) * (MEM_NODES - o - h) for o, h in zip(owned, halo))
+                        stored_row * (MEM_NODES - o - h) for o, h in zip(owned, halo))
             print("\n  %d ranks: fix memory per rank (max) %.3f MB, serial %.3f MB; saved %.3f MB, "
                   "expected from the owned and local arrays %.3f MB" %
                   (nprocs, mem / 2**20, serial / 2**20, (serial - mem) / 2**20, saved / 2**20))
