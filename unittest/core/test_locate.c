@@ -462,8 +462,132 @@ static void test_rows(demfem_elem_type t)
   demfem_mesh_destroy(m);
 }
 
+/* demfem_locate_face_nodes: the nodes at a few natural points, then the property a
+ * distributed location relies on, on a distorted mesh: for points at the corners, edge
+ * midpoints, face centres and inside each element, every element that contains the point
+ * (each element tried alone, as a mesh of its own) has all the face's nodes of the element
+ * the locator finds, and no element of lower index contains it. */
+static void test_face_nodes(demfem_elem_type t, double amp)
+{
+  const double tol = 1e-6;
+  if (t == DEMFEM_Q4) {
+    const double c[2] = {1, 1}, edge[2] = {1, 0.3}, in[2] = {0.2, -0.4}, near[2] = {1 - 1e-7, 0.3},
+                 off[2] = {1 - 1e-5, 0.3};
+    CHECK(demfem_locate_face_nodes(t, c, tol) == 1u << 2);
+    CHECK(demfem_locate_face_nodes(t, edge, tol) == ((1u << 1) | (1u << 2)));
+    CHECK(demfem_locate_face_nodes(t, near, tol) == ((1u << 1) | (1u << 2)));
+    CHECK(demfem_locate_face_nodes(t, in, tol) == 0xFu);
+    CHECK(demfem_locate_face_nodes(t, off, tol) == 0xFu);
+  } else if (t == DEMFEM_T3) {
+    const double v0[2] = {0, 0}, e12[2] = {0.5, 0.5}, e01[2] = {0.3, 0}, in[2] = {0.2, 0.3};
+    CHECK(demfem_locate_face_nodes(t, v0, tol) == 1u);
+    CHECK(demfem_locate_face_nodes(t, e12, tol) == 6u);
+    CHECK(demfem_locate_face_nodes(t, e01, tol) == 3u);
+    CHECK(demfem_locate_face_nodes(t, in, tol) == 7u);
+  } else if (t == DEMFEM_H8) {
+    const double c6[3] = {1, 1, 1}, f[3] = {0.1, 0.2, -1}, in[3] = {0, 0.5, -0.5};
+    CHECK(demfem_locate_face_nodes(t, c6, tol) == 1u << 6);
+    CHECK(demfem_locate_face_nodes(t, f, tol) == 0xFu);
+    CHECK(demfem_locate_face_nodes(t, in, tol) == 0xFFu);
+  } else {
+    const double v3[3] = {0, 0, 1}, f123[3] = {0.2, 0.3, 0.5}, in[3] = {0.1, 0.2, 0.3};
+    CHECK(demfem_locate_face_nodes(t, v3, tol) == 1u << 3);
+    CHECK(demfem_locate_face_nodes(t, f123, tol) == 0xEu);
+    CHECK(demfem_locate_face_nodes(t, in, tol) == 0xFu);
+  }
+
+  uint64_t s = 99 + (uint64_t)t;
+  demfem_mesh *m = distorted_box(t, 3, amp, &s);
+  if (!m) return;
+  const int dim = demfem_mesh_dim(m), npe = demfem_elem_num_nodes(t);
+  const int32_t ne = demfem_mesh_num_elems(m);
+  const int32_t *conn = demfem_mesh_connectivity(m);
+  const double *Y = demfem_mesh_coords(m);
+  demfem_error err;
+  demfem_locator *L = NULL;
+  CHECK(demfem_locator_create(m, &L, &err) == DEMFEM_OK);
+  /* each element alone */
+  demfem_mesh **one = calloc((size_t)ne, sizeof *one);
+  demfem_locator **lone = calloc((size_t)ne, sizeof *lone);
+  const int32_t id[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+  for (int32_t e = 0; e < ne; ++e) {
+    double x[8 * 3];
+    for (int a = 0; a < npe; ++a) memcpy(x + a * dim, Y + (size_t)conn[(size_t)e * npe + a] * dim, dim * sizeof *x);
+    CHECK(demfem_mesh_create(t, npe, x, 1, id, &one[e], &err) == DEMFEM_OK);
+    CHECK(demfem_locator_create(one[e], &lone[e], &err) == DEMFEM_OK);
+  }
+  /* the natural points: corners, edge and face midpoints, centre (Q4/H8: xi in {-1, 0, 1}^dim;
+   * T3/T4: barycentric combinations of the corners), and random inside points */
+  int checked = 0, shared = 0, bad_face = 0, bad_lowest = 0, lost = 0;
+  for (int32_t e = 0; e < ne; ++e) {
+    double pts[40][3];
+    int np = 0;
+    if (t == DEMFEM_Q4 || t == DEMFEM_H8) {
+      const int nk = (dim == 2) ? 9 : 27;
+      for (int k = 0; k < nk; ++k) {
+        pts[np][0] = k % 3 - 1.0, pts[np][1] = (k / 3) % 3 - 1.0, pts[np][2] = (k / 9) - 1.0;
+        np++;
+      }
+    } else {
+      const int nv = dim + 1;
+      for (int mask = 1; mask < (1 << nv); ++mask) { /* the centroid of each subset of corners */
+        int cnt = 0;
+        double b[4] = {0, 0, 0, 0};
+        for (int v = 0; v < nv; ++v)
+          if (mask & (1 << v)) b[v] = 1.0, cnt++;
+        for (int i = 0; i < dim; ++i) pts[np][i] = b[i + 1] / cnt;
+        np++;
+      }
+    }
+    for (int k = 0; k < 3; ++k) random_xi(t, dim, &s, pts[np++]);
+    for (int p = 0; p < np; ++p) {
+      double x[3] = {0, 0, 0}, xi[3];
+      map_point(m, e, pts[p], x);
+      int32_t e0;
+      if (demfem_locate(L, x, &e0, xi, &err) != DEMFEM_OK) {
+        lost++;
+        continue;
+      }
+      const unsigned f = demfem_locate_face_nodes(t, xi, tol);
+      int holders = 0;
+      for (int32_t e1 = 0; e1 < ne; ++e1) {
+        int32_t z;
+        double xi1[3];
+        if (demfem_locate(lone[e1], x, &z, xi1, &err) != DEMFEM_OK) continue;
+        holders++;
+        if (e1 < e0) bad_lowest++;
+        for (int a = 0; a < npe; ++a) {
+          if (!(f & (1u << a))) continue;
+          int found = 0;
+          for (int b = 0; b < npe; ++b) found |= conn[(size_t)e1 * npe + b] == conn[(size_t)e0 * npe + a];
+          if (!found) bad_face++;
+        }
+      }
+      checked++;
+      if (holders > 1) shared++;
+    }
+  }
+  printf("  %s: %d points, %d in more than one element\n", demfem_elem_name(t), checked, shared);
+  CHECK(lost == 0);
+  CHECK(bad_face == 0);
+  CHECK(bad_lowest == 0);
+  CHECK(shared > checked / 3); /* the corners, edges and faces are shared */
+  for (int32_t e = 0; e < ne; ++e) {
+    demfem_locator_destroy(lone[e]);
+    demfem_mesh_destroy(one[e]);
+  }
+  free(lone);
+  free(one);
+  demfem_locator_destroy(L);
+  demfem_mesh_destroy(m);
+}
+
 int main(void)
 {
+  test_face_nodes(DEMFEM_T3, 0.15);
+  test_face_nodes(DEMFEM_Q4, 0.3);
+  test_face_nodes(DEMFEM_T4, 0.1);
+  test_face_nodes(DEMFEM_H8, 0.3);
   test_type(DEMFEM_T3, 12, 0.15);
   test_type(DEMFEM_Q4, 12, 0.3);
   test_type(DEMFEM_T4, 5, 0.1);

@@ -477,3 +477,28 @@ void demfem_locator_stats(const demfem_locator *L, int32_t *cells, double *mean_
   if (mean_per_cell) *mean_per_cell = ncells ? (double)L->cell_start[ncells] / (double)ncells : 0.0;
   if (max_per_cell) *max_per_cell = (int32_t)mx;
 }
+
+/* ------------------------------------------------------------------------ */
+unsigned demfem_locate_face_nodes(demfem_elem_type type, const double *xi, double tol)
+{
+  static const signed char corner[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1},
+                                           {-1, -1, 1},  {1, -1, 1},  {1, 1, 1},  {-1, 1, 1}};
+  const int dim = demfem_elem_dim(type), npe = demfem_elem_num_nodes(type);
+  unsigned nodes = 0;
+  if (type == DEMFEM_T3 || type == DEMFEM_T4) {
+    double first = 1.0;
+    for (int i = 0; i < dim; ++i) first -= xi[i];
+    if (first > tol) nodes |= 1u;
+    for (int i = 0; i < dim; ++i)
+      if (xi[i] > tol) nodes |= 1u << (i + 1);
+    return nodes;
+  }
+  int side[3] = {0, 0, 0}; /* -1 / +1: xi on that side of the reference element, 0: neither */
+  for (int i = 0; i < dim; ++i) side[i] = (xi[i] < -1.0 + tol) ? -1 : (xi[i] > 1.0 - tol) ? 1 : 0;
+  for (int a = 0; a < npe; ++a) {
+    int on = 1;
+    for (int i = 0; i < dim; ++i) on &= (side[i] == 0 || corner[a][i] == side[i]);
+    if (on) nodes |= 1u << a;
+  }
+  return nodes;
+}

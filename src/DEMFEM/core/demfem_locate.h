@@ -78,6 +78,16 @@ demfem_code demfem_locate_points(const demfem_locator *loc, int64_t n, const dou
 demfem_code demfem_locate_rows(const demfem_locator *loc, int64_t n, const double *x,
                                int32_t *row_ptr, int32_t *cols, double *vals, demfem_error *err);
 
+/* The nodes of the smallest closed face of the element (the element itself, a face, an edge
+ * or a vertex) that holds the point at natural coordinates xi, to a tolerance tol in natural
+ * coordinates: bit a of the result is element node a.  T3/T4: the nodes whose barycentric
+ * coordinate exceeds tol; Q4/H8: the corners on the sides of the reference square or cube
+ * that xi lies within tol of (none: every corner).  In a conforming mesh every element that
+ * contains the point (to DEMFEM_LOCATE_TOL, well below tol) shares this face, so it has all
+ * these nodes: whoever holds every element around one of them holds every element that
+ * contains the point (a distributed mesh's point location relies on it). */
+unsigned demfem_locate_face_nodes(demfem_elem_type type, const double *xi, double tol);
+
 /* Grid statistics, for benchmarks: cells per axis (dim entries), and the mean
  * and maximum number of elements listed per cell. */
 void demfem_locator_stats(const demfem_locator *loc, int32_t *cells, double *mean_per_cell,
