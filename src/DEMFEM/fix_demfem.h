@@ -159,10 +159,21 @@ class FixDEMFEM : public Fix {
   // partition and the first setup, and is freed then (release_mesh: null from there on)
   demfem_mesh *mesh;
   demfem_fe *fe;    // the whole mesh's materials and face loads, until the roles are set
-  demfem_locator *loc;    // through locator(); null when not needed (release_locator)
+  demfem_locator *loc;    // of the held elements, through locator(); freed by release_locator
   demfem_locator *locator();
   void release_locator();
   void release_mesh();
+  // a located point: its element (mesh id; -1: outside the mesh), the element's nodes (mesh
+  // ids) and the shape functions there
+  struct Located {
+    int32_t elem;
+    int32_t node[DEMFEM_MAX_NPE];
+    double N[DEMFEM_MAX_NPE];
+  };
+  std::vector<Located> locate_points(const std::vector<double> &);
+  // points located at the build: on their rank, by the owner of a face node, by every rank,
+  // outside the mesh's bounding box
+  bigint located[4];
   int mesh_type, mesh_elems;    // of the whole mesh, kept when it is freed
   uint64_t mesh_hash;           // mesh_checksum(), a restart's check
   demfem_coupling *cpl;
@@ -265,8 +276,10 @@ class FixDEMFEM : public Fix {
   void setup_reference();
   void check_prestress_balance();
   void report_balance();
-  // the packing's mean stress in the covered elements at the first setup, for report_balance
+  // the reference's contacts at the first setup, for report_balance: the group's contacts and
+  // the sum of their |F| (all ranks), and the packing's mean stress in the covered elements
   struct PackingFigures {
+    double force_sum, contacts;
     bool measured;
     double sigma[9], vol, ncontact, scatter;
   } reference_packing;
@@ -302,8 +315,8 @@ class FixDEMFEM : public Fix {
 
   void build();
   void check_roles();
-  void assign_roles();
-  void assign_slots();
+  std::vector<Located> assign_roles();
+  void assign_slots(const std::vector<Located> &);
   void setup_bcs();
   void setup_loads();
   int region_match(const std::string &, const double *) const;

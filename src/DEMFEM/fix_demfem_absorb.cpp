@@ -253,23 +253,32 @@ void FixDEMFEM::absorb_setup()
   demfem_mesh_destroy(band_mesh);
   band_loc = nullptr;
   band_mesh = nullptr;
+  std::vector<double> Xband, gam;
+  std::vector<tagint> tags;
+  for (int i = 0; i < atom->nlocal; i++) {
+    double X[3];
+    const double g = absorb_gamma_of(i, X);
+    if (!(g > 0.0)) continue;
+    Xband.insert(Xband.end(), X, X + 3);
+    gam.push_back(g);
+    tags.push_back(atom->tag[i]);
+  }
+  const std::vector<Located> at = locate_points(Xband);
+  release_locator();
   std::vector<int> mine;    // this rank's band particles' elements
   tagint outside = MAXTAGINT;
   std::string msg;
-  for (int i = 0; i < atom->nlocal; i++) {
-    double X[3], xi[3];
-    const double gam = absorb_gamma_of(i, X);
-    if (!(gam > 0.0)) continue;
-    int32_t e;
-    if (demfem_locate(locator(), X, &e, xi, nullptr) == DEMFEM_OK) {
-      mine.push_back(e);
-    } else if (atom->tag[i] < outside) {
-      outside = atom->tag[i];
+  for (size_t k = 0; k < at.size(); k++) {
+    if (at[k].elem >= 0) {
+      mine.push_back(at[k].elem);
+    } else if (tags[k] < outside) {
+      const double *X = &Xband[3 * k];
+      outside = tags[k];
       msg = fmt::format("Fix demfem {}: the absorbing band reaches free particles outside the "
                         "mesh (the first is atom {} at reference point ({}, {}, {}), gamma {}), "
                         "where no FE velocity is defined; extend the mesh under the whole band "
                         "or start the ramp of gamma (absorb s0) inside it",
-                        id, atom->tag[i], X[0], X[1], X[2], gam);
+                        id, tags[k], X[0], X[1], X[2], gam[k]);
     }
   }
   error_at_min_tag(outside, msg);

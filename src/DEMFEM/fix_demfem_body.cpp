@@ -443,8 +443,8 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
   double *T1 = &S[(size_t) ncov * 9 + 1];
   const int *mask = atom->mask;
   double **x = atom->x;
-  double n = 0.0;
-  demfem_locator *L = locator();
+  // the contacts' reference midpoints M, branch vectors and forces, then their elements
+  std::vector<double> Ms, dF;
   pair->for_each_contact([&](int i, int j, const double *F) {
     if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return;
     double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
@@ -453,17 +453,23 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
     for (int d = 0; d < 3; d++) M[d] -= 0.5 * del[d];
     if (dim == 2) M[2] = 0.0;
     wrap_into_box(M);    // the midpoint of a contact through a periodic boundary
-    int32_t e;
-    double xi[3];
-    if (demfem_locate(L, M, &e, xi, nullptr) != DEMFEM_OK || !covered[e]) return;
+    Ms.insert(Ms.end(), M, M + 3);
+    dF.insert(dF.end(), {del[0], del[1], del[2], F[0], F[1], F[2]});
+  });
+  const std::vector<Located> at = locate_points(Ms);
+  release_locator();
+  double n = 0.0;
+  for (size_t c = 0; c < at.size(); c++) {
+    const int32_t e = at[c].elem;
+    if (e < 0 || !covered[e]) continue;
+    const double *del = &dF[6 * c], *F = del + 3, *M = &Ms[3 * c];
     for (int a = 0; a < 3; a++)
       for (int b = 0; b < 3; b++) {
         S[(size_t) cov[e] * 9 + 3 * a + b] -= del[a] * F[b];
         for (int d = 0; d < 3; d++) T1[(3 * a + b) * 3 + d] -= del[a] * F[b] * M[d];
       }
     n += 1.0;
-  });
-  release_locator();
+  }
   S[(size_t) ncov * 9] = n;
   MPI_Allreduce(S.data(), Sall.data(), (int) S.size(), MPI_DOUBLE, MPI_SUM, world);
   T1 = &Sall[(size_t) ncov * 9 + 1];
@@ -733,34 +739,28 @@ void FixDEMFEM::check_prestress_balance()
 
 void FixDEMFEM::report_balance()
 {
-  auto pair = dynamic_cast<PairDEMFEMGranular *>(force->pair_match("demfem/granular", 1));
-  const int *mask = atom->mask;
-  double s[3] = {0.0, 0.0, 0.0};    // sum |F|, contacts, particles' mass
-  pair->for_each_contact([&](int i, int j, const double *F) {
-    if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return;
-    s[0] += sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2]);
-    s[1] += 1.0;
-  });
+  const PackingFigures &pk = reference_packing;
+  double mass = 0.0;    // the particles'
   double amax = 0.0;
   tagint worst = MAXTAGINT;
   int nparticles = 0;
   for (int i = 0; i < atom->nlocal; i++) {
     if (role[i] == ROLE_NONE) continue;
-    s[2] += atom->rmass[i];
+    mass += atom->rmass[i];
     nparticles++;
     if (role[i] == ROLE_GHOST) continue;
     const double *f = atom->f[i];
     const double a = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) / atom->rmass[i];
     if (a > amax || (a == amax && atom->tag[i] < worst)) amax = a, worst = atom->tag[i];
   }
-  double sall[3], amax_all;
+  double mass_all, amax_all;
   int np_all;
-  MPI_Allreduce(s, sall, 3, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(&mass, &mass_all, 1, MPI_DOUBLE, MPI_SUM, world);
   MPI_Allreduce(&nparticles, &np_all, 1, MPI_INT, MPI_SUM, world);
   MPI_Allreduce(&amax, &amax_all, 1, MPI_DOUBLE, MPI_MAX, world);
   tagint mine = (amax == amax_all) ? worst : MAXTAGINT, worst_all;
   MPI_Allreduce(&mine, &worst_all, 1, MPI_LMP_TAGINT, MPI_MIN, world);
-  if (sall[1] == 0.0 || sall[0] == 0.0) {
+  if (pk.contacts == 0.0 || pk.force_sum == 0.0) {
     if (comm->me == 0)
       utils::logmesg(lmp, "Fix demfem {}: reference state: no contact forces between particles "
                      "of group {} (a stress-free reference)\n", id, group->names[igroup]);
@@ -782,10 +782,9 @@ void FixDEMFEM::report_balance()
   }
   MPI_Allreduce(&wnode, &wnode_all, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
   const int worst_node = wnode_all.node;
-  const double fmean = sall[0] / sall[1], mmean = sall[2] / np_all;
+  const double fmean = pk.force_sum / pk.contacts, mmean = mass_all / np_all;
   const double rp = amax_all * mmean / fmean, rn = wnode_all.a * mmean / fmean;
 
-  const PackingFigures &pk = reference_packing;
   const bool measured = pk.measured;
   const double *sp = pk.sigma;
   double mismatch = -1.0;
@@ -801,7 +800,7 @@ void FixDEMFEM::report_balance()
   utils::logmesg(lmp, "Fix demfem {}: balance of the coupled reference: mean contact force "
                  "{:.6g} ({} contacts); largest out-of-balance force (acceleration times the "
                  "mean particle mass) {:.3g} mean contact forces at a particle (atom {}), {:.3g} "
-                 "at a node (node {})\n", id, fmean, (bigint) sall[1], rp, worst_all, rn,
+                 "at a node (node {})\n", id, fmean, (bigint) pk.contacts, rp, worst_all, rn,
                  worst_node);
   if (measured) {
     const double *c = sigma0_covered;
@@ -842,6 +841,18 @@ void FixDEMFEM::setup_reference()
   setup_prestress();
   check_prestress_balance();
   PackingFigures &pk = reference_packing;
-  pk.measured = !restart_nodal && packing_stress(pk.sigma, pk.vol, pk.ncontact, pk.scatter);
+  auto pair = dynamic_cast<PairDEMFEMGranular *>(force->pair_match("demfem/granular", 1));
+  const int *mask = atom->mask;
+  double s[2] = {0.0, 0.0}, sall[2];
+  pair->for_each_contact([&](int i, int j, const double *F) {
+    if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return;
+    s[0] += sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2]);
+    s[1] += 1.0;
+  });
+  MPI_Allreduce(s, sall, 2, MPI_DOUBLE, MPI_SUM, world);
+  pk.force_sum = sall[0];
+  pk.contacts = sall[1];
+  pk.measured = !restart_nodal && sall[0] > 0.0 && sall[1] > 0.0 &&
+                packing_stress(pk.sigma, pk.vol, pk.ncontact, pk.scatter);
   release_mesh();
 }

@@ -30,11 +30,13 @@
 #include "demfem_coupling.h"
 #include "demfem_fe.h"
 #include "demfem_held.h"
+#include "demfem_locate.h"
 #include "demfem_mesh.h"
 #include "demfem_partition.h"
 #include "demfem_weighted_fe.h"
 
 #include <algorithm>
+#include <cmath>
 #include <regex>
 
 using namespace LAMMPS_NS;
@@ -353,6 +355,155 @@ std::vector<double> FixDEMFEM::gather_owned(const double *X, int width)
   out.assign((size_t) nn * width, 0.0);
   for (int k = 0; k < total; k++)
     std::copy_n(&rows[(size_t) k * width], width, &out[(size_t) ids[k] * width]);
+  return out;
+}
+
+/* ----------------------------------------------------------------------
+   point location on the distributed mesh: for each point X [n][3], the
+   element that contains it, as the whole mesh's locator gives it (the
+   lowest element id).  A rank holds every element around its owned nodes,
+   and every element that contains a point has all the nodes of the
+   smallest face that holds the point in the element found
+   (demfem_locate_face_nodes).  So a rank's own answer is final when it owns
+   one of those nodes; otherwise the point goes to the owner of the lowest
+   of them, and a point in none of the rank's elements (but in the mesh's
+   bounding box) to every rank, where the owner of that lowest node answers.
+   Collective; the build's and the first setup's.
+------------------------------------------------------------------------- */
+
+std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<double> &X)
+{
+  constexpr double FACE_TOL = 1e-6;    // natural coordinates; >> DEMFEM_LOCATE_TOL
+  const int np = comm->nprocs, me = comm->me;
+  const int n = (int) (X.size() / 3);
+  const auto type = (demfem_elem_type) mesh_type;
+  std::vector<Located> out(n);
+  for (Located &r : out) r.elem = -1;
+  // the owner of each local node
+  std::vector<int> owner(lnode.size(), me);
+  const int32_t *list;
+  for (int k = 0; k < demfem_partition_num_neighbors(part); k++) {
+    const int32_t m = demfem_partition_recv_list(part, k, &list);
+    for (int32_t j = 0; j < m; j++) owner[list[j]] = demfem_partition_neighbor(part, k);
+  }
+  demfem_locator *L = lmesh ? locator() : nullptr;
+  const int32_t *lconn = lmesh ? demfem_mesh_connectivity(lmesh) : nullptr;
+  const int32_t *elems = lmesh ? demfem_partition_elems(part) : nullptr;
+  // the answer from this rank's elements, and the rank whose answer is final: this one if it
+  // owns a node of the face, else the owner of its lowest node (-1: in none of them)
+  auto answer = [&](const double *x, Located &r) {
+    int32_t e;
+    double xi[3];
+    if (!L || demfem_locate(L, x, &e, xi, nullptr) != DEMFEM_OK) return -1;
+    r.elem = elems[e];
+    demfem_shape(type, xi, r.N, nullptr);
+    const unsigned face = demfem_locate_face_nodes(type, xi, FACE_TOL);
+    int lowest = -1, mine = 0;
+    for (int a = 0; a < npe; a++) {
+      const int32_t l = lconn[(size_t) e * npe + a];
+      r.node[a] = lnode[l];
+      if (!(face & (1u << a))) continue;
+      mine |= (l < nowned);
+      if (lowest < 0 || lnode[l] < lnode[lowest]) lowest = l;
+    }
+    return mine ? me : owner[lowest];
+  };
+  // an answer travels as doubles: the point's index, the element, its nodes, the N
+  const int W = 2 + 2 * npe;
+  auto pack = [&](std::vector<double> &buf, int index, const Located &r) {
+    buf.push_back(index);
+    buf.push_back(r.elem);
+    for (int a = 0; a < npe; a++) buf.push_back(r.node[a]);
+    for (int a = 0; a < npe; a++) buf.push_back(r.N[a]);
+  };
+  auto unpack = [&](const double *b) {
+    Located &r = out[(int) b[0]];
+    r.elem = (int32_t) b[1];
+    for (int a = 0; a < npe; a++) r.node[a] = (int32_t) b[2 + a], r.N[a] = b[2 + npe + a];
+  };
+  // the buffers for each rank to each rank, delivered (one round of requests or answers)
+  auto exchange = [&](std::vector<std::vector<double>> &to) {
+    std::vector<int> sc(np), rc(np), sd(np + 1, 0), rd(np + 1, 0);
+    for (int p = 0; p < np; p++) sc[p] = (int) to[p].size();
+    MPI_Alltoall(sc.data(), 1, MPI_INT, rc.data(), 1, MPI_INT, world);
+    for (int p = 0; p < np; p++) sd[p + 1] = sd[p] + sc[p], rd[p + 1] = rd[p] + rc[p];
+    std::vector<double> sbuf(sd[np] + 1), rbuf(rd[np] + 1);
+    for (int p = 0; p < np; p++) std::copy(to[p].begin(), to[p].end(), sbuf.begin() + sd[p]);
+    MPI_Alltoallv(sbuf.data(), sc.data(), sd.data(), MPI_DOUBLE, rbuf.data(), rc.data(),
+                  rd.data(), MPI_DOUBLE, world);
+    std::vector<std::vector<double>> from(np);
+    for (int p = 0; p < np; p++) from[p].assign(rbuf.begin() + rd[p], rbuf.begin() + rd[p + 1]);
+    return from;
+  };
+
+  std::vector<std::vector<double>> ask(np);
+  std::vector<int> unplaced;
+  for (int p = 0; p < n; p++) {
+    const int final_rank = answer(&X[3 * (size_t) p], out[p]);
+    if (final_rank == me) {
+      located[0]++;
+    } else if (final_rank >= 0) {
+      out[p].elem = -1;
+      ask[final_rank].insert(ask[final_rank].end(), {(double) p, X[3 * p], X[3 * p + 1], X[3 * p + 2]});
+      located[1]++;
+    } else {
+      unplaced.push_back(p);
+    }
+  }
+  // (the owner of a node of the face holds every element that contains the point)
+  std::vector<std::vector<double>> asked = exchange(ask), reply(np);
+  for (int p = 0; p < np; p++)
+    for (size_t k = 0; k < asked[p].size(); k += 4) {
+      Located r;
+      if (answer(&asked[p][k + 1], r) < 0)
+        error->one(FLERR, "Fix demfem: point location: rank {} does not hold every element at "
+                   "({}, {}, {})", me, asked[p][k + 1], asked[p][k + 2], asked[p][k + 3]);
+      pack(reply[p], (int) asked[p][k], r);
+    }
+  std::vector<std::vector<double>> answers = exchange(reply);
+  for (int p = 0; p < np; p++)
+    for (size_t k = 0; k < answers[p].size(); k += W) unpack(&answers[p][k]);
+
+  // the points in none of this rank's elements: to every rank, unless outside the mesh's
+  // bounding box (that of the held elements' bounding boxes, slightly enlarged)
+  double box[6] = {INFINITY, INFINITY, INFINITY, INFINITY, INFINITY, INFINITY}, gbox[6];
+  if (lmesh) {
+    const double *Y = demfem_mesh_coords(lmesh);
+    for (size_t l = 0; l < lnode.size(); l++)
+      for (int d = 0; d < dim; d++)
+        box[d] = std::min(box[d], Y[l * dim + d]), box[3 + d] = std::min(box[3 + d], -Y[l * dim + d]);
+  }
+  MPI_Allreduce(box, gbox, 6, MPI_DOUBLE, MPI_MIN, world);
+  std::vector<double> mine;    // index, x, y, z
+  for (int p : unplaced) {
+    bool in = true;
+    for (int d = 0; d < dim; d++) {
+      const double lo = gbox[d], hi = -gbox[3 + d], pad = 1e-6 * (hi - lo);
+      in &= (X[3 * (size_t) p + d] >= lo - pad && X[3 * (size_t) p + d] <= hi + pad);
+    }
+    if (in)
+      mine.insert(mine.end(), {(double) p, X[3 * p], X[3 * p + 1], X[3 * p + 2]});
+    else
+      located[3]++;
+  }
+  int nmine = (int) mine.size(), total = 0;
+  std::vector<int> counts(np), displ(np);
+  MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  for (int p = 0; p < np; p++) displ[p] = total, total += counts[p];
+  located[2] += nmine / 4;
+  if (total == 0) return out;
+  std::vector<double> all(total);
+  MPI_Allgatherv(mine.data(), nmine, MPI_DOUBLE, all.data(), counts.data(), displ.data(),
+                 MPI_DOUBLE, world);
+  for (auto &v : reply) v.clear();
+  for (int p = 0; p < np; p++)
+    for (int k = displ[p]; k < displ[p] + counts[p]; k += 4) {
+      Located r;
+      if (answer(&all[k + 1], r) == me) pack(reply[p], (int) all[k], r);
+    }
+  answers = exchange(reply);
+  for (int p = 0; p < np; p++)
+    for (size_t k = 0; k < answers[p].size(); k += W) unpack(&answers[p][k]);
   return out;
 }
 

@@ -49,9 +49,9 @@ void FixDEMFEM::build()
   }
 
   setup_partition();
-  assign_roles();
+  const std::vector<Located> sites = assign_roles();
   if (absorb_gamma > 0.0) absorb_setup();    // (before the slots: Z holds the band's nodes)
-  assign_slots();
+  assign_slots(sites);
   setup_storage();
   setup_bcs();
   setup_loads();
@@ -86,6 +86,13 @@ void FixDEMFEM::build()
                    mass_option == DEMFEM_MASS_CONSISTENT ? "consistent" : "lumped");
   }
   report_partition();
+  bigint counts[4];
+  MPI_Allreduce(located, counts, 4, MPI_LMP_BIGINT, MPI_SUM, world);
+  if (comm->me == 0 && comm->nprocs > 1)
+    utils::logmesg(lmp, "Fix demfem {}: point location of the particles' reference positions: {} "
+                   "found by their own rank, {} by the owner of a node of their element's face, "
+                   "{} sent to every rank (in no element of their rank), {} outside the mesh's "
+                   "bounding box\n", id, counts[0], counts[1], counts[2], counts[3]);
   // the whole mesh's FE model served the materials and the face loads: the held elements'
   // model has them now
   demfem_fe_destroy(fe);
@@ -99,13 +106,12 @@ void FixDEMFEM::build()
    element with a prescribed node
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::assign_roles()
+std::vector<FixDEMFEM::Located> FixDEMFEM::assign_roles()
 {
   const int nlocal = atom->nlocal;
   const int *mask = atom->mask;
   const tagint *tag = atom->tag;
   const double *Y = demfem_mesh_coords(mesh);
-  const int32_t *conn = demfem_mesh_connectivity(mesh);
 
   nprescribed = 0;
   for (int a = 0; a < nn; a++) {
@@ -114,6 +120,19 @@ void FixDEMFEM::assign_roles()
     int inP = particles_id.empty() ? (node_w[a] > 0.0) : region_match(particles_id, Ya);
     node_role[a] = (!inO && inP) ? DEMFEM_NODE_PRESCRIBED : DEMFEM_NODE_FREE;
     if (node_role[a] == DEMFEM_NODE_PRESCRIBED) nprescribed++;
+  }
+
+  // the group's atoms' elements (the sites, by local atom; returned for the slots)
+  std::vector<double> Xall((size_t) 3 * nlocal);
+  for (int i = 0; i < nlocal; i++) reference_in_box(i, &Xall[3 * (size_t) i]);
+  std::vector<double> Xgroup;
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit) Xgroup.insert(Xgroup.end(), &Xall[3 * (size_t) i], &Xall[3 * (size_t) i + 3]);
+  const std::vector<Located> found = locate_points(Xgroup);
+  std::vector<Located> sites(nlocal);
+  for (int i = 0, k = 0; i < nlocal; i++) {
+    sites[i].elem = -1;
+    if (mask[i] & groupbit) sites[i] = found[k++];
   }
 
   int counts[4] = {0, 0, 0, 0};    // in O, ghost, fit, free
@@ -125,8 +144,7 @@ void FixDEMFEM::assign_roles()
     slot[i] = -1;
     pa[i][PA_WEIGHT] = 1.0;
     if (!(mask[i] & groupbit)) continue;
-    double X[3];
-    reference_in_box(i, X);
+    const double *X = &Xall[3 * (size_t) i];
     std::string why;
     const double w = weight_at(X, &why);
     pa[i][PA_WEIGHT] = w;
@@ -135,16 +153,14 @@ void FixDEMFEM::assign_roles()
       bad_msg = weight_range_message(w, X, fmt::format("particle atom ID {}", tag[i]), why);
     }
     const int inO = region_match(overlap_id, X);
-    int32_t e;
-    double xi[3];
-    const int inside = (demfem_locate(locator(), X, &e, xi, nullptr) == DEMFEM_OK);
+    const int inside = (sites[i].elem >= 0);
     if (inO) counts[0]++;
     int r = ROLE_FREE;
     if (inO && inside)
       r = ROLE_GHOST;
     else if (inside) {
       for (int a = 0; a < npe; a++)
-        if (node_role[conn[(size_t) e * npe + a]] == DEMFEM_NODE_PRESCRIBED) r = ROLE_FIT;
+        if (node_role[sites[i].node[a]] == DEMFEM_NODE_PRESCRIBED) r = ROLE_FIT;
     }
     role[i] = r;
     if (r == ROLE_GHOST) counts[1]++;
@@ -200,30 +216,31 @@ void FixDEMFEM::assign_roles()
   nghost = all[1];
   nfit = all[2];
   nfree = all[3];
+  return sites;
 }
 
 /* ----------------------------------------------------------------------
-   slots by sorted atom ID: gather (tag, role, X, m, r, w) of the ghosts and
-   fit particles on every rank; interpolation rows N_fit, N_ghost; the
+   slots by sorted atom ID: gather (tag, role, m, r, w, the element's nodes and
+   the shape functions at X) of the ghosts and fit particles on every rank
+   (their sites: assign_roles); interpolation rows N_fit, N_ghost; the
    coupling operators and the effective mass
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::assign_slots()
+void FixDEMFEM::assign_slots(const std::vector<Located> &sites)
 {
   const int nlocal = atom->nlocal;
-  std::vector<double> mine;    // tag, role, X[3], m, r, w
+  std::vector<double> mine;    // tag, role, m, r, w, nodes[npe], N[npe]
   for (int i = 0; i < nlocal; i++) {
     if (role[i] != ROLE_GHOST && role[i] != ROLE_FIT) continue;
     mine.push_back((double) atom->tag[i]);
     mine.push_back(role[i]);
-    double X[3];
-    reference_in_box(i, X);
-    for (int d = 0; d < 3; d++) mine.push_back(X[d]);
     mine.push_back(atom->rmass[i]);
     mine.push_back(atom->radius[i]);
     mine.push_back(pa[i][PA_WEIGHT]);
+    for (int a = 0; a < npe; a++) mine.push_back(sites[i].node[a]);
+    for (int a = 0; a < npe; a++) mine.push_back(sites[i].N[a]);
   }
-  const int REC = 8;
+  const int REC = 5 + 2 * npe;
   int nmine = (int) mine.size();
   std::vector<int> rc(comm->nprocs), displ(comm->nprocs);
   MPI_Allgather(&nmine, 1, MPI_INT, rc.data(), 1, MPI_INT, world);
@@ -238,34 +255,32 @@ void FixDEMFEM::assign_slots()
   std::sort(order.begin(), order.end(),
             [&](int a, int b) { return allrec[a * REC] < allrec[b * REC]; });
 
-  // reference positions [n][dim] of the fit particles and of the ghosts, in slot order
-  std::vector<double> Xfit, Xghost, fw, gw;
+  // the interpolation rows of the fit particles and of the ghosts, in slot order (every
+  // array padded by one entry, so that no pointer is NULL when a set is empty)
+  std::vector<int32_t> fptr(1, 0), gptr(1, 0), fcol, gcol;
+  std::vector<double> fval, gval, fw, gw;
   std::map<tagint, int> slot_of;
   fit_m.clear(), fit_I.clear(), ghost_m.clear(), ghost_I.clear();
   for (int k : order) {
     const double *r = &allrec[k * REC];
     const bool ghost = ((int) r[1] == ROLE_GHOST);
-    const double m = r[5], rad = r[6];
+    const double m = r[2], rad = r[3];
     slot_of[(tagint) r[0]] = ghost ? (int) ghost_m.size() : (int) fit_m.size();
-    (ghost ? Xghost : Xfit).insert((ghost ? Xghost : Xfit).end(), r + 2, r + 2 + dim);
+    for (int a = 0; a < npe; a++) {
+      (ghost ? gcol : fcol).push_back((int32_t) r[5 + a]);
+      (ghost ? gval : fval).push_back(r[5 + npe + a]);
+    }
+    (ghost ? gptr : fptr).push_back((int32_t) (ghost ? gcol : fcol).size());
     (ghost ? ghost_m : fit_m).push_back(m);
     (ghost ? ghost_I : fit_I).push_back(inertia_factor * m * rad * rad);
-    (ghost ? gw : fw).push_back(r[7]);
+    (ghost ? gw : fw).push_back(r[4]);
   }
   for (int i = 0; i < nlocal; i++)
     if (role[i] == ROLE_GHOST || role[i] == ROLE_FIT) slot[i] = slot_of[atom->tag[i]];
   for (int i = 0; i < nlocal; i++) pa[i][PA_SLOT] = slot[i];
-
-  // every array padded by one entry, so that no pointer is NULL when a set is empty
-  demfem_error err;
-  std::vector<int32_t> fptr(nfit + 1), gptr(nghost + 1);
-  std::vector<int32_t> fcol((size_t) nfit * npe + 1), gcol((size_t) nghost * npe + 1);
-  std::vector<double> fval((size_t) nfit * npe + 1), gval((size_t) nghost * npe + 1);
-  Xfit.push_back(0.0), Xghost.push_back(0.0);
-  if (demfem_locate_rows(locator(), nfit, Xfit.data(), fptr.data(), fcol.data(), fval.data(), &err) ||
-      demfem_locate_rows(locator(), nghost, Xghost.data(), gptr.data(), gcol.data(), gval.data(), &err))
-    lib_error("interpolation rows", err.message);
   release_locator();
+  demfem_error err;
+  fcol.push_back(0), gcol.push_back(0), fval.push_back(0.0), gval.push_back(0.0);
   fit_m.push_back(0.0), fit_I.push_back(0.0), ghost_m.push_back(0.0), ghost_I.push_back(0.0);
   fw.push_back(0.0), gw.push_back(0.0);
   // the coupling operators on the coupling zone Z, in its numbering
@@ -471,15 +486,15 @@ void FixDEMFEM::wrap_periodic(const double *h, const double *lo, const int *peri
 }
 
 /* ----------------------------------------------------------------------
-   the point locator of the whole mesh (replicated): built when the roles,
-   the packing's stress or the absorbing band's setup need it, and freed
-   after each use, so that it is not part of a run's memory
+   the point locator of the held elements (locate_points): built when the
+   roles, the packing's stress or the absorbing band's setup need it, and
+   freed after each use, so that it is not part of a run's memory
 ------------------------------------------------------------------------- */
 
 demfem_locator *FixDEMFEM::locator()
 {
   demfem_error err;    // (only an allocation can fail, on this rank)
-  if (!loc && demfem_locator_create(mesh, &loc, &err))
+  if (!loc && demfem_locator_create(lmesh, &loc, &err))
     error->one(FLERR, "Fix demfem: locator: {}", err.message);
   return loc;
 }

@@ -23,6 +23,13 @@ node, the coupling zone's reductions run on fewer ranks than the run's (the log'
 rank joins during the run, and the run still equals the serial one (without the zone's
 state a joining rank receives, positions differ by 3.7).
 
+Point location (PointLocation): the particles are located on each rank's held elements; with
+elements wider than the subdomains of 8 ranks, points in none of their rank's elements are
+answered by all ranks, and with a rank cut 0.5e-11 beside a node column, the points on the
+lattice column there are answered by the owner of the nodes of the edge that holds them (the
+lower-numbered of the two elements around them, which their own rank does not hold); both
+runs equal the serial ones.
+
 Memory per rank (MemoryPerRank): on a mesh-dominated strip, the per-rank memory that LAMMPS
 reports for the fix (the coupled run's maximum over the ranks minus that of the same particles
 under fix nve/sphere) falls from 1 to 2 and 4 ranks by what the arrays of the owned nodes save,
@@ -367,6 +374,83 @@ class ZoneRanks(Compare):
 
     def test_eight_ranks(self):
         self.check(8)
+
+
+# a mesh of 4 x 1 elements 11 long, wider than the subdomains of 8 ranks (the 37-long box in
+# slabs 4.6 long): most particles' reference positions lie in elements that their own rank does
+# not hold, or holds without owning a node of the element's face that holds the point
+COARSE_MESH = "mesh box Q4 22 4 16.0 60.0 -0.5 6.5"
+assert COARSE_MESH in FIX
+
+
+def coarse_script():
+    return full_script().replace(COARSE_MESH, "mesh box Q4 4 1 16.0 60.0 -0.5 6.5")
+
+
+def point_location(log):
+    """(found on their own rank, by the owner of a face node, sent to every rank, outside the
+    mesh's bounding box)"""
+    m = re.search(r"point location of the particles' reference positions: (\d+) found by their "
+                  r"own rank, (\d+) by the owner of a node of their element's face, (\d+) sent "
+                  r"to every rank \(in no element of their rank\), (\d+) outside", log)
+    return tuple(int(v) for v in m.groups())
+
+
+# the mesh moved by -1e-11 along x, so that its node column at x = 24 - 1e-11 lies just left of
+# a lattice column (the hex lattice's columns are 0.5 apart), and 2 ranks cut between the two:
+# the particles on that lattice column are on rank 1 and lie in both elements beside the node
+# column (to the locator's tolerance).  Rank 1 holds only the right one, of the higher id; the
+# answer is the left one, from rank 0, which owns the nodes of the edge that holds them
+COLUMN_LO, COLUMN_CUT = 16.0 - 1e-11, 24.0 - 0.5e-11
+
+
+def column_script(cut):
+    script = full_script().replace(COARSE_MESH, "mesh box Q4 22 4 %.17g %.17g -0.5 6.5"
+                                   % (COLUMN_LO, 60.0 - 1e-11))
+    if cut:
+        script = script.replace("comm_modify  vel yes\n", "comm_modify  vel yes\nprocessors 2 1 1\n")
+        script = script.replace("create_atoms 1 region parts\n", "create_atoms 1 region parts\n"
+                                "balance      1.0 x %.17g\n" % ((COLUMN_CUT + 1.0) / 37.0))
+    return script
+
+
+@unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
+class PointLocation(Compare):
+    """the particles are located on the ranks' held elements (no rank holds the whole mesh's
+    locator): a point whose element's face holds no node the rank owns goes to the owner of
+    one, and a point in none of the rank's elements to every rank; the roles, slots and
+    interpolation rows, hence the run, are those of the serial run"""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.ref = dt.run_lammps(coarse_script(), nprocs=1)
+
+    def test_eight_ranks(self):
+        r = dt.run_lammps(coarse_script(), nprocs=8)
+        own, routed, everyone, outside = point_location(r.log)
+        print("\n  8 ranks, elements 11 long: %d points found on their rank, %d by the owner of "
+              "a face node, %d sent to every rank, %d outside the mesh's box"
+              % (own, routed, everyone, outside))
+        self.assertGreater(everyone, 0)
+        # every atom of the group located once for the roles: the strip's particles
+        natoms = len(self.ref.dump("atoms.dump")[1000]["x"])
+        self.assertGreater(outside, 0)    # the particles at x < 16, left of the mesh
+        self.assertEqual(own + routed + everyone + outside, natoms)
+        self.compare(r, "coarse mesh, 8 ranks")
+
+    def test_face_of_another_rank(self):
+        ref, cls = dt.run_lammps(column_script(False), nprocs=1), type(self)
+        r = dt.run_lammps(column_script(True), nprocs=2)
+        own, routed, everyone, outside = point_location(r.log)
+        print("\n  2 ranks cut 0.5e-11 right of a node column: %d points found on their rank, %d "
+              "by the owner of a face node, %d sent to every rank, %d outside the mesh's box"
+              % (own, routed, everyone, outside))
+        self.assertEqual(routed, 4)    # the lattice column's points, every other row
+        saved, cls.ref = cls.ref, ref
+        try:
+            self.compare(r, "node column beside the cut, 2 ranks")
+        finally:
+            cls.ref = saved
 
 
 MEM_SCRIPT = dt.sq_strip_2d(402, 41, 11.9, 39.9) + """
