@@ -301,7 +301,8 @@ void FixDEMFEM::absorb_setup()
   // in the element the whole mesh's locator gives (the lowest id)
   const int32_t *conn = demfem_mesh_connectivity(mesh);
   absorb_nodes.clear();
-  for (int e : elems) absorb_nodes.insert(absorb_nodes.end(), conn + (size_t) e * npe, conn + (size_t) (e + 1) * npe);
+  for (int e : elems)
+    absorb_nodes.insert(absorb_nodes.end(), conn + (size_t) e * npe, conn + (size_t) (e + 1) * npe);
   std::sort(absorb_nodes.begin(), absorb_nodes.end());
   absorb_nodes.erase(std::unique(absorb_nodes.begin(), absorb_nodes.end()), absorb_nodes.end());
   std::vector<double> bx(absorb_nodes.size() * dim + 1);

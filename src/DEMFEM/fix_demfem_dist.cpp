@@ -444,7 +444,8 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
       located[0]++;
     } else if (final_rank >= 0) {
       out[p].elem = -1;
-      ask[final_rank].insert(ask[final_rank].end(), {(double) p, X[3 * p], X[3 * p + 1], X[3 * p + 2]});
+      ask[final_rank].insert(ask[final_rank].end(),
+                             {(double) p, X[3 * p], X[3 * p + 1], X[3 * p + 2]});
       located[1]++;
     } else {
       unplaced.push_back(p);
@@ -470,8 +471,10 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
   if (lmesh) {
     const double *Y = demfem_mesh_coords(lmesh);
     for (size_t l = 0; l < lnode.size(); l++)
-      for (int d = 0; d < dim; d++)
-        box[d] = std::min(box[d], Y[l * dim + d]), box[3 + d] = std::min(box[3 + d], -Y[l * dim + d]);
+      for (int d = 0; d < dim; d++) {
+        box[d] = std::min(box[d], Y[l * dim + d]);
+        box[3 + d] = std::min(box[3 + d], -Y[l * dim + d]);
+      }
   }
   MPI_Allreduce(box, gbox, 6, MPI_DOUBLE, MPI_MIN, world);
   std::vector<double> mine;    // index, x, y, z

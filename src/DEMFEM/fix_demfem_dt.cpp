@@ -297,7 +297,8 @@ void FixDEMFEM::dt_stiffness(const std::vector<double> &xvec, std::vector<double
     zone_error("critical time step: pull-back", err.message);
   for (int j = 0; j < nown_out; j++)
     for (int d = 0; d < ndof; d++)
-      if (row_hold[(size_t) int_rows[j] * ndof + d] != HOLD_NONE) kx[on + (size_t) j * ndof + d] = 0.0;
+      if (row_hold[(size_t) int_rows[j] * ndof + d] != HOLD_NONE)
+        kx[on + (size_t) j * ndof + d] = 0.0;
   for (size_t z = 0; z < znode.size(); z++)
     for (int d = 0; d < ndof; d++)
       if (row_hold[(size_t) zrow[z] * ndof + d] != HOLD_NONE) kx[oz + z * ndof + d] = 0.0;

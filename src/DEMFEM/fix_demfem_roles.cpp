@@ -122,12 +122,14 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::assign_roles()
     if (node_role[a] == DEMFEM_NODE_PRESCRIBED) nprescribed++;
   }
 
-  // the group's atoms' elements (the sites, by local atom; returned for the slots)
-  std::vector<double> Xall((size_t) 3 * nlocal);
-  for (int i = 0; i < nlocal; i++) reference_in_box(i, &Xall[3 * (size_t) i]);
-  std::vector<double> Xgroup;
-  for (int i = 0; i < nlocal; i++)
-    if (mask[i] & groupbit) Xgroup.insert(Xgroup.end(), &Xall[3 * (size_t) i], &Xall[3 * (size_t) i + 3]);
+  // the reference positions of the atoms (X [nlocal][3]) and the elements of the group's (the
+  // sites, by local atom; returned for the slots)
+  std::vector<double> Xall((size_t) 3 * nlocal), Xgroup;
+  for (int i = 0; i < nlocal; i++) {
+    reference_in_box(i, &Xall[3 * (size_t) i]);
+    const double *X = &Xall[3 * (size_t) i];
+    if (mask[i] & groupbit) Xgroup.insert(Xgroup.end(), X, X + 3);
+  }
   const std::vector<Located> found = locate_points(Xgroup);
   std::vector<Located> sites(nlocal);
   for (int i = 0, k = 0; i < nlocal; i++) {
