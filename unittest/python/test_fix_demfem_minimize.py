@@ -514,6 +514,11 @@ class Errors(unittest.TestCase):
         self.expect([r"fix_modify cpl node: node 0 is prescribed by the particle fit"],
                     extra="run 0\nfix_modify cpl node 0 ux 1e-3")
 
+    def test_node_held(self):
+        # node 18 (X = 48.25, the bottom row) is in region ybc, whose bc holds uy
+        self.expect([r"fix_modify cpl node: uy of node 18 is held by a bc"],
+                    extra="run 0\nfix_modify cpl node 18 uy 1e-3")
+
     def test_node_component(self):
         self.expect([r"fix_modify cpl node: unknown component uz \(ux, uy or phiz\)"],
                     extra="run 0\nfix_modify cpl node 60 uz 1e-3")
