@@ -172,7 +172,7 @@ class FixDEMFEM : public Fix {
   };
   std::vector<Located> locate_points(const std::vector<double> &);
   // points located at the build: on their rank, by the owner of a face node, by every rank,
-  // outside the mesh's bounding box
+  // outside the mesh (found so by their rank)
   bigint located[4];
   int mesh_type, mesh_elems;    // of the whole mesh, kept when it is freed
   uint64_t mesh_hash;           // mesh_checksum(), a restart's check

@@ -24,6 +24,7 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "domain.h"
 #include "error.h"
 #include "utils.h"
 
@@ -366,8 +367,9 @@ std::vector<double> FixDEMFEM::gather_owned(const double *X, int width)
    smallest face that holds the point in the element found
    (demfem_locate_face_nodes).  So a rank's own answer is final when it owns
    one of those nodes; otherwise the point goes to the owner of the lowest
-   of them, and a point in none of the rank's elements (but in the mesh's
-   bounding box) to every rank, where the owner of that lowest node answers.
+   of them, and a point in none of the rank's elements to every rank, where
+   the owner of that lowest node answers (unless the rank can tell that the
+   point is outside the mesh: below).
    Collective; the build's and the first setup's.
 ------------------------------------------------------------------------- */
 
@@ -465,27 +467,41 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
   for (int p = 0; p < np; p++)
     for (size_t k = 0; k < answers[p].size(); k += W) unpack(&answers[p][k]);
 
-  // the points in none of this rank's elements: to every rank, unless outside the mesh's
-  // bounding box (that of the held elements' bounding boxes, slightly enlarged)
-  double box[6] = {INFINITY, INFINITY, INFINITY, INFINITY, INFINITY, INFINITY}, gbox[6];
+  // the points in none of this rank's elements: outside the mesh if they lie outside its
+  // bounding box, or farther inside this rank's subdomain than any element is long (every
+  // element that could hold such a point has its nodes in the subdomain, so this rank holds
+  // it: the particles in a hole of the mesh); the others go to every rank.  From the held
+  // elements: the mesh's bounding box (lo, -hi) and the largest element extent, per axis
+  double box[9] = {INFINITY, INFINITY, INFINITY, INFINITY, INFINITY, INFINITY, 0.0, 0.0, 0.0};
+  double gbox[9];
   if (lmesh) {
     const double *Y = demfem_mesh_coords(lmesh);
-    for (size_t l = 0; l < lnode.size(); l++)
+    const int32_t ne = demfem_mesh_num_elems(lmesh);
+    for (int32_t e = 0; e < ne; e++)
       for (int d = 0; d < dim; d++) {
-        box[d] = std::min(box[d], Y[l * dim + d]);
-        box[3 + d] = std::min(box[3 + d], -Y[l * dim + d]);
+        double lo = INFINITY, hi = -INFINITY;
+        for (int a = 0; a < npe; a++) {
+          const double y = Y[(size_t) lconn[(size_t) e * npe + a] * dim + d];
+          lo = std::min(lo, y), hi = std::max(hi, y);
+        }
+        box[d] = std::min(box[d], lo);
+        box[3 + d] = std::min(box[3 + d], -hi);
+        box[6 + d] = std::min(box[6 + d], lo - hi);
       }
   }
-  MPI_Allreduce(box, gbox, 6, MPI_DOUBLE, MPI_MIN, world);
+  MPI_Allreduce(box, gbox, 9, MPI_DOUBLE, MPI_MIN, world);
   std::vector<double> mine;    // index, x, y, z
   for (int p : unplaced) {
-    bool in = true;
+    const double *x = &X[3 * (size_t) p];
+    bool in = true, deep = true;
     for (int d = 0; d < dim; d++) {
       const double lo = gbox[d], hi = -gbox[3 + d], pad = 1e-6 * (hi - lo);
-      in &= (X[3 * (size_t) p + d] >= lo - pad && X[3 * (size_t) p + d] <= hi + pad);
+      const double reach = -gbox[6 + d] * (1.0 + 1e-6) + pad;
+      in &= (x[d] >= lo - pad && x[d] <= hi + pad);
+      deep &= (x[d] > domain->sublo[d] + reach && x[d] < domain->subhi[d] - reach);
     }
-    if (in)
-      mine.insert(mine.end(), {(double) p, X[3 * p], X[3 * p + 1], X[3 * p + 2]});
+    if (in && !deep)
+      mine.insert(mine.end(), {(double) p, x[0], x[1], x[2]});
     else
       located[3]++;
   }

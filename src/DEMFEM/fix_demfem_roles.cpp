@@ -91,8 +91,9 @@ void FixDEMFEM::build()
   if (comm->me == 0 && comm->nprocs > 1)
     utils::logmesg(lmp, "Fix demfem {}: point location of the particles' reference positions: {} "
                    "found by their own rank, {} by the owner of a node of their element's face, "
-                   "{} sent to every rank (in no element of their rank), {} outside the mesh's "
-                   "bounding box\n", id, counts[0], counts[1], counts[2], counts[3]);
+                   "{} sent to every rank (in no element of their rank), {} outside the mesh "
+                   "(outside its bounding box, or farther inside their rank's subdomain than an "
+                   "element is long)\n", id, counts[0], counts[1], counts[2], counts[3]);
   // the whole mesh's FE model served the materials and the face loads: the held elements'
   // model has them now
   demfem_fe_destroy(fe);

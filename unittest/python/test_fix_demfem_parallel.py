@@ -25,10 +25,12 @@ state a joining rank receives, positions differ by 3.7).
 
 Point location (PointLocation): the particles are located on each rank's held elements; with
 elements wider than the subdomains of 8 ranks, points in none of their rank's elements are
-answered by all ranks, and with a rank cut 0.5e-11 beside a node column, the points on the
+answered by all ranks; with a rank cut 0.5e-11 beside a node column, the points on the
 lattice column there are answered by the owner of the nodes of the edge that holds them (the
-lower-numbered of the two elements around them, which their own rank does not hold); both
-runs equal the serial ones.
+lower-numbered of the two elements around them, which their own rank does not hold); with a
+detached arm of the mesh that puts particles outside the mesh inside its bounding box, those
+deep in their rank's subdomain are found outside by that rank alone; every run equals the
+serial one.
 
 Memory per rank (MemoryPerRank): on a mesh-dominated strip, the per-rank memory that LAMMPS
 reports for the fix (the coupled run's maximum over the ranks minus that of the same particles
@@ -389,7 +391,7 @@ def coarse_script():
 
 def point_location(log):
     """(found on their own rank, by the owner of a face node, sent to every rank, outside the
-    mesh's bounding box)"""
+    mesh)"""
     m = re.search(r"point location of the particles' reference positions: (\d+) found by their "
                   r"own rank, (\d+) by the owner of a node of their element's face, (\d+) sent "
                   r"to every rank \(in no element of their rank\), (\d+) outside", log)
@@ -414,6 +416,43 @@ def column_script(cut):
     return script
 
 
+def write_strip_and_arm_msh(path):
+    """the strip's 22 x 4 Q4 mesh (16 <= x <= 60, -0.5 <= y <= 6.5) and, apart from it, an arm of
+    8 elements at 0 <= x <= 16, -10 <= y <= -9 (continuum only: the weight below is 0 there),
+    so that the mesh's bounding box holds the particles at x < 16, which lie in no element;
+    line set xhi (the traction)"""
+    nodes, elems = [], []
+    def grid(x0, y0, nx, ny, hx, hy):
+        first = len(nodes) + 1
+        nodes.extend((x0 + hx * i, y0 + hy * j) for j in range(ny + 1) for i in range(nx + 1))
+        at = lambda i, j: first + j * (nx + 1) + i
+        for j in range(ny):
+            for i in range(nx):
+                elems.append((3, 2, (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1))))
+        return at
+    strip = grid(16.0, -0.5, 22, 4, 2.0, 1.75)
+    grid(0.0, -10.0, 8, 1, 2.0, 1.0)
+    elems = [(1, 1, (strip(22, j), strip(22, j + 1))) for j in range(4)] + elems
+    with open(path, "w") as f:
+        f.write('$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$PhysicalNames\n2\n1 1 "xhi"\n2 2 "all"\n'
+                "$EndPhysicalNames\n$Nodes\n%d\n" % len(nodes))
+        for k, (x, y) in enumerate(nodes, start=1):
+            f.write("%d %.17g %.17g 0\n" % (k, x, y))
+        f.write("$EndNodes\n$Elements\n%d\n" % len(elems))
+        for k, (t, phys, n) in enumerate(elems, start=1):
+            f.write("%d %d 2 %d %d %s\n" % (k, t, phys, phys, " ".join(map(str, n))))
+        f.write("$EndElements\n")
+
+
+def arm_script():
+    # the weight of FIX_V, 0 below y = -5 (the arm)
+    script = full_script().replace(WIDE, WIDE.replace("-1 9", "-11 9")).replace(
+        FIX, FIX_V.replace(COARSE_MESH, "mesh gmsh strip.msh"))
+    script = script.replace('variable     w atom "(', 'variable     w atom "(y>-5)*(')
+    assert "mesh gmsh strip.msh" in script and "(y>-5)*(" in script
+    return script
+
+
 @unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
 class PointLocation(Compare):
     """the particles are located on the ranks' held elements (no rank holds the whole mesh's
@@ -429,7 +468,7 @@ class PointLocation(Compare):
         r = dt.run_lammps(coarse_script(), nprocs=8)
         own, routed, everyone, outside = point_location(r.log)
         print("\n  8 ranks, elements 11 long: %d points found on their rank, %d by the owner of "
-              "a face node, %d sent to every rank, %d outside the mesh's box"
+              "a face node, %d sent to every rank, %d outside the mesh"
               % (own, routed, everyone, outside))
         self.assertGreater(everyone, 0)
         # every atom of the group located once for the roles: the strip's particles
@@ -438,12 +477,38 @@ class PointLocation(Compare):
         self.assertEqual(own + routed + everyone + outside, natoms)
         self.compare(r, "coarse mesh, 8 ranks")
 
+    def test_outside_decided_by_own_rank(self):
+        # 2 ranks cut at x = 17.5: a particle at x < 16, in no element of rank 0, farther from
+        # rank 0's subdomain boundary than an element is long, is outside the mesh without
+        # asking the other ranks; the others (near the boundary) ask every rank
+        runs = []
+        for nprocs in (1, 2):    # (each in a directory of its own: the outputs have one name)
+            r0 = dt.run_lammps("print ready\n")
+            write_strip_and_arm_msh(r0.path("strip.msh"))
+            runs.append(dt.run_lammps(arm_script(), nprocs=nprocs, workdir=r0.workdir))
+        ref, r = runs
+        own, routed, everyone, outside = point_location(r.log)
+        print("\n  strip and a detached arm, 2 ranks: %d points found on their rank, %d by the "
+              "owner of a face node, %d sent to every rank, %d outside the mesh" %
+              (own, routed, everyone, outside))
+        # the 128 particles at x < 16 lie in the mesh's bounding box and in no element
+        left = int(np.sum(ref.dump("atoms.dump")[1000]["f_cpl[6]"] < 16.0))
+        self.assertEqual(left, 128)
+        self.assertEqual(everyone + outside, left)
+        self.assertGreater(outside, everyone)
+        cls = type(self)
+        saved, cls.ref = cls.ref, ref
+        try:
+            self.compare(r, "strip and arm, 2 ranks")
+        finally:
+            cls.ref = saved
+
     def test_face_of_another_rank(self):
         ref, cls = dt.run_lammps(column_script(False), nprocs=1), type(self)
         r = dt.run_lammps(column_script(True), nprocs=2)
         own, routed, everyone, outside = point_location(r.log)
         print("\n  2 ranks cut 0.5e-11 right of a node column: %d points found on their rank, %d "
-              "by the owner of a face node, %d sent to every rank, %d outside the mesh's box"
+              "by the owner of a face node, %d sent to every rank, %d outside the mesh"
               % (own, routed, everyone, outside))
         self.assertEqual(routed, 4)    # the lattice column's points, every other row
         saved, cls.ref = cls.ref, ref
