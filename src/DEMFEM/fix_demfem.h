@@ -155,8 +155,8 @@ class FixDEMFEM : public Fix {
   int modify_node(int, char **);
   int modify_affine(int, char **);
 
-  // ---- mesh and models.  The whole mesh (replicated) serves the build of the roles, the
-  // partition and the first setup, and is freed then (release_mesh: null from there on)
+  // ---- mesh and models.  The whole mesh (replicated) serves the build of the roles and the
+  // partition at the first run, and is freed then (release_mesh: null from there on)
   demfem_mesh *mesh;
   demfem_fe *fe;    // the whole mesh's materials and face loads, until the roles are set
   demfem_locator *loc;    // of the held elements, through locator(); freed by release_locator
@@ -164,13 +164,17 @@ class FixDEMFEM : public Fix {
   void release_locator();
   void release_mesh();
   // a located point: its element (mesh id; -1: outside the mesh), the element's nodes (mesh
-  // ids) and the shape functions there
+  // ids) and the shape functions there, and the rank that counts the element in sums (the
+  // owner of its first node)
   struct Located {
     int32_t elem;
     int32_t node[DEMFEM_MAX_NPE];
     double N[DEMFEM_MAX_NPE];
+    int counter;
   };
   std::vector<Located> locate_points(const std::vector<double> &);
+  // buffers from this rank to each rank, delivered: what each rank sent this one.  Collective
+  std::vector<std::vector<double>> exchange_all(const std::vector<std::vector<double>> &);
   // points located at the build: on their rank, by the owner of a face node, by every rank,
   // outside the mesh (found so by their rank)
   bigint located[4];
@@ -215,7 +219,7 @@ class FixDEMFEM : public Fix {
   int wprofile;    // DEMFEM_WEIGHT_STEP/LINEAR/CUBIC, or WEIGHT_VARIABLE
   double wdir[3], ws0, ws1;
   RefFormula wvar;               // weight v_name
-  std::vector<double> node_w;    // w at the nodes' reference positions (build, first setup)
+  std::vector<double> node_w;    // w at the nodes' reference positions (the build's only)
   int weight_index;              // the pair style's weight vector
 
   double weight_at(const double *, std::string *) const;
@@ -264,10 +268,10 @@ class FixDEMFEM : public Fix {
   void parse_prestress(int &, int, char **);
   void init_body();
   void setup_prestress();
-  std::vector<int> covered_elements() const;
+  std::vector<char> covered_elements() const;
   std::vector<double> element_volumes() const;
   bool packing_stress(double *, double &, double &, double &, double * = nullptr);
-  bool linear_stress_fit(const double *, const double *, const std::vector<int> &, double *) const;
+  bool linear_stress_fit(const double *, const double *, const std::vector<char> &, double *) const;
   bool equilibrate_gradient(double *, const double[3][3]) const;
   std::string gradient_text(const double *) const;
   void update_body_loads();
@@ -294,7 +298,7 @@ class FixDEMFEM : public Fix {
   std::vector<double> Fext;      // the face loads
   std::vector<double> Vw;        // int (1 - w) N_a dV, per DOF (body force densities)
   std::vector<double> Fnode;     // the FE nodal forces of the step
-  // the whole mesh's roles and holds [nn], [nn][ndof]: the build's and the first setup's only
+  // the whole mesh's roles and holds [nn], [nn][ndof]: the build's only
   std::vector<int> node_role;    // DEMFEM_NODE_FREE / PRESCRIBED
   std::vector<int> dof_hold;     // HOLD_* per nodal DOF
   // the same per stored row, from the build on (setup_rows): the role, the holds, the weight
@@ -369,7 +373,6 @@ class FixDEMFEM : public Fix {
   int stored_node(int) const;
   int zone_index(int) const;
   void make_local_model();
-  bool counts_element(int32_t) const;
   void check_continuum_mass();
   void exchange_halo(double *);
   std::vector<double> gather_owned(const double *, int);

@@ -378,36 +378,38 @@ void FixDEMFEM::setup_prestress()
   F0.assign(f0l.begin(), f0l.begin() + (size_t) nowned * ndof);    // (the owned nodes' rows)
 
   // its mean over the covered elements, for the comparison with the packing (report_balance)
-  const std::vector<int> covered = covered_elements();
+  const std::vector<char> covered = covered_elements();
   const std::vector<double> ve = element_volumes();
+  const unsigned char *counted = ne ? demfem_partition_elem_counted(part) : nullptr;
   double mine[10] = {0.0}, all[10];    // the volume, then the integral of sigma0
   for (int e = 0; e < ne; e++) {
-    const int32_t g = elems[e];
-    if (!covered[g] || !counts_element(g)) continue;
-    mine[0] += ve[g];
+    if (!covered[e] || !counted[e]) continue;
+    mine[0] += ve[e];
     for (int q = 0; q < nq; q++)
-      for (int k = 0; k < 9; k++) mine[1 + k] += ve[g] / nq * sig[((size_t) e * nq + q) * 9 + k];
+      for (int k = 0; k < 9; k++) mine[1 + k] += ve[e] / nq * sig[((size_t) e * nq + q) * 9 + k];
   }
   MPI_Allreduce(mine, all, 10, MPI_DOUBLE, MPI_SUM, world);
   for (int k = 0; k < 9; k++) sigma0_covered[k] = (all[0] > 0.0) ? all[1 + k] / all[0] : 0.0;
 }
 
 /* ----------------------------------------------------------------------
-   the elements wholly in the particle domain or the overlap region, where
-   the packing fills the element ("covered")
+   of the held elements (in their local numbering): those wholly in the
+   particle domain or the overlap region, where the packing fills the
+   element ("covered")
 ------------------------------------------------------------------------- */
 
-std::vector<int> FixDEMFEM::covered_elements() const
+std::vector<char> FixDEMFEM::covered_elements() const
 {
-  const int ne = demfem_mesh_num_elems(mesh);
-  const int32_t *conn = demfem_mesh_connectivity(mesh);
-  const double *Y = demfem_mesh_coords(mesh);
-  std::vector<int> covered(ne, 1);
+  const int ne = demfem_partition_num_elems(part);
+  std::vector<char> covered(ne, 1);
+  if (!ne) return covered;
+  const int32_t *conn = demfem_mesh_connectivity(lmesh);
   for (int e = 0; e < ne; e++)
     for (int a = 0; a < npe; a++) {
-      const int n = conn[(size_t) e * npe + a];
-      double Ya[3] = {Y[n * dim], Y[n * dim + 1], dim == 3 ? Y[n * dim + 2] : 0.0};
-      const int inP = particles_id.empty() ? (node_w[n] > 0.0) : region_match(particles_id, Ya);
+      const int l = conn[(size_t) e * npe + a];    // (a local node: its stored row)
+      const double *Y = &row_X[(size_t) l * dim];
+      double Ya[3] = {Y[0], Y[1], dim == 3 ? Y[2] : 0.0};
+      const int inP = particles_id.empty() ? (row_w[l] > 0.0) : region_match(particles_id, Ya);
       if (!inP && region_match(overlap_id, Ya) != 1) covered[e] = 0;
     }
   return covered;
@@ -430,17 +432,6 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
                                double *grad)
 {
   auto pair = dynamic_cast<PairDEMFEMGranular *>(force->pair_match("demfem/granular", 1));
-  const int ne = demfem_mesh_num_elems(mesh);
-  const std::vector<int> covered = covered_elements();
-  // per covered element (numbered in mesh order: the reduction has their size, not the mesh's)
-  // 9 sums, the count, then the first moments sum_c X_d s_c [9][3]
-  std::vector<int> cov(ne, -1);
-  int ncov = 0;
-  for (int e = 0; e < ne; e++)
-    if (covered[e]) cov[e] = ncov++;
-  const size_t nS = (size_t) ncov * 9 + 1 + 27;
-  std::vector<double> S(nS, 0.0), Sall(nS, 0.0);
-  double *T1 = &S[(size_t) ncov * 9 + 1];
   const int *mask = atom->mask;
   double **x = atom->x;
   // the contacts' reference midpoints M, branch vectors and forces, then their elements
@@ -458,52 +449,71 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
   });
   const std::vector<Located> at = locate_points(Ms);
   release_locator();
-  double n = 0.0;
+  // each contact to the rank that counts its element: element, M, branch vector, force
+  std::vector<std::vector<double>> to(comm->nprocs);
   for (size_t c = 0; c < at.size(); c++) {
-    const int32_t e = at[c].elem;
-    if (e < 0 || !covered[e]) continue;
-    const double *del = &dF[6 * c], *F = del + 3, *M = &Ms[3 * c];
-    for (int a = 0; a < 3; a++)
-      for (int b = 0; b < 3; b++) {
-        S[(size_t) cov[e] * 9 + 3 * a + b] -= del[a] * F[b];
-        for (int d = 0; d < 3; d++) T1[(3 * a + b) * 3 + d] -= del[a] * F[b] * M[d];
-      }
-    n += 1.0;
+    if (at[c].elem < 0) continue;
+    std::vector<double> &b = to[at[c].counter];
+    b.push_back(at[c].elem);
+    b.insert(b.end(), &Ms[3 * c], &Ms[3 * c + 3]);
+    b.insert(b.end(), &dF[6 * c], &dF[6 * c + 6]);
   }
-  S[(size_t) ncov * 9] = n;
-  MPI_Allreduce(S.data(), Sall.data(), (int) S.size(), MPI_DOUBLE, MPI_SUM, world);
-  T1 = &Sall[(size_t) ncov * 9 + 1];
+  const std::vector<std::vector<double>> got = exchange_all(to);
 
-  std::vector<double> ve = element_volumes();
-  vol = 0.0;
-  double sum[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  // per counted covered element: 9 sums; over them all: the volume, the 9 sums, the first
+  // moments sum_c X_d s_c [9][3], the count
+  const int ne = demfem_partition_num_elems(part);
+  const int32_t *elems = ne ? demfem_partition_elems(part) : nullptr;
+  const unsigned char *counted = ne ? demfem_partition_elem_counted(part) : nullptr;
+  const std::vector<char> covered = covered_elements();
+  const std::vector<double> ve = element_volumes();
+  std::vector<double> S((size_t) ne * 9 + 1, 0.0);
+  double tot[38] = {0.0}, all[38];    // volume, sums [9], moments [27], count
+  double *T1 = tot + 10;
+  for (const auto &from : got)
+    for (size_t k = 0; k < from.size(); k += 10) {
+      const int32_t g = (int32_t) from[k];
+      const int e = (int) (std::lower_bound(elems, elems + ne, g) - elems);
+      if (!covered[e]) continue;
+      const double *M = &from[k + 1], *del = M + 3, *F = del + 3;
+      for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) {
+          S[(size_t) e * 9 + 3 * a + b] -= del[a] * F[b];
+          for (int d = 0; d < 3; d++) T1[(3 * a + b) * 3 + d] -= del[a] * F[b] * M[d];
+        }
+      tot[37] += 1.0;
+    }
   for (int e = 0; e < ne; e++) {
-    if (!covered[e]) continue;
-    vol += ve[e];
-    for (int k = 0; k < 9; k++) sum[k] += Sall[(size_t) cov[e] * 9 + k];
+    if (!covered[e] || !counted[e]) continue;
+    tot[0] += ve[e];
+    for (int k = 0; k < 9; k++) tot[1 + k] += S[(size_t) e * 9 + k];
   }
-  ncontact = Sall[(size_t) ncov * 9];
+  MPI_Allreduce(tot, all, 38, MPI_DOUBLE, MPI_SUM, world);
+  vol = all[0];
+  const double *sum = all + 1;
+  ncontact = all[37];
   if (vol == 0.0 || ncontact == 0.0) return false;
   for (int k = 0; k < 9; k++) sigma[k] = 0.0;
   for (int a = 0; a < dim; a++)
     for (int b = 0; b < dim; b++) sigma[3 * a + b] = 0.5 * (sum[3 * a + b] + sum[3 * b + a]) / vol;
 
-  double norm = 0.0, dev = 0.0;
+  double norm = 0.0, dev = 0.0, dev_all;
   for (int k = 0; k < 9; k++) norm += sigma[k] * sigma[k];
   for (int e = 0; e < ne; e++) {
-    if (!covered[e]) continue;
+    if (!covered[e] || !counted[e]) continue;
     for (int a = 0; a < dim; a++)
       for (int b = 0; b < dim; b++) {
-        const double se =
-            0.5 * (Sall[(size_t) cov[e] * 9 + 3 * a + b] + Sall[(size_t) cov[e] * 9 + 3 * b + a]) / ve[e];
+        const double *Se = &S[(size_t) e * 9];
+        const double se = 0.5 * (Se[3 * a + b] + Se[3 * b + a]) / ve[e];
         dev += (se - sigma[3 * a + b]) * (se - sigma[3 * a + b]) * ve[e];
       }
   }
-  scatter = (norm > 0.0) ? sqrt(dev / vol / norm) : 0.0;
+  MPI_Allreduce(&dev, &dev_all, 1, MPI_DOUBLE, MPI_SUM, world);
+  scatter = (norm > 0.0) ? sqrt(dev_all / vol / norm) : 0.0;
   if (grad && std::isnan(uniform_rho))
     error->all(FLERR, "Fix demfem: prestress particles linear needs one density rho over the mesh "
                "(its gradient is made to balance rho g)");
-  if (grad && !linear_stress_fit(sum, T1, covered, grad))
+  if (grad && !linear_stress_fit(sum, all + 10, covered, grad))
     error->all(FLERR, "Fix demfem: prestress particles linear: the covered elements do not span "
                "the {} directions, so no gradient can be fitted", dim);
   return true;
@@ -518,28 +528,37 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
 ------------------------------------------------------------------------- */
 
 bool FixDEMFEM::linear_stress_fit(const double *T0, const double *T1,
-                                  const std::vector<int> &covered, double *grad) const
+                                  const std::vector<char> &covered, double *grad) const
 {
-  const int ne = demfem_mesh_num_elems(mesh);
-  const int32_t *conn = demfem_mesh_connectivity(mesh);
-  const double *Y = demfem_mesh_coords(mesh);
-  const demfem_elem_type type = demfem_mesh_elem_type(mesh);
-  double V = 0.0, m1[3] = {0, 0, 0}, m2[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  // the covered region's volume and moments, over the held elements each rank counts
+  const int ne = demfem_partition_num_elems(part);
+  const unsigned char *counted = ne ? demfem_partition_elem_counted(part) : nullptr;
+  const int32_t *conn = ne ? demfem_mesh_connectivity(lmesh) : nullptr;
+  const double *Y = ne ? demfem_mesh_coords(lmesh) : nullptr;
+  const auto type = (demfem_elem_type) mesh_type;
+  double mine[13] = {0.0}, all[13];    // V, m1 [3], m2 [3][3]
+  double &Vm = mine[0], *m1m = mine + 1, *m2m = mine + 4;
   for (int e = 0; e < ne; e++) {
-    if (!covered[e]) continue;
+    if (!covered[e] || !counted[e]) continue;
     double xe[DEMFEM_MAX_NPE * 3], ml[DEMFEM_MAX_NPE], mc[DEMFEM_MAX_NPE * DEMFEM_MAX_NPE];
     for (int a = 0; a < npe; a++)
       for (int d = 0; d < dim; d++) xe[a * dim + d] = Y[conn[(size_t) e * npe + a] * dim + d];
     demfem_elem_mass(type, xe, ml, mc, nullptr);
     for (int a = 0; a < npe; a++) {
-      V += ml[a];
+      Vm += ml[a];
       for (int i = 0; i < dim; i++) {
-        m1[i] += ml[a] * xe[a * dim + i];
+        m1m[i] += ml[a] * xe[a * dim + i];
         for (int b = 0; b < npe; b++)
-          for (int j = 0; j < dim; j++) m2[i][j] += mc[a * npe + b] * xe[a * dim + i] * xe[b * dim + j];
+          for (int j = 0; j < dim; j++)
+            m2m[3 * i + j] += mc[a * npe + b] * xe[a * dim + i] * xe[b * dim + j];
       }
     }
   }
+  MPI_Allreduce(mine, all, 13, MPI_DOUBLE, MPI_SUM, world);
+  const double V = all[0], *m1 = all + 1;
+  double m2[3][3];
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) m2[i][j] = all[4 + 3 * i + j];
   double c[3] = {0, 0, 0}, J[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 1}};
   for (int i = 0; i < dim; i++) c[i] = m1[i] / V;
   for (int i = 0; i < dim; i++)
@@ -656,14 +675,15 @@ bool FixDEMFEM::equilibrate_gradient(double *grad, const double J[3][3]) const
   return true;
 }
 
-// the volume (2d: area) of every element
+// the volume (2d: area) of every held element (local numbering)
 std::vector<double> FixDEMFEM::element_volumes() const
 {
-  const int ne = demfem_mesh_num_elems(mesh);
-  const int32_t *conn = demfem_mesh_connectivity(mesh);
-  const double *Y = demfem_mesh_coords(mesh);
-  const demfem_elem_type type = demfem_mesh_elem_type(mesh);
+  const int ne = demfem_partition_num_elems(part);
   std::vector<double> ve(ne, 0.0);
+  if (!ne) return ve;
+  const int32_t *conn = demfem_mesh_connectivity(lmesh);
+  const double *Y = demfem_mesh_coords(lmesh);
+  const auto type = (demfem_elem_type) mesh_type;
   for (int e = 0; e < ne; e++) {
     double xe[DEMFEM_MAX_NPE * 3], ml[DEMFEM_MAX_NPE];
     for (int a = 0; a < npe; a++)
@@ -684,12 +704,14 @@ std::vector<double> FixDEMFEM::element_volumes() const
 void FixDEMFEM::check_prestress_balance()
 {
   if (prestress_mode == PRESTRESS_NONE) return;
-  const int ne = demfem_mesh_num_elems(mesh);
-  const int32_t *conn = demfem_mesh_connectivity(mesh);
-  std::vector<char> pure(nn, 1);
+  // the local nodes whose elements all have w = 0 at every node (complete for the owned nodes:
+  // their rank holds every element around them)
+  const int ne = demfem_partition_num_elems(part);
+  const int32_t *conn = ne ? demfem_mesh_connectivity(lmesh) : nullptr;
+  std::vector<char> pure(lnode.size() + 1, 1);
   for (int e = 0; e < ne; e++) {
     int all0 = 1;
-    for (int a = 0; a < npe; a++) all0 &= (node_w[conn[(size_t) e * npe + a]] == 0.0);
+    for (int a = 0; a < npe; a++) all0 &= (row_w[conn[(size_t) e * npe + a]] == 0.0);
     if (!all0)
       for (int a = 0; a < npe; a++) pure[conn[(size_t) e * npe + a]] = 0;
   }
@@ -705,24 +727,26 @@ void FixDEMFEM::check_prestress_balance()
       const size_t o = (size_t) l * ndof + d;
       const double fb = Fbody.empty() ? 0.0 : Fbody[o];
       scale = std::max({scale, std::fabs(F0[o]), std::fabs(fb), std::fabs(Fext[o])});
-      const int a = lnode[l];
-      if (!pure[a] || row_role[l] != DEMFEM_NODE_FREE || row_hold[o] != HOLD_NONE) continue;
+      if (!pure[l] || row_role[l] != DEMFEM_NODE_FREE || row_hold[o] != HOLD_NONE) continue;
       const double r = std::fabs(Fext[o] + fb - F0[o]);
-      if (r > worst.r) worst = {r, a};
+      if (r > worst.r) worst = {r, lnode[l]};
     }
   double scale_all;
   MPI_Allreduce(&scale, &scale_all, 1, MPI_DOUBLE, MPI_MAX, world);
   MPI_Allreduce(&worst, &all, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
-  if (comm->me == 0 && all.r > 0.0 && all.r > 1e-3 * scale_all) {
-    const double *Y = demfem_mesh_coords(mesh);
-    const int w = all.node;
+  if (!(all.r > 0.0 && all.r > 1e-3 * scale_all)) return;
+  // the worst node's reference position, from its owner
+  const int w = all.node, r = stored_row(w);
+  double Y[3] = {0.0, 0.0, 0.0}, Yall[3];
+  if (r >= 0 && r < nowned) std::copy_n(&row_X[(size_t) r * dim], dim, Y);
+  MPI_Allreduce(Y, Yall, 3, MPI_DOUBLE, MPI_SUM, world);
+  if (comm->me == 0)
     error->warning(FLERR, "Fix demfem {}: the initial stress does not balance the body force and "
                    "loads of the continuum: at free node {} ({}, {}{}) the residual is {:.3g} of "
                    "the largest nodal load; the continuum will move away from its reference. "
                    "Check rho, the gravity, the prestress gradient, and the tractions "
-                   "sigma0.n on free boundaries", id, w, Y[w * dim], Y[w * dim + 1],
-                   dim == 3 ? fmt::format(", {}", Y[w * dim + 2]) : "", all.r / scale_all);
-  }
+                   "sigma0.n on free boundaries", id, w, Yall[0], Yall[1],
+                   dim == 3 ? fmt::format(", {}", Yall[2]) : "", all.r / scale_all);
 }
 
 /* ----------------------------------------------------------------------
@@ -830,8 +854,7 @@ void FixDEMFEM::report_balance()
    pair forces of the reference are known by then): the body loads, F0, the
    check of the continuum's own balance, and the packing's stress for
    report_balance (not after a restart, where the packing has moved; the
-   pair forces do not change within the setup).  The last use of the whole
-   mesh: freed here
+   pair forces do not change within the setup)
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::setup_reference()
@@ -854,5 +877,4 @@ void FixDEMFEM::setup_reference()
   pk.contacts = sall[1];
   pk.measured = !restart_nodal && sall[0] > 0.0 && sall[1] > 0.0 &&
                 packing_stress(pk.sigma, pk.vol, pk.ncontact, pk.scatter);
-  release_mesh();
 }

@@ -145,8 +145,8 @@ void FixDEMFEM::setup_storage()
 
 /* ----------------------------------------------------------------------
    what the stored rows need of the whole mesh's per-node data after the
-   first setup (release_mesh): roles, holds, weights, reference positions,
-   and the minimizer's extra DOFs, numbered in mesh order as LAMMPS's extra
+   build (release_mesh): roles, holds, weights, reference positions, and
+   the minimizer's extra DOFs, numbered in mesh order as LAMMPS's extra
    global DOFs are (the same on every rank, whatever the rank count)
 ------------------------------------------------------------------------- */
 
@@ -239,15 +239,16 @@ void FixDEMFEM::make_local_model()
   error_at_min_tag(bad, bad_msg);
 
   int ncut[3] = {0, 0, 0}, nclass[3] = {0, 0, 0};    // none, fitted, pointwise; full, blended, empty
+  const unsigned char *counted = ne ? demfem_partition_elem_counted(part) : nullptr;
   for (int32_t e = 0; e < ne; e++) {
     if (contact_segment && wprofile != WEIGHT_VARIABLE) {
       int status;
-      if (demfem_wfe_cut_weights(mesh, elems[e], quad_order, (demfem_weight_profile) wprofile,
-                                 wdir, ws0, ws1, &c[(size_t) e * nq], &status, &err))
+      if (demfem_wfe_cut_weights(lmesh, e, quad_order, (demfem_weight_profile) wprofile, wdir, ws0,
+                                 ws1, &c[(size_t) e * nq], &status, &err))
         error->one(FLERR, "Fix demfem: cut elements: {}", err.message);
-      if (counts_element(elems[e])) ncut[status]++;
+      if (counted[e]) ncut[status]++;
     }
-    if (!counts_element(elems[e])) continue;
+    if (!counted[e]) continue;
     int all1 = 1, all0 = 1;    // (the classes of demfem_wfe_counts)
     for (int q = 0; q < nq; q++) all1 &= (c[(size_t) e * nq + q] == 1.0), all0 &= (c[(size_t) e * nq + q] == 0.0);
     nclass[all1 ? 0 : all0 ? 2 : 1]++;
@@ -260,17 +261,10 @@ void FixDEMFEM::make_local_model()
   if (comm->me == 0 && nfitted + npoint)
     utils::logmesg(lmp, "Fix demfem {}: {} elements crossed by a band end: {} integrated "
                    "exactly, {} point by point\n", id, nfitted + npoint, nfitted, npoint);
-  if (comm->me == 0 && npoint && demfem_mesh_elem_type(mesh) != DEMFEM_T4)    // no T4 rule has the 10 points it needs
+  if (comm->me == 0 && npoint && mesh_type != DEMFEM_T4)    // no T4 rule has the 10 points it needs
     error->warning(FLERR, "Fix demfem {}: {} elements crossed by a band end are integrated "
                    "point by point, not exactly: 'quad 3' integrates affine ones exactly", id,
                    npoint);
-}
-
-// a sum over the elements counts element e (global) on one rank: the owner of its first node
-bool FixDEMFEM::counts_element(int32_t e) const
-{
-  const int32_t first = demfem_mesh_connectivity(mesh)[(size_t) e * npe];
-  return std::binary_search(lnode.begin(), lnode.begin() + nowned, first);    // (increasing)
 }
 
 /* ----------------------------------------------------------------------
@@ -370,7 +364,7 @@ std::vector<double> FixDEMFEM::gather_owned(const double *X, int width)
    of them, and a point in none of the rank's elements to every rank, where
    the owner of that lowest node answers (unless the rank can tell that the
    point is outside the mesh: below).
-   Collective; the build's and the first setup's.
+   Collective; the build's and the first setup's (setup only).
 ------------------------------------------------------------------------- */
 
 std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<double> &X)
@@ -380,7 +374,7 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
   const int n = (int) (X.size() / 3);
   const auto type = (demfem_elem_type) mesh_type;
   std::vector<Located> out(n);
-  for (Located &r : out) r.elem = -1;
+  for (Located &r : out) r.elem = -1, r.counter = -1;
   // the owner of each local node
   std::vector<int> owner(lnode.size(), me);
   const int32_t *list;
@@ -398,6 +392,7 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
     double xi[3];
     if (!L || demfem_locate(L, x, &e, xi, nullptr) != DEMFEM_OK) return -1;
     r.elem = elems[e];
+    r.counter = owner[lconn[(size_t) e * npe]];
     demfem_shape(type, xi, r.N, nullptr);
     const unsigned face = demfem_locate_face_nodes(type, xi, FACE_TOL);
     int lowest = -1, mine = 0;
@@ -410,32 +405,19 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
     }
     return mine ? me : owner[lowest];
   };
-  // an answer travels as doubles: the point's index, the element, its nodes, the N
-  const int W = 2 + 2 * npe;
+  // an answer travels as doubles: the point's index, the element, its counting rank, its
+  // nodes, the N
+  const int W = 3 + 2 * npe;
   auto pack = [&](std::vector<double> &buf, int index, const Located &r) {
-    buf.push_back(index);
-    buf.push_back(r.elem);
+    buf.insert(buf.end(), {(double) index, (double) r.elem, (double) r.counter});
     for (int a = 0; a < npe; a++) buf.push_back(r.node[a]);
     for (int a = 0; a < npe; a++) buf.push_back(r.N[a]);
   };
   auto unpack = [&](const double *b) {
     Located &r = out[(int) b[0]];
     r.elem = (int32_t) b[1];
-    for (int a = 0; a < npe; a++) r.node[a] = (int32_t) b[2 + a], r.N[a] = b[2 + npe + a];
-  };
-  // the buffers for each rank to each rank, delivered (one round of requests or answers)
-  auto exchange = [&](std::vector<std::vector<double>> &to) {
-    std::vector<int> sc(np), rc(np), sd(np + 1, 0), rd(np + 1, 0);
-    for (int p = 0; p < np; p++) sc[p] = (int) to[p].size();
-    MPI_Alltoall(sc.data(), 1, MPI_INT, rc.data(), 1, MPI_INT, world);
-    for (int p = 0; p < np; p++) sd[p + 1] = sd[p] + sc[p], rd[p + 1] = rd[p] + rc[p];
-    std::vector<double> sbuf(sd[np] + 1), rbuf(rd[np] + 1);
-    for (int p = 0; p < np; p++) std::copy(to[p].begin(), to[p].end(), sbuf.begin() + sd[p]);
-    MPI_Alltoallv(sbuf.data(), sc.data(), sd.data(), MPI_DOUBLE, rbuf.data(), rc.data(),
-                  rd.data(), MPI_DOUBLE, world);
-    std::vector<std::vector<double>> from(np);
-    for (int p = 0; p < np; p++) from[p].assign(rbuf.begin() + rd[p], rbuf.begin() + rd[p + 1]);
-    return from;
+    r.counter = (int) b[2];
+    for (int a = 0; a < npe; a++) r.node[a] = (int32_t) b[3 + a], r.N[a] = b[3 + npe + a];
   };
 
   std::vector<std::vector<double>> ask(np);
@@ -454,7 +436,7 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
     }
   }
   // (the owner of a node of the face holds every element that contains the point)
-  std::vector<std::vector<double>> asked = exchange(ask), reply(np);
+  std::vector<std::vector<double>> asked = exchange_all(ask), reply(np);
   for (int p = 0; p < np; p++)
     for (size_t k = 0; k < asked[p].size(); k += 4) {
       Located r;
@@ -463,7 +445,7 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
                    "({}, {}, {})", me, asked[p][k + 1], asked[p][k + 2], asked[p][k + 3]);
       pack(reply[p], (int) asked[p][k], r);
     }
-  std::vector<std::vector<double>> answers = exchange(reply);
+  std::vector<std::vector<double>> answers = exchange_all(reply);
   for (int p = 0; p < np; p++)
     for (size_t k = 0; k < answers[p].size(); k += W) unpack(&answers[p][k]);
 
@@ -520,10 +502,26 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
       Located r;
       if (answer(&all[k + 1], r) == me) pack(reply[p], (int) all[k], r);
     }
-  answers = exchange(reply);
+  answers = exchange_all(reply);
   for (int p = 0; p < np; p++)
     for (size_t k = 0; k < answers[p].size(); k += W) unpack(&answers[p][k]);
   return out;
+}
+
+std::vector<std::vector<double>> FixDEMFEM::exchange_all(const std::vector<std::vector<double>> &to)
+{
+  const int np = comm->nprocs;
+  std::vector<int> sc(np), rc(np), sd(np + 1, 0), rd(np + 1, 0);
+  for (int p = 0; p < np; p++) sc[p] = (int) to[p].size();
+  MPI_Alltoall(sc.data(), 1, MPI_INT, rc.data(), 1, MPI_INT, world);
+  for (int p = 0; p < np; p++) sd[p + 1] = sd[p] + sc[p], rd[p + 1] = rd[p] + rc[p];
+  std::vector<double> sbuf(sd[np] + 1), rbuf(rd[np] + 1);
+  for (int p = 0; p < np; p++) std::copy(to[p].begin(), to[p].end(), sbuf.begin() + sd[p]);
+  MPI_Alltoallv(sbuf.data(), sc.data(), sd.data(), MPI_DOUBLE, rbuf.data(), rc.data(), rd.data(),
+                MPI_DOUBLE, world);
+  std::vector<std::vector<double>> from(np);
+  for (int p = 0; p < np; p++) from[p].assign(rbuf.begin() + rd[p], rbuf.begin() + rd[p + 1]);
+  return from;
 }
 
 /* ----------------------------------------------------------------------

@@ -95,9 +95,10 @@ void FixDEMFEM::build()
                    "(outside its bounding box, or farther inside their rank's subdomain than an "
                    "element is long)\n", id, counts[0], counts[1], counts[2], counts[3]);
   // the whole mesh's FE model served the materials and the face loads: the held elements'
-  // model has them now
+  // model has them now; the whole mesh served the roles and the partition
   demfem_fe_destroy(fe);
   fe = nullptr;
+  release_mesh();
   built = 1;
 }
 
@@ -509,10 +510,10 @@ void FixDEMFEM::release_locator()
 }
 
 /* ----------------------------------------------------------------------
-   after the first setup nothing reads the whole mesh: every rank keeps its
-   held elements (lmesh), its stored rows' roles, holds, weights and
-   reference positions (setup_rows), and Z's coupling; the whole mesh and
-   its per-node arrays are freed
+   after the build nothing reads the whole mesh: every rank keeps its held
+   elements (lmesh), its stored rows' roles, holds, weights and reference
+   positions (setup_rows), and Z's coupling; the whole mesh and its per-node
+   arrays are freed
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::release_mesh()

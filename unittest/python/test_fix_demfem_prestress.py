@@ -183,6 +183,33 @@ class MeasuredLinear(unittest.TestCase):
         self.assertLess(abs(applied[0, 0] + applied[2, 1]) / rho_g, 1e-6)
 
 
+NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def assert_same_figures(test, got, ref):
+    """the same log line up to the round-off of its figures (printed to 6 digits): the same
+    words, every number within 1e-5 of its value or 1e-9 of the line's largest"""
+    test.assertEqual(NUMBER.sub("#", got), NUMBER.sub("#", ref))
+    a, b = (np.array([float(v) for v in NUMBER.findall(t)]) for t in (got, ref))
+    scale = np.max(np.abs(b))
+    test.assertTrue(np.all(np.abs(a - b) <= 1e-5 * np.abs(b) + 1e-9 * scale), (got, ref))
+
+
+@unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
+class MeasuredLinearParallel(unittest.TestCase):
+    def test_settled_column_four_ranks(self):
+        # the column cut into 4 subdomains: each rank sums the contacts of the covered elements
+        # it counts (each contact sent there from the rank that has it), and the covered
+        # region's moments; the fitted and the applied gradients and the mean are the serial
+        # run's (to round-off)
+        r1, r4 = dt.run_lammps(COLUMN), dt.run_lammps(COLUMN, nprocs=4)
+        for pattern in (r"the packing's gradients .*", r"applied gradients d/dx .*",
+                        r"prestress measured from .*"):
+            got = re.search(pattern, r4.log).group(0)
+            print("\n  4 ranks: %s" % got[:150], end="")
+            assert_same_figures(self, got, re.search(pattern, r1.log).group(0))
+
+
 @unittest.skipIf(dt.intree_lmp() is None or dt.mpirun_cmd() is None, "needs lmp and mpirun")
 class Parallel(unittest.TestCase):
     @classmethod
@@ -200,6 +227,16 @@ class Parallel(unittest.TestCase):
     def test_two_ranks(self):
         self.compare(dt.run_lammps(with_steps(SCRIPT, 2000) + DUMP, files=FILES, nprocs=2),
                      "2 ranks")
+
+    def test_measured_on_four_ranks(self):
+        # the packing's stress is summed per covered element on the rank that counts it (each
+        # contact sent there from the rank that has it): the same figures as the serial run's
+        # (to round-off), and the same balance report
+        r = dt.run_lammps(with_steps(SCRIPT, 20) + DUMP, files=FILES, nprocs=4)
+        for pattern in (r"prestress measured from .*", r"mean stress in the covered elements: .*"):
+            got, ref = re.search(pattern, r.log), re.search(pattern, self.ref.log)
+            print("\n  4 ranks: %s" % got.group(0)[:150], end="")
+            assert_same_figures(self, got.group(0), ref.group(0))
 
     def test_restart_split(self):
         r1 = dt.run_lammps(PART1, files=FILES)
