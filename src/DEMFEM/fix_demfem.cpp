@@ -96,7 +96,6 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   restart_found_elsewhere = 0;
   dt_crit = dt_crit_resid = dt_crit_cost = 0.0;
   dt_lanczos_iter = 0;
-  for (bigint &k : located) k = 0;
   for (double &r : resid) r = 0.0;
   comm_mode = COMM_WEIGHT;
   // the box the reference positions are unwrapped in (set_arrays below; restart() replaces it)

@@ -21,7 +21,8 @@
      fix_demfem_dt.cpp        the critical time step of the coupled system
      fix_demfem_absorb.cpp    the absorbing band: damping of the fine-scale motion
      fix_demfem_dist.cpp      the distributed continuum: the mesh partition, the
-                              local elements, the coupling zone, the halo exchange
+                              local elements, point location on them, the coupling
+                              zone, the halo exchange
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -172,12 +173,11 @@ class FixDEMFEM : public Fix {
     double N[DEMFEM_MAX_NPE];
     int counter;
   };
-  std::vector<Located> locate_points(const std::vector<double> &);
+  // (kinds, if given, adds up the points of each kind on this rank: found by it, by the
+  // owner of a face node, by every rank, outside the mesh)
+  std::vector<Located> locate_points(const std::vector<double> &, bigint *kinds = nullptr);
   // buffers from this rank to each rank, delivered: what each rank sent this one.  Collective
   std::vector<std::vector<double>> exchange_all(const std::vector<std::vector<double>> &);
-  // points located at the build: on their rank, by the owner of a face node, by every rank,
-  // outside the mesh (found so by their rank)
-  bigint located[4];
   int mesh_type, mesh_elems;    // of the whole mesh, kept when it is freed
   uint64_t mesh_hash;           // mesh_checksum(), a restart's check
   demfem_coupling *cpl;

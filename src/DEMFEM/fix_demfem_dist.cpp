@@ -367,8 +367,10 @@ std::vector<double> FixDEMFEM::gather_owned(const double *X, int width)
    Collective; the build's and the first setup's (setup only).
 ------------------------------------------------------------------------- */
 
-std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<double> &X)
+std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<double> &X,
+                                                        bigint *kinds)
 {
+  bigint located[4] = {0, 0, 0, 0};
   constexpr double FACE_TOL = 1e-6;    // natural coordinates; >> DEMFEM_LOCATE_TOL
   const int np = comm->nprocs, me = comm->me;
   const int n = (int) (X.size() / 3);
@@ -492,6 +494,8 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
   MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
   for (int p = 0; p < np; p++) displ[p] = total, total += counts[p];
   located[2] += nmine / 4;
+  if (kinds)
+    for (int k = 0; k < 4; k++) kinds[k] += located[k];
   if (total == 0) return out;
   std::vector<double> all(total);
   MPI_Allgatherv(mine.data(), nmine, MPI_DOUBLE, all.data(), counts.data(), displ.data(),

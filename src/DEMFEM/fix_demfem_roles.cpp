@@ -86,14 +86,6 @@ void FixDEMFEM::build()
                    mass_option == DEMFEM_MASS_CONSISTENT ? "consistent" : "lumped");
   }
   report_partition();
-  bigint counts[4];
-  MPI_Allreduce(located, counts, 4, MPI_LMP_BIGINT, MPI_SUM, world);
-  if (comm->me == 0 && comm->nprocs > 1)
-    utils::logmesg(lmp, "Fix demfem {}: point location of the particles' reference positions: {} "
-                   "found by their own rank, {} by the owner of a node of their element's face, "
-                   "{} sent to every rank (in no element of their rank), {} outside the mesh "
-                   "(outside its bounding box, or farther inside their rank's subdomain than an "
-                   "element is long)\n", id, counts[0], counts[1], counts[2], counts[3]);
   // the whole mesh's FE model served the materials and the face loads: the held elements'
   // model has them now; the whole mesh served the roles and the partition
   demfem_fe_destroy(fe);
@@ -132,7 +124,15 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::assign_roles()
     const double *X = &Xall[3 * (size_t) i];
     if (mask[i] & groupbit) Xgroup.insert(Xgroup.end(), X, X + 3);
   }
-  const std::vector<Located> found = locate_points(Xgroup);
+  bigint mine[4] = {0, 0, 0, 0}, kinds[4];
+  const std::vector<Located> found = locate_points(Xgroup, mine);
+  MPI_Allreduce(mine, kinds, 4, MPI_LMP_BIGINT, MPI_SUM, world);
+  if (comm->me == 0 && comm->nprocs > 1)
+    utils::logmesg(lmp, "Fix demfem {}: point location of the particles' reference positions: {} "
+                   "found by their own rank, {} by the owner of a node of their element's face, "
+                   "{} sent to every rank (in no element of their rank), {} outside the mesh "
+                   "(outside its bounding box, or farther inside their rank's subdomain than an "
+                   "element is long)\n", id, kinds[0], kinds[1], kinds[2], kinds[3]);
   std::vector<Located> sites(nlocal);
   for (int i = 0, k = 0; i < nlocal; i++) {
     sites[i].elem = -1;
