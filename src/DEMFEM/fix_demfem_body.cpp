@@ -281,21 +281,24 @@ void FixDEMFEM::setup_prestress()
                  "prestress (it was written by a fix demfem without prestress particles), and "
                  "the packing it was measured on is no longer the current one", id);
     if (!sigma_measured_set) {
-      double vol, ncontact, scatter;
-      if (!packing_stress(sigma_measured, vol, ncontact, scatter,
+      // (the balance report's measurement of the same packing too)
+      PackingFigures &pk = reference_packing;
+      if (!packing_stress(sigma_measured, pk.vol, pk.ncontact, pk.scatter,
                           prestress_linear ? sigma_measured + 9 : nullptr))
-        error->all(FLERR, "Fix demfem: prestress particles: {}", vol == 0.0 ?
+        error->all(FLERR, "Fix demfem: prestress particles: {}", pk.vol == 0.0 ?
                    "no element lies wholly in the particle domain or the overlap region, where "
                    "the packing is measured" : "no contact between particles of the group in "
                    "the elements under the particles (is the packing prestressed?)");
       sigma_measured_set = 1;
+      std::copy_n(sigma_measured, 9, pk.sigma);
+      pk.measured = true;
       const double *m = sigma_measured;
       if (comm->me == 0)
         utils::logmesg(lmp, "Fix demfem {}: prestress measured from {} contacts in the covered "
                        "elements (volume {:.6g}): sxx {:.6g} syy {:.6g} szz {:.6g} sxy {:.6g} "
                        "sxz {:.6g} syz {:.6g}; element means scatter about it by {:.3g} (rms, "
-                       "relative)\n", id, (bigint) ncontact, vol, m[0], m[4], m[8], m[1], m[2],
-                       m[5], scatter);
+                       "relative)\n", id, (bigint) pk.ncontact, pk.vol, m[0], m[4], m[8], m[1],
+                       m[2], m[5], pk.scatter);
       if (prestress_linear && comm->me == 0)
         utils::logmesg(lmp, "Fix demfem {}: prestress particles linear: the mean at ({:.6g}, "
                        "{:.6g}, {:.6g}), applied gradients d/dx d/dy d/dz: {}\n", id, m[36], m[37],
@@ -860,10 +863,11 @@ void FixDEMFEM::report_balance()
 void FixDEMFEM::setup_reference()
 {
   if (!balance_pending) return;
+  PackingFigures &pk = reference_packing;
+  pk.measured = false;    // (setup_prestress measures the packing for prestress particles)
   update_body_loads();
   setup_prestress();
   check_prestress_balance();
-  PackingFigures &pk = reference_packing;
   auto pair = dynamic_cast<PairDEMFEMGranular *>(force->pair_match("demfem/granular", 1));
   const int *mask = atom->mask;
   double s[2] = {0.0, 0.0}, sall[2];
@@ -875,6 +879,7 @@ void FixDEMFEM::setup_reference()
   MPI_Allreduce(s, sall, 2, MPI_DOUBLE, MPI_SUM, world);
   pk.force_sum = sall[0];
   pk.contacts = sall[1];
-  pk.measured = !restart_nodal && sall[0] > 0.0 && sall[1] > 0.0 &&
-                packing_stress(pk.sigma, pk.vol, pk.ncontact, pk.scatter);
+  if (!pk.measured)
+    pk.measured = !restart_nodal && sall[0] > 0.0 && sall[1] > 0.0 &&
+                  packing_stress(pk.sigma, pk.vol, pk.ncontact, pk.scatter);
 }
