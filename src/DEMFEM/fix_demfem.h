@@ -375,6 +375,8 @@ class FixDEMFEM : public Fix {
   void make_local_model();
   void check_continuum_mass();
   void exchange_halo(double *);
+  std::vector<double> allgather(const std::vector<double> &, std::vector<int> * = nullptr);
+  std::vector<double> gather_to_root(const double *, int);
   std::vector<double> gather_owned(const double *, int);
   std::vector<int32_t> gather_elements();
   void fetch_row(int, double *);

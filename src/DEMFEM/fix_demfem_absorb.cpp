@@ -265,7 +265,7 @@ void FixDEMFEM::absorb_setup()
   }
   const std::vector<Located> at = locate_points(Xband);
   release_locator();
-  std::vector<int> mine;    // this rank's band particles' elements
+  std::vector<double> mine;    // this rank's band particles' elements
   tagint outside = MAXTAGINT;
   std::string msg;
   for (size_t k = 0; k < at.size(); k++) {
@@ -285,16 +285,8 @@ void FixDEMFEM::absorb_setup()
   const int n = (int) mine.size();
   std::sort(mine.begin(), mine.end());
   mine.erase(std::unique(mine.begin(), mine.end()), mine.end());
-  const int np = comm->nprocs;
-  std::vector<int> counts(np), displ(np);
-  const int nmine = (int) mine.size();
-  MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
-  int total = 0;
-  for (int p = 0; p < np; p++) displ[p] = total, total += counts[p];
-  std::vector<int> elems(total + 1);
-  MPI_Allgatherv(mine.data(), nmine, MPI_INT, elems.data(), counts.data(), displ.data(), MPI_INT,
-                 world);
-  elems.resize(total);
+  const std::vector<double> every = allgather(mine);
+  std::vector<int> elems(every.begin(), every.end());
   std::sort(elems.begin(), elems.end());
   elems.erase(std::unique(elems.begin(), elems.end()), elems.end());
   // the band's mesh: its elements in increasing id, so that a point on a shared face is found

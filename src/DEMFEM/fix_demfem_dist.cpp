@@ -325,6 +325,39 @@ void FixDEMFEM::exchange_halo(double *X)
 }
 
 /* ----------------------------------------------------------------------
+   every rank's values, in rank order: on every rank (allgather; offsets, if
+   given, [nprocs + 1]: where each rank's begin), or on rank 0 only
+   (gather_to_root; elsewhere empty).  Collective.
+------------------------------------------------------------------------- */
+
+std::vector<double> FixDEMFEM::allgather(const std::vector<double> &mine, std::vector<int> *offsets)
+{
+  const int np = comm->nprocs, n = (int) mine.size();
+  std::vector<int> counts(np), displ(np + 1, 0);
+  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  for (int p = 0; p < np; p++) displ[p + 1] = displ[p] + counts[p];
+  std::vector<double> all(displ[np] + 1);
+  MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displ.data(), MPI_DOUBLE,
+                 world);
+  all.resize(displ[np]);
+  if (offsets) *offsets = displ;
+  return all;
+}
+
+std::vector<double> FixDEMFEM::gather_to_root(const double *mine, int n)
+{
+  const int np = comm->nprocs;
+  std::vector<int> counts(np), displ(np + 1, 0);
+  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, world);
+  for (int p = 0; p < np; p++) displ[p + 1] = displ[p] + counts[p];
+  std::vector<double> all(comm->me == 0 ? displ[np] + 1 : 1);
+  MPI_Gatherv(mine, n, MPI_DOUBLE, all.data(), counts.data(), displ.data(), MPI_DOUBLE, 0, world);
+  if (comm->me != 0) return {};
+  all.resize(displ[np]);
+  return all;
+}
+
+/* ----------------------------------------------------------------------
    the owned rows of X [owned nodes][width] (in lnode order) of every rank,
    on rank 0 in mesh order [nn][width] (elsewhere: empty).  For the writers
    (dump_mesh, restart files): rank 0 holds the whole mesh's rows while it
@@ -333,23 +366,14 @@ void FixDEMFEM::exchange_halo(double *X)
 
 std::vector<double> FixDEMFEM::gather_owned(const double *X, int width)
 {
-  const int np = comm->nprocs, me = comm->me;
-  std::vector<int> counts(np), displ(np);
-  MPI_Gather(&nowned, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, world);
-  int total = 0;
-  for (int p = 0; p < np; p++) displ[p] = total, total += counts[p];
-  std::vector<int> ids(me == 0 ? total + 1 : 1);
-  MPI_Gatherv(lnode.data(), nowned, MPI_INT, ids.data(), counts.data(), displ.data(), MPI_INT, 0,
-              world);
-  for (int p = 0; p < np; p++) counts[p] *= width, displ[p] *= width;
-  std::vector<double> rows(me == 0 ? (size_t) total * width + 1 : 1);
-  MPI_Gatherv(X, nowned * width, MPI_DOUBLE, rows.data(), counts.data(), displ.data(), MPI_DOUBLE,
-              0, world);
+  const std::vector<double> owned(lnode.begin(), lnode.begin() + nowned);
+  const std::vector<double> ids = gather_to_root(owned.data(), nowned);
+  const std::vector<double> rows = gather_to_root(X, nowned * width);
   std::vector<double> out;
-  if (me != 0) return out;
+  if (comm->me != 0) return out;
   out.assign((size_t) nn * width, 0.0);
-  for (int k = 0; k < total; k++)
-    std::copy_n(&rows[(size_t) k * width], width, &out[(size_t) ids[k] * width]);
+  for (size_t k = 0; k < ids.size(); k++)
+    std::copy_n(&rows[k * width], width, &out[(size_t) ids[k] * width]);
   return out;
 }
 
@@ -489,20 +513,15 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
     else
       located[3]++;
   }
-  int nmine = (int) mine.size(), total = 0;
-  std::vector<int> counts(np), displ(np);
-  MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
-  for (int p = 0; p < np; p++) displ[p] = total, total += counts[p];
-  located[2] += nmine / 4;
+  located[2] += (bigint) mine.size() / 4;
   if (kinds)
     for (int k = 0; k < 4; k++) kinds[k] += located[k];
-  if (total == 0) return out;
-  std::vector<double> all(total);
-  MPI_Allgatherv(mine.data(), nmine, MPI_DOUBLE, all.data(), counts.data(), displ.data(),
-                 MPI_DOUBLE, world);
+  std::vector<int> from;
+  const std::vector<double> all = allgather(mine, &from);
+  if (all.empty()) return out;    // (the same on every rank)
   for (auto &v : reply) v.clear();
   for (int p = 0; p < np; p++)
-    for (int k = displ[p]; k < displ[p] + counts[p]; k += 4) {
+    for (int k = from[p]; k < from[p + 1]; k += 4) {
       Located r;
       if (answer(&all[k + 1], r) == me) pack(reply[p], (int) all[k], r);
     }
@@ -536,29 +555,22 @@ std::vector<std::vector<double>> FixDEMFEM::exchange_all(const std::vector<std::
 
 std::vector<int32_t> FixDEMFEM::gather_elements()
 {
-  const int np = comm->nprocs, me = comm->me;
   const int32_t ne = demfem_partition_num_elems(part);
   const int32_t *elems = ne ? demfem_partition_elems(part) : nullptr;
   const unsigned char *counted = ne ? demfem_partition_elem_counted(part) : nullptr;
   const int32_t *lconn = lmesh ? demfem_mesh_connectivity(lmesh) : nullptr;
-  std::vector<int32_t> mine;    // per counted element: its id, then its nodes' ids
+  std::vector<double> mine;    // per counted element: its id, then its nodes' ids
   for (int32_t e = 0; e < ne; e++) {
     if (!counted[e]) continue;
     mine.push_back(elems[e]);
     for (int a = 0; a < npe; a++) mine.push_back(lnode[lconn[(size_t) e * npe + a]]);
   }
-  int n = (int) mine.size();
-  std::vector<int> counts(np), displ(np);
-  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, world);
-  int total = 0;
-  for (int p = 0; p < np; p++) displ[p] = total, total += counts[p];
-  std::vector<int32_t> all(me == 0 ? total + 1 : 1);
-  MPI_Gatherv(mine.data(), n, MPI_INT, all.data(), counts.data(), displ.data(), MPI_INT, 0, world);
+  const std::vector<double> all = gather_to_root(mine.data(), (int) mine.size());
   std::vector<int32_t> conn;
-  if (me != 0) return conn;
+  if (comm->me != 0) return conn;
   conn.assign((size_t) mesh_elems * npe, -1);
-  for (int k = 0; k < total; k += npe + 1)
-    std::copy_n(&all[k + 1], npe, &conn[(size_t) all[k] * npe]);
+  for (size_t k = 0; k < all.size(); k += npe + 1)
+    for (int a = 0; a < npe; a++) conn[(size_t) all[k] * npe + a] = (int32_t) all[k + 1 + a];
   return conn;
 }
 

@@ -245,15 +245,8 @@ void FixDEMFEM::assign_slots(const std::vector<Located> &sites)
     for (int a = 0; a < npe; a++) mine.push_back(sites[i].N[a]);
   }
   const int REC = 5 + 2 * npe;
-  int nmine = (int) mine.size();
-  std::vector<int> rc(comm->nprocs), displ(comm->nprocs);
-  MPI_Allgather(&nmine, 1, MPI_INT, rc.data(), 1, MPI_INT, world);
-  int tot = 0;
-  for (int p = 0; p < comm->nprocs; p++) displ[p] = tot, tot += rc[p];
-  std::vector<double> allrec(tot + 1);
-  MPI_Allgatherv(mine.data(), nmine, MPI_DOUBLE, allrec.data(), rc.data(), displ.data(), MPI_DOUBLE,
-                 world);
-  const int nrec = tot / REC;
+  const std::vector<double> allrec = allgather(mine);
+  const int nrec = (int) allrec.size() / REC;
   std::vector<int> order(nrec);
   for (int k = 0; k < nrec; k++) order[k] = k;
   std::sort(order.begin(), order.end(),
