@@ -36,7 +36,6 @@
 #include "pair_demfem_granular.h"
 
 #include "demfem_coupling.h"
-#include "demfem_fe.h"
 #include "demfem_held.h"
 #include "demfem_locate.h"
 #include "demfem_mesh.h"
@@ -69,7 +68,7 @@ const char cite_fix_demfem[] =
 /* ---------------------------------------------------------------------- */
 
 FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
-    Fix(lmp, narg, arg), mesh(nullptr), fe(nullptr), loc(nullptr), cpl(nullptr),
+    Fix(lmp, narg, arg), mesh(nullptr), loc(nullptr), cpl(nullptr),
     held(nullptr), part(nullptr), lmesh(nullptr), lwfe(nullptr), pa(nullptr), role(nullptr),
     slot(nullptr), band_mesh(nullptr), band_loc(nullptr)
 {
@@ -86,7 +85,6 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   e_strain = e_ext = dissipated = ke_prev = absorbed = 0.0;
   built = restart_nodal = 0;
   nowned = nown_out = 0;
-  elem_materials = 0;
   for (int &n : elem_counts) n = 0;
   row_cache_node = -1;
   zcomm = MPI_COMM_NULL;
@@ -110,8 +108,6 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
   npe = demfem_elem_num_nodes(demfem_mesh_elem_type(mesh));
   mesh_hash = mesh_checksum();
   reference_packing.measured = false;
-  node_role.assign(nn, DEMFEM_NODE_FREE);
-  dof_hold.assign((size_t) nn * ndof, HOLD_NONE);    // (the nodal state: at the first run)
 
   // fix settings
   time_integrate = 1;
@@ -183,7 +179,6 @@ FixDEMFEM::~FixDEMFEM()
   demfem_mesh_destroy(lmesh);
   demfem_partition_destroy(part);
   demfem_locator_destroy(loc);
-  demfem_fe_destroy(fe);
   demfem_mesh_destroy(mesh);
 }
 
@@ -291,10 +286,7 @@ void FixDEMFEM::init() try
   dtv = update->dt;
   dtf = 0.5 * update->dt * force->ftm2v;
 
-  if (!built) {    // the materials' formulas are evaluated at the first run
-    make_models();
-    build();
-  }
+  if (!built) build();    // (the materials' formulas are evaluated at the first run)
   check_roles();
   update_zone_comm();    // (atoms may have moved between runs)
   zone_changes = 0;

@@ -40,13 +40,13 @@ FixStyle(demfem,FixDEMFEM);
 #include "demfem_material.h"
 
 #include <map>
+#include <set>
 #include <string>
 #include <unordered_map>
 #include <utility>
 #include <vector>
 
 struct demfem_mesh;
-struct demfem_fe;
 struct demfem_wfe;
 struct demfem_locator;
 struct demfem_coupling;
@@ -153,25 +153,28 @@ class FixDEMFEM : public Fix {
   static bool is_keyword(const std::string &);
   void parse_mesh(int &, int, char **);
   void parse_subsets(int &, int, char **);
+  void check_sets();
+  std::set<std::string> node_sets;    // the names of the mesh's node sets
   int modify_node(int, char **);
   int modify_affine(int, char **);
 
-  // ---- mesh and models.  The whole mesh (replicated) serves the build of the roles and the
-  // partition at the first run, and is freed then (release_mesh: null from there on)
+  // ---- the whole mesh (replicated) until the partition, its node, element and face sets
+  // and the absorbing band's elements at the first run; freed then (release_mesh: null from
+  // there on)
   demfem_mesh *mesh;
-  demfem_fe *fe;    // the whole mesh's materials and face loads, until the roles are set
   demfem_locator *loc;    // of the held elements, through locator(); freed by release_locator
   demfem_locator *locator();
   void release_locator();
   void release_mesh();
   // a located point: its element (mesh id; -1: outside the mesh), the element's nodes (mesh
-  // ids) and the shape functions there, and the rank that counts the element in sums (the
-  // owner of its first node)
+  // ids) and the shape functions there, the rank that counts the element in sums (the
+  // owner of its first node), and whether a node of the element is prescribed
   struct Located {
     int32_t elem;
     int32_t node[DEMFEM_MAX_NPE];
     double N[DEMFEM_MAX_NPE];
     int counter;
+    int prescribed;
   };
   // (kinds, if given, adds up the points of each kind on this rank: found by it, by the
   // owner of a face node, by every rank, outside the mesh)
@@ -207,19 +210,17 @@ class FixDEMFEM : public Fix {
   };
   std::vector<MaterialSpec> materials;    // [0]: the whole mesh, then element sets in order
   double uniform_rho;                     // the mesh's density; NaN when it varies
-  int elem_materials;                     // a material per element (else materials[0])
   void parse_material(int &, int, char **);
   void check_materials();
   void read_material_file(const std::string &, demfem_material &);
   std::string read_material_lines(FILE *, const std::string &, demfem_material &);
-  void make_models();
+  std::vector<demfem_material> held_materials();
 
   // ---- the partition weight (fix_demfem_weight.cpp)
   static constexpr int WEIGHT_VARIABLE = 16;    // weight v_name (the core's profiles are 0-2)
   int wprofile;    // DEMFEM_WEIGHT_STEP/LINEAR/CUBIC, or WEIGHT_VARIABLE
   double wdir[3], ws0, ws1;
   RefFormula wvar;               // weight v_name
-  std::vector<double> node_w;    // w at the nodes' reference positions (the build's only)
   int weight_index;              // the pair style's weight vector
 
   double weight_at(const double *, std::string *) const;
@@ -298,12 +299,10 @@ class FixDEMFEM : public Fix {
   std::vector<double> Fext;      // the face loads
   std::vector<double> Vw;        // int (1 - w) N_a dV, per DOF (body force densities)
   std::vector<double> Fnode;     // the FE nodal forces of the step
-  // the whole mesh's roles and holds [nn], [nn][ndof]: the build's only
-  std::vector<int> node_role;    // DEMFEM_NODE_FREE / PRESCRIBED
-  std::vector<int> dof_hold;     // HOLD_* per nodal DOF
-  // the same per stored row, from the build on (setup_rows): the role, the holds, the weight
-  // w and the reference position [rows][dim]; the minimizer's extra DOF of each stored DOF
-  // (mesh order), or -1
+  // per stored row (the local rows from the partition on, Z's other rows from setup_zone):
+  // the role (DEMFEM_NODE_FREE / PRESCRIBED), the holds (HOLD_* [rows][ndof]), the weight w,
+  // the reference position [rows][dim]; the minimizer's extra DOF of each stored DOF (mesh
+  // order), or -1
   std::vector<int> row_role, row_hold, row_extra;
   std::vector<double> row_w, row_X;
 
@@ -318,6 +317,7 @@ class FixDEMFEM : public Fix {
   std::vector<double> held_val;     // their bc values
 
   void build();
+  void setup_local_nodes();
   void check_roles();
   std::vector<Located> assign_roles();
   void assign_slots(const std::vector<Located> &);
@@ -366,9 +366,10 @@ class FixDEMFEM : public Fix {
   std::vector<double> row_cache;
 
   void setup_partition();
+  void restrict_sets();
   void setup_zone(const std::vector<int32_t> &, const std::vector<int32_t> &);
   void setup_storage();
-  void setup_rows();
+  void number_min_dofs();
   int stored_row(int) const;
   int stored_node(int) const;
   int zone_index(int) const;

@@ -27,6 +27,7 @@
 #include "demfem_element.h"
 #include "demfem_locate.h"
 #include "demfem_mesh.h"
+#include "demfem_partition.h"
 
 #include <algorithm>
 #include <cmath>
@@ -240,8 +241,8 @@ double FixDEMFEM::absorb_fine_ke()
 }
 
 /* ----------------------------------------------------------------------
-   at the build: the band's elements (the whole mesh's that hold a band particle, over all
-   ranks) and their nodes, as a mesh of their own with its locator; the band's size in the
+   at the build: the band's elements (those that hold a band particle, over all ranks, each
+   from the rank that counts it) and their nodes, as a mesh of their own with its locator; the band's size in the
    log.  A band particle outside the mesh has no v^h: an error.  Explicit in time, so warn
    where gamma dt is not small
 ------------------------------------------------------------------------- */
@@ -289,23 +290,45 @@ void FixDEMFEM::absorb_setup()
   std::vector<int> elems(every.begin(), every.end());
   std::sort(elems.begin(), elems.end());
   elems.erase(std::unique(elems.begin(), elems.end()), elems.end());
+  // each element from the rank that counts it: its id, its nodes' ids and positions
+  const int32_t ne = demfem_partition_num_elems(part);
+  const int32_t *held = ne ? demfem_partition_elems(part) : nullptr;    // increasing ids
+  const unsigned char *counted = ne ? demfem_partition_elem_counted(part) : nullptr;
+  const int32_t *lconn = lmesh ? demfem_mesh_connectivity(lmesh) : nullptr;
+  const int W = 1 + npe * (1 + dim);
+  std::vector<double> records;
+  for (int e : elems) {
+    const int32_t *k = std::lower_bound(held, held + ne, e);
+    if (k == held + ne || *k != e || !counted[k - held]) continue;
+    records.push_back(e);
+    const int32_t *c = lconn + (size_t) (k - held) * npe;
+    for (int a = 0; a < npe; a++) records.push_back(lnode[c[a]]);
+    for (int a = 0; a < npe; a++)
+      records.insert(records.end(), &row_X[(size_t) c[a] * dim], &row_X[(size_t) (c[a] + 1) * dim]);
+  }
+  const std::vector<double> band_elems = allgather(records);
+  std::vector<int> order(band_elems.size() / W);
+  for (size_t k = 0; k < order.size(); k++) order[k] = (int) k;
   // the band's mesh: its elements in increasing id, so that a point on a shared face is found
   // in the element the whole mesh's locator gives (the lowest id)
-  const int32_t *conn = demfem_mesh_connectivity(mesh);
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return band_elems[(size_t) a * W] < band_elems[(size_t) b * W]; });
   absorb_nodes.clear();
-  for (int e : elems)
-    absorb_nodes.insert(absorb_nodes.end(), conn + (size_t) e * npe, conn + (size_t) (e + 1) * npe);
+  for (int k : order)
+    for (int a = 0; a < npe; a++) absorb_nodes.push_back((int) band_elems[(size_t) k * W + 1 + a]);
   std::sort(absorb_nodes.begin(), absorb_nodes.end());
   absorb_nodes.erase(std::unique(absorb_nodes.begin(), absorb_nodes.end()), absorb_nodes.end());
   std::vector<double> bx(absorb_nodes.size() * dim + 1);
-  const double *Y = demfem_mesh_coords(mesh);
-  for (size_t k = 0; k < absorb_nodes.size(); k++)
-    std::copy_n(&Y[(size_t) absorb_nodes[k] * dim], dim, &bx[k * dim]);
   std::vector<int32_t> bconn(elems.size() * npe + 1);
-  for (size_t k = 0; k < elems.size() * npe; k++)
-    bconn[k] = (int32_t) (std::lower_bound(absorb_nodes.begin(), absorb_nodes.end(),
-                                           conn[(size_t) elems[k / npe] * npe + k % npe]) -
-                          absorb_nodes.begin());
+  for (size_t j = 0; j < order.size(); j++) {
+    const double *r = &band_elems[(size_t) order[j] * W];
+    for (int a = 0; a < npe; a++) {
+      const int32_t b = (int32_t) (std::lower_bound(absorb_nodes.begin(), absorb_nodes.end(),
+                                                    (int) r[1 + a]) - absorb_nodes.begin());
+      bconn[j * npe + a] = b;
+      std::copy_n(r + 1 + npe + a * dim, dim, &bx[(size_t) b * dim]);
+    }
+  }
   demfem_error err;
   if (!elems.empty() &&
       (demfem_mesh_create((demfem_elem_type) mesh_type, (int32_t) absorb_nodes.size(), bx.data(),

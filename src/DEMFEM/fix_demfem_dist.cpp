@@ -29,7 +29,6 @@
 #include "utils.h"
 
 #include "demfem_coupling.h"
-#include "demfem_fe.h"
 #include "demfem_held.h"
 #include "demfem_locate.h"
 #include "demfem_mesh.h"
@@ -44,7 +43,15 @@ using namespace LAMMPS_NS;
 
 namespace {
 constexpr int HALO_TAG = 0xDEF;
+
+// v with exactly n entries, the first kept (a vector's own growth would double its capacity)
+template <typename T> void resize_exactly(std::vector<T> &v, size_t n)
+{
+  std::vector<T> w(n);
+  std::copy_n(v.begin(), std::min(n, v.size()), w.begin());
+  v.swap(w);
 }
+}    // namespace
 
 /* ----------------------------------------------------------------------
    node owners from LAMMPS's decomposition now, the held elements and the
@@ -67,10 +74,13 @@ void FixDEMFEM::setup_partition()
   const int32_t *ln = demfem_partition_local_nodes(part);
   lnode.assign(ln, ln + nl);
   nowned = demfem_partition_num_owned(part);
+  row_X.resize((size_t) nl * dim + 1);
+  for (int32_t l = 0; l < nl; l++) std::copy_n(&Y[(size_t) lnode[l] * dim], dim, &row_X[(size_t) l * dim]);
   alloc_local_array(nowned);
   if (demfem_partition_num_elems(part) > 0 &&
       demfem_partition_local_mesh(part, mesh, &lmesh, &err))
     error->one(FLERR, "Fix demfem: local mesh: {}", err.message);
+  if (lmesh) restrict_sets();
   Floc.assign((size_t) nl * ndof + 1, 0.0);
   Fnode.assign((size_t) nowned * ndof + 1, 0.0);
 
@@ -83,42 +93,144 @@ void FixDEMFEM::setup_partition()
     halo_off[nb + k + 1] = halo_off[nb + k] + demfem_partition_recv_list(part, k, &list);
   halo_buf.assign((size_t) halo_off[2 * nb] * ndof + 1, 0.0);
   halo_req.resize(2 * nb);
+  release_mesh();    // (every rank has what it needs of it: lmesh, its sets, row_X)
 }
 
 /* ----------------------------------------------------------------------
-   Z from the columns of the interpolation rows; the stored rows (the local
-   nodes, then Z's other nodes); the nodes this rank integrates: its owned
-   nodes outside Z, then every free node of Z
+   the whole mesh's named sets on the held elements (lmesh), in the local
+   numbering and in each set's order: node sets on the local nodes, element
+   sets on the held elements, face sets on the faces with an owned node
+   (those that load this rank's nodes; their elements are held, so lmesh
+   orients them as the whole mesh does).  Every set is there, empty or not
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::restrict_sets()
+{
+  const int32_t ne = demfem_partition_num_elems(part);
+  const int32_t *held = demfem_partition_elems(part);    // increasing ids
+  const int npf = demfem_elem_face_num_nodes((demfem_elem_type) mesh_type);
+  demfem_error err;
+  demfem_code rc = DEMFEM_OK;
+  for (int kind : {DEMFEM_SET_NODE, DEMFEM_SET_ELEM, DEMFEM_SET_FACE}) {
+    const auto k = (demfem_set_kind) kind;
+    for (int i = 0; i < demfem_mesh_num_sets(mesh, k) && rc == DEMFEM_OK; i++) {
+      const char *name = demfem_mesh_set_name(mesh, k, i);
+      int32_t n;
+      const int32_t *ids;
+      std::vector<int32_t> mine;
+      if (k == DEMFEM_SET_NODE) {
+        demfem_mesh_node_set(mesh, name, &n, &ids, nullptr);
+        for (int32_t j = 0; j < n; j++) {
+          const int32_t l = demfem_partition_local_index(part, ids[j]);
+          if (l >= 0) mine.push_back(l);
+        }
+        rc = demfem_mesh_add_node_set(lmesh, name, (int32_t) mine.size(), mine.data(), &err);
+      } else if (k == DEMFEM_SET_ELEM) {
+        demfem_mesh_elem_set(mesh, name, &n, &ids, nullptr);
+        for (int32_t j = 0; j < n; j++) {
+          const int32_t *e = std::lower_bound(held, held + ne, ids[j]);
+          if (e != held + ne && *e == ids[j]) mine.push_back((int32_t) (e - held));
+        }
+        rc = demfem_mesh_add_elem_set(lmesh, name, (int32_t) mine.size(), mine.data(), &err);
+      } else {
+        demfem_mesh_face_set(mesh, name, &n, &ids, nullptr);
+        for (int32_t f = 0; f < n; f++) {
+          int32_t l[4];
+          bool owned = false;
+          for (int a = 0; a < npf; a++) {
+            l[a] = demfem_partition_local_index(part, ids[(size_t) f * npf + a]);
+            owned |= (l[a] >= 0 && l[a] < nowned);
+          }
+          if (owned) mine.insert(mine.end(), l, l + npf);
+        }
+        rc = demfem_mesh_add_face_set(lmesh, name, (int32_t) (mine.size() / npf), mine.data(), &err);
+      }
+    }
+  }
+  if (rc) error->one(FLERR, "Fix demfem: local mesh: {}", err.message);
+}
+
+/* ----------------------------------------------------------------------
+   Z: the prescribed nodes, the columns of the interpolation rows and the
+   absorbing band's nodes, each from its owner with its row (role, weight,
+   reference position, holds with their bc values, minimizer DOFs); the
+   stored rows (the local nodes, then Z's other nodes); the nodes this rank
+   integrates: its owned nodes outside Z, then every free node of Z
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<int32_t> &gcol)
 {
-  std::vector<char> in(nn, 0);    // (a transient of the setup)
-  for (int a = 0; a < nn; a++) in[a] = (node_role[a] == DEMFEM_NODE_PRESCRIBED);
-  for (size_t k = 0; k < (size_t) nfit * npe; k++) in[fcol[k]] = 1;
-  for (size_t k = 0; k < (size_t) nghost * npe; k++) in[gcol[k]] = 1;
-  for (int a : absorb_nodes) in[a] = 1;
-  znode.clear();
-  for (int a = 0; a < nn; a++)
-    if (in[a]) znode.push_back(a);
   const int nl = (int) lnode.size();
-  zextra.clear();
-  zrow.assign(znode.size(), -1);
-  for (size_t z = 0; z < znode.size(); z++) {
-    int l = demfem_partition_local_index(part, znode[z]);
-    if (l < 0) l = nl + (int) zextra.size(), zextra.push_back(znode[z]);
-    zrow[z] = l;
+  std::vector<char> in(nowned + 1, 0);    // the owned nodes in Z
+  for (int l = 0; l < nowned; l++) in[l] = (row_role[l] == DEMFEM_NODE_PRESCRIBED);
+  auto mark = [&](int a) {
+    const int l = demfem_partition_local_index(part, a);
+    if (l >= 0 && l < nowned) in[l] = 1;
+  };
+  for (size_t k = 0; k < (size_t) nfit * npe; k++) mark(fcol[k]);
+  for (size_t k = 0; k < (size_t) nghost * npe; k++) mark(gcol[k]);
+  for (int a : absorb_nodes) mark(a);
+  std::vector<double> value((size_t) nowned * ndof + 1, 0.0);    // the owned rows' bc values
+  for (size_t h = 0; h < held_dofs.size(); h++)
+    if (held_dofs[h] < (size_t) nowned * ndof) value[held_dofs[h]] = held_val[h];
+  // a row travels as doubles: node, role, w, X[dim], then per DOF hold, bc value, extra DOF
+  const int W = 3 + dim + 3 * ndof;
+  std::vector<double> mine;
+  for (int l = 0; l < nowned; l++) {
+    if (!in[l]) continue;
+    mine.insert(mine.end(), {(double) lnode[l], (double) row_role[l], row_w[l]});
+    mine.insert(mine.end(), &row_X[(size_t) l * dim], &row_X[(size_t) (l + 1) * dim]);
+    for (int d = 0; d < ndof; d++) {
+      const size_t k = (size_t) l * ndof + d;
+      mine.insert(mine.end(), {(double) row_hold[k], value[k], (double) row_extra[k]});
+    }
   }
+  const std::vector<double> all = allgather(mine);
+  const int nz = (int) (all.size() / W);
+  std::vector<int> order(nz);
+  for (int z = 0; z < nz; z++) order[z] = z;
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return all[(size_t) a * W] < all[(size_t) b * W]; });
+  znode.resize(nz);
+  zextra.clear();
+  zrow.assign(nz, -1);
+  for (int z = 0; z < nz; z++) {
+    znode[z] = (int) all[(size_t) order[z] * W];
+    zrow[z] = demfem_partition_local_index(part, znode[z]);
+    if (zrow[z] < 0) zrow[z] = nl + (int) zextra.size(), zextra.push_back(znode[z]);
+  }
+  // the row arrays at their final sizes (one entry of padding per array of DOFs or positions)
+  const size_t nrow = (size_t) nl + zextra.size();
+  resize_exactly(row_role, nrow), resize_exactly(row_w, nrow);
+  resize_exactly(row_X, nrow * dim + 1);
+  resize_exactly(row_hold, nrow * ndof + 1), resize_exactly(row_extra, nrow * ndof + 1);
+  for (int z = 0; z < nz; z++) {
+    const size_t row = zrow[z];
+    if (row < (size_t) nl) continue;
+    const double *r = &all[(size_t) order[z] * W];
+    row_role[row] = (int) r[1];
+    row_w[row] = r[2];
+    std::copy_n(r + 3, dim, &row_X[row * dim]);
+    for (int d = 0; d < ndof; d++) {
+      const double *h = r + 3 + dim + 3 * d;
+      row_hold[row * ndof + d] = (int) h[0];
+      row_extra[row * ndof + d] = (int) h[2];
+      if ((int) h[0] == HOLD_NONE) continue;
+      held_dofs.push_back(row * ndof + d);
+      held_hold.push_back((int) h[0]);
+      held_val.push_back(h[1]);
+    }
+  }
+  row_hold[nrow * ndof] = HOLD_NONE, row_extra[nrow * ndof] = -1;
   zslot.assign((size_t) nl + zextra.size(), -1);
-  for (size_t z = 0; z < znode.size(); z++) zslot[zrow[z]] = (int) z;
+  for (int z = 0; z < nz; z++) zslot[zrow[z]] = z;
   int_nodes.clear();
   int_rows.clear();
   for (int l = 0; l < nowned; l++)
     if (zslot[l] < 0) int_nodes.push_back(lnode[l]), int_rows.push_back(l);
   nown_out = (int) int_nodes.size();
-  for (size_t z = 0; z < znode.size(); z++)
-    if (node_role[znode[z]] == DEMFEM_NODE_FREE) int_nodes.push_back(znode[z]), int_rows.push_back(zrow[z]);
-  zu.assign(znode.size() * ndof + 1, 0.0);
+  for (int z = 0; z < nz; z++)
+    if (row_role[zrow[z]] == DEMFEM_NODE_FREE) int_nodes.push_back(znode[z]), int_rows.push_back(zrow[z]);
+  zu.assign((size_t) nz * ndof + 1, 0.0);
   zr.assign(zu.size(), 0.0);
 }
 
@@ -144,35 +256,56 @@ void FixDEMFEM::setup_storage()
 }
 
 /* ----------------------------------------------------------------------
-   what the stored rows need of the whole mesh's per-node data after the
-   build (release_mesh): roles, holds, weights, reference positions, and
-   the minimizer's extra DOFs, numbered in mesh order as LAMMPS's extra
-   global DOFs are (the same on every rank, whatever the rank count)
+   the minimizer's extra DOFs: the free nodal DOFs without a bc, numbered in
+   mesh order as LAMMPS's extra global DOFs are (the same whatever the rank
+   count), on the local rows (row_extra; -1 for the others).  A prefix sum
+   in node order: each owner sends its nodes' counts to the rank of the
+   node's block of ids, which returns the node's first number
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::setup_rows()
+void FixDEMFEM::number_min_dofs()
 {
-  const int nrow = (int) zslot.size();
-  const double *Y = demfem_mesh_coords(mesh);
-  row_role.resize(nrow);
-  row_w.resize(nrow);
-  row_X.resize((size_t) nrow * dim + 1);
-  row_hold.resize((size_t) nrow * ndof + 1);
-  for (int r = 0; r < nrow; r++) {
-    const int a = stored_node(r);
-    row_role[r] = node_role[a];
-    row_w[r] = node_w[a];
-    std::copy_n(&Y[(size_t) a * dim], dim, &row_X[(size_t) r * dim]);
-    std::copy_n(&dof_hold[(size_t) a * ndof], ndof, &row_hold[(size_t) r * ndof]);
+  const int np = comm->nprocs, nl = (int) lnode.size();
+  auto is_extra = [&](int l, int d) {
+    return row_role[l] != DEMFEM_NODE_PRESCRIBED && row_hold[(size_t) l * ndof + d] == HOLD_NONE;
+  };
+  std::vector<std::vector<double>> to(np);    // node, count
+  for (int l = 0; l < nowned; l++) {
+    int c = 0;
+    for (int d = 0; d < ndof; d++) c += is_extra(l, d);
+    const int block = (int) ((int64_t) lnode[l] * np / nn);
+    to[block].insert(to[block].end(), {(double) lnode[l], (double) c});
   }
-  std::vector<int> extra_of(dof_hold.size(), -1);    // (a transient of the build)
-  nmin_dofs = 0;
-  for (size_t k = 0; k < dof_hold.size(); k++)
-    if (node_role[k / ndof] != DEMFEM_NODE_PRESCRIBED && dof_hold[k] == HOLD_NONE)
-      extra_of[k] = nmin_dofs++;
-  row_extra.resize((size_t) nrow * ndof + 1);
-  for (int r = 0; r < nrow; r++)
-    std::copy_n(&extra_of[(size_t) stored_node(r) * ndof], ndof, &row_extra[(size_t) r * ndof]);
+  std::vector<std::vector<double>> got = exchange_all(to);
+  std::vector<std::pair<int, double *>> nodes;    // this block's nodes: id, its count's slot
+  for (auto &buf : got)
+    for (size_t k = 0; k < buf.size(); k += 2) nodes.emplace_back((int) buf[k], &buf[k + 1]);
+  std::sort(nodes.begin(), nodes.end());
+  int total = 0, base = 0;
+  for (auto &n : nodes) {
+    const int c = (int) *n.second;
+    *n.second = total;    // the count's slot returns the node's offset in the block
+    total += c;
+  }
+  MPI_Exscan(&total, &base, 1, MPI_INT, MPI_SUM, world);
+  if (comm->me == 0) base = 0;    // (MPI_Exscan leaves rank 0's result undefined)
+  MPI_Allreduce(&total, &nmin_dofs, 1, MPI_INT, MPI_SUM, world);
+  for (auto &n : nodes) *n.second += base;
+  const std::vector<std::vector<double>> first = exchange_all(got);
+
+  // the owned rows' numbers (in the order the counts were sent), then the halo's from the owners
+  std::vector<double> number((size_t) nl * ndof + 1, -1.0);
+  std::vector<size_t> next(np, 0);
+  for (int l = 0; l < nowned; l++) {
+    const int block = (int) ((int64_t) lnode[l] * np / nn);
+    int k = (int) first[block][next[block] + 1];
+    next[block] += 2;
+    for (int d = 0; d < ndof; d++)
+      if (is_extra(l, d)) number[(size_t) l * ndof + d] = k++;
+  }
+  exchange_halo(number.data());
+  row_extra.resize((size_t) nl * ndof);
+  for (size_t k = 0; k < row_extra.size(); k++) row_extra[k] = (int) number[k];
 }
 
 // the stored row of mesh node a, or -1 (not stored on this rank); the node of a stored row
@@ -210,12 +343,13 @@ void FixDEMFEM::make_local_model()
   const int32_t ne = part ? demfem_partition_num_elems(part) : 0;
   const int32_t *elems = ne ? demfem_partition_elems(part) : nullptr;
   demfem_error err;
-  if (lmesh && demfem_wfe_create(lmesh, demfem_fe_elem_material(fe, elems[0]), quad_order, &lwfe, &err))
+  const std::vector<demfem_material> table = held_materials();
+  const demfem_material *first = table.empty() ? &materials[0].constants : &table[0];
+  if (lmesh && demfem_wfe_create(lmesh, first, quad_order, &lwfe, &err))
     error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
-  if (lwfe && elem_materials) {    // (one material: the model's own, no table)
-    std::vector<demfem_material> table(ne);
+  if (lwfe && !table.empty()) {    // (one material: the model's own, no table)
     std::vector<int32_t> identity(ne);
-    for (int32_t e = 0; e < ne; e++) table[e] = *demfem_fe_elem_material(fe, elems[e]), identity[e] = e;
+    for (int32_t e = 0; e < ne; e++) identity[e] = e;
     if (demfem_wfe_set_materials(lwfe, ne, table.data(), identity.data(), &err))
       error->one(FLERR, "Fix demfem: local FE model: {}", err.message);
   }
@@ -400,7 +534,7 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
   const int n = (int) (X.size() / 3);
   const auto type = (demfem_elem_type) mesh_type;
   std::vector<Located> out(n);
-  for (Located &r : out) r.elem = -1, r.counter = -1;
+  for (Located &r : out) r.elem = -1, r.counter = -1, r.prescribed = 0;
   // the owner of each local node
   std::vector<int> owner(lnode.size(), me);
   const int32_t *list;
@@ -422,20 +556,22 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
     demfem_shape(type, xi, r.N, nullptr);
     const unsigned face = demfem_locate_face_nodes(type, xi, FACE_TOL);
     int lowest = -1, mine = 0;
+    r.prescribed = 0;
     for (int a = 0; a < npe; a++) {
       const int32_t l = lconn[(size_t) e * npe + a];
       r.node[a] = lnode[l];
+      r.prescribed |= (row_role[l] == DEMFEM_NODE_PRESCRIBED);
       if (!(face & (1u << a))) continue;
       mine |= (l < nowned);
       if (lowest < 0 || lnode[l] < lnode[lowest]) lowest = l;
     }
     return mine ? me : owner[lowest];
   };
-  // an answer travels as doubles: the point's index, the element, its counting rank, its
-  // nodes, the N
-  const int W = 3 + 2 * npe;
+  // an answer travels as doubles: the point's index, the element, its counting rank, whether
+  // a node is prescribed, its nodes, the N
+  const int W = 4 + 2 * npe;
   auto pack = [&](std::vector<double> &buf, int index, const Located &r) {
-    buf.insert(buf.end(), {(double) index, (double) r.elem, (double) r.counter});
+    buf.insert(buf.end(), {(double) index, (double) r.elem, (double) r.counter, (double) r.prescribed});
     for (int a = 0; a < npe; a++) buf.push_back(r.node[a]);
     for (int a = 0; a < npe; a++) buf.push_back(r.N[a]);
   };
@@ -443,7 +579,8 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
     Located &r = out[(int) b[0]];
     r.elem = (int32_t) b[1];
     r.counter = (int) b[2];
-    for (int a = 0; a < npe; a++) r.node[a] = (int32_t) b[3 + a], r.N[a] = b[3 + npe + a];
+    r.prescribed = (int) b[3];
+    for (int a = 0; a < npe; a++) r.node[a] = (int32_t) b[4 + a], r.N[a] = b[4 + npe + a];
   };
 
   std::vector<std::vector<double>> ask(np);
@@ -775,5 +912,5 @@ void FixDEMFEM::report_partition()
   }
   utils::logmesg(lmp, "Fix demfem {}: the continuum on {} ranks (owner computes), per rank: {} (of "
                  "{}); {}; {}; coupling zone {} nodes (replicated)\n", id, np, text[0],
-                 demfem_mesh_num_elems(mesh), text[1], text[2], znode.size());
+                 mesh_elems, text[1], text[2], znode.size());
 }

@@ -235,10 +235,34 @@ void FixDEMFEM::parse_args(int narg, char **arg)
   if (demfem_mesh_dim(mesh) != dim)
     error->all(FLERR, "Fix demfem: the mesh is {}d ({} elements) but the simulation is {}d",
                demfem_mesh_dim(mesh), demfem_elem_name(demfem_mesh_elem_type(mesh)), dim);
+  check_sets();
   if (region_match(overlap_id, nullptr) < 0)
     error->all(FLERR, "Fix demfem: overlap region {} does not exist", overlap_id);
   if (!particles_id.empty() && region_match(particles_id, nullptr) < 0)
     error->all(FLERR, "Fix demfem: particles region {} does not exist", particles_id);
+}
+
+/* ----------------------------------------------------------------------
+   the sets the keywords name exist (checked here, on the whole mesh; the
+   first run reads them on each rank's held elements); the names of the node
+   sets, which a bc target may be (else it is a region, which may be defined
+   after the fix)
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::check_sets()
+{
+  demfem_error err;
+  int32_t n;
+  const int32_t *ids;
+  for (const Load &l : loads)
+    if (demfem_mesh_face_set(mesh, l.set.c_str(), &n, &ids, &err))
+      error->all(FLERR, "Fix demfem: {}: {}", l.couple ? "couple" : "traction", err.message);
+  for (size_t s = 1; s < materials.size(); s++)
+    if (demfem_mesh_elem_set(mesh, materials[s].elem_set.c_str(), &n, &ids, &err))
+      error->all(FLERR, "Fix demfem: {}: {}", materials[s].what(), err.message);
+  node_sets.clear();
+  for (int i = 0; i < demfem_mesh_num_sets(mesh, DEMFEM_SET_NODE); i++)
+    node_sets.insert(demfem_mesh_set_name(mesh, DEMFEM_SET_NODE, i));
 }
 
 /* ----------------------------------------------------------------------

@@ -16,8 +16,8 @@
 #include "update.h"
 #include "utils.h"
 
-#include "demfem_fe.h"
 #include "demfem_mesh.h"
+#include "demfem_partition.h"
 #include "demfem_weighted_fe.h"
 
 #include <algorithm>
@@ -195,24 +195,24 @@ std::string FixDEMFEM::read_material_lines(FILE *fp, const std::string &file, de
 }
 
 /* ----------------------------------------------------------------------
-   the FE models, at the first run (the formulas' variables may be defined
-   after the fix): the material of each element is the whole mesh's, then
-   that of each element set containing it, in the order given (a later set
-   wins); formulas are evaluated at the element's reference centroid.  The
-   mesh is replicated, so every rank computes the same table and an error
-   is raised on all ranks alike.
+   the materials of the held elements, at the first run (the formulas'
+   variables may be defined after the fix), in the local order; empty when
+   one constant material covers the mesh.  An element's material is the
+   whole mesh's, then that of each element set containing it, in the order
+   given (a later set wins); formulas are evaluated at the element's
+   reference centroid.  Sets uniform_rho.  Collective.
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::make_models()
+std::vector<demfem_material> FixDEMFEM::held_materials()
 {
-  const int32_t ne = demfem_mesh_num_elems(mesh);
+  const int32_t ne = part ? demfem_partition_num_elems(part) : 0;
+  const int32_t *held = ne ? demfem_partition_elems(part) : nullptr;
   std::vector<int> spec_of(ne, 0);
   demfem_error err;
-  for (size_t s = 1; s < materials.size(); s++) {
-    int32_t n;
-    const int32_t *elems;
-    if (demfem_mesh_elem_set(mesh, materials[s].elem_set.c_str(), &n, &elems, &err))
-      error->all(FLERR, "Fix demfem: {}: {}", materials[s].what(), err.message);
+  for (size_t s = 1; s < materials.size(); s++) {    // (the sets exist: check_sets)
+    int32_t n = 0;
+    const int32_t *elems = nullptr;
+    if (lmesh) demfem_mesh_elem_set(lmesh, materials[s].elem_set.c_str(), &n, &elems, nullptr);
     for (int32_t i = 0; i < n; i++) spec_of[elems[i]] = (int) s;
   }
   int any_var = 0;
@@ -224,55 +224,57 @@ void FixDEMFEM::make_models()
                           fmt::format("{} constant {}", materials[s].what(), MATERIAL_CONSTANTS[k].name),
                           fmt::format("mat{}_{}", s, MATERIAL_CONSTANTS[k].name));
       }
-
-  // a table of one material per element unless one constant material covers the mesh
+  const bool elem_materials = (materials.size() > 1 || any_var);
   std::vector<demfem_material> table;
-  if (materials.size() > 1 || any_var) {
-    table.resize(ne);
-    const double *Y = demfem_mesh_coords(mesh);
-    const int32_t *conn = demfem_mesh_connectivity(mesh);
-    for (int32_t e = 0; e < ne; e++) {
-      const MaterialSpec &spec = materials[spec_of[e]];
-      double Xc[3] = {0.0, 0.0, 0.0};
-      for (int a = 0; a < npe; a++)
-        for (int d = 0; d < dim; d++) Xc[d] += Y[(size_t) conn[(size_t) e * npe + a] * dim + d] / npe;
-      demfem_material &m = table[e];
-      m = spec.constants;
-      for (int k = 0; k < NCONST; k++) {
-        if (spec.var[k].var.empty()) continue;
-        std::string why;
-        const double v = eval_ref_formula(spec.var[k], Xc, &why);
-        if (!std::isfinite(v))
-          error->all(FLERR, "Fix demfem: {} constant {} (variable {}) {} at the centroid ({}, {}, "
-                     "{}) of element {}", spec.what(), MATERIAL_CONSTANTS[k].name, spec.var[k].var,
-                     why.empty() ? fmt::format("is {}", v) : "cannot be evaluated: " + why,
-                     Xc[0], Xc[1], Xc[2], e);
-        m.*MATERIAL_CONSTANTS[k].field = v;
-      }
-      if (demfem_material_check(&m, dim, 1, &err))
-        error->all(FLERR, "Fix demfem: {} at element {} (centroid ({}, {}, {})): {}", spec.what(),
-                   e, Xc[0], Xc[1], Xc[2], err.message);
-    }
-  }
-  const demfem_material &first = table.empty() ? materials[0].constants : table[0];
-  if (demfem_fe_create(mesh, &first, &fe, &err)) lib_error("FE model", err.message);
-  uniform_rho = first.rho;
-  elem_materials = !table.empty();
-  if (!elem_materials) return;
+  uniform_rho = materials[0].constants.rho;
+  if (!elem_materials) return table;
 
-  std::vector<int32_t> identity(ne);
-  for (int32_t e = 0; e < ne; e++) identity[e] = e;
-  if (demfem_fe_set_materials(fe, ne, table.data(), identity.data(), &err))
-    lib_error("materials", err.message);
-  double Mmin = INFINITY, Mmax = -INFINITY;
-  for (const demfem_material &m : table) {
+  table.resize(ne);
+  const double *Y = lmesh ? demfem_mesh_coords(lmesh) : nullptr;
+  const int32_t *conn = lmesh ? demfem_mesh_connectivity(lmesh) : nullptr;
+  const unsigned char *counted = ne ? demfem_partition_elem_counted(part) : nullptr;
+  tagint bad = MAXTAGINT;    // the lowest-numbered element with a bad material
+  std::string msg;
+  double range[4] = {INFINITY, INFINITY, INFINITY, INFINITY};    // min M, -max M, min rho, -max rho
+  for (int32_t e = 0; e < ne; e++) {
+    const MaterialSpec &spec = materials[spec_of[e]];
+    double Xc[3] = {0.0, 0.0, 0.0};
+    for (int a = 0; a < npe; a++)
+      for (int d = 0; d < dim; d++) Xc[d] += Y[(size_t) conn[(size_t) e * npe + a] * dim + d] / npe;
+    demfem_material &m = table[e];
+    m = spec.constants;
+    std::string problem;
+    for (int k = 0; k < NCONST && problem.empty(); k++) {
+      if (spec.var[k].var.empty()) continue;
+      std::string why;
+      const double v = eval_ref_formula(spec.var[k], Xc, &why);
+      if (!std::isfinite(v))
+        problem = fmt::format("Fix demfem: {} constant {} (variable {}) {} at the centroid ({}, "
+                              "{}, {}) of element {}", spec.what(), MATERIAL_CONSTANTS[k].name,
+                              spec.var[k].var, why.empty() ? fmt::format("is {}", v)
+                                                           : "cannot be evaluated: " + why,
+                              Xc[0], Xc[1], Xc[2], held[e]);
+      m.*MATERIAL_CONSTANTS[k].field = v;
+    }
+    if (problem.empty() && demfem_material_check(&m, dim, 1, &err))
+      problem = fmt::format("Fix demfem: {} at element {} (centroid ({}, {}, {})): {}", spec.what(),
+                            held[e], Xc[0], Xc[1], Xc[2], err.message);
+    if (!problem.empty()) {    // (the first on this rank: the ids increase)
+      bad = held[e], msg = problem;
+      break;
+    }
+    if (!counted[e]) continue;
     const double M = m.lambda + 2.0 * m.mu + m.kappa;    // the P-wave modulus
-    Mmin = std::min(Mmin, M), Mmax = std::max(Mmax, M);
-    if (m.rho != uniform_rho) uniform_rho = std::nan("");
+    range[0] = std::min(range[0], M), range[1] = std::min(range[1], -M);
+    range[2] = std::min(range[2], m.rho), range[3] = std::min(range[3], -m.rho);
   }
+  error_at_min_tag(bad, msg);
+  MPI_Allreduce(MPI_IN_PLACE, range, 4, MPI_DOUBLE, MPI_MIN, world);
+  uniform_rho = (range[2] == -range[3]) ? range[2] : std::nan("");
   if (comm->me == 0)
     utils::logmesg(lmp, "Fix demfem {}: a material per element ({} material keywords{}): "
                    "lambda + 2 mu + kappa from {:.6g} to {:.6g}, rho {}\n", id, materials.size(),
-                   any_var ? ", formulas at the element centroids" : "", Mmin, Mmax,
+                   any_var ? ", formulas at the element centroids" : "", range[0], -range[1],
                    std::isnan(uniform_rho) ? "varies" : fmt::format("{:.6g}", uniform_rho));
+  return table;
 }

@@ -344,10 +344,10 @@ double FixDEMFEM::memory_usage()
     bytes += (double) nn * dim * sizeof(double) + (double) mesh_elems * npe * sizeof(int32_t);
   for (const auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &held_val, &F0, &Fbody,
                         &restart_state, &Floc, &zu, &zr, &halo_buf, &absorb_fz, &local_block,
-                        &node_w, &row_w, &row_X, &ghost_w, &seg_X, &commbuf, &dt_work_u,
+                        &row_w, &row_X, &ghost_w, &seg_X, &commbuf, &dt_work_u,
                         &dt_work_f, &min_U0, &min_force, &row_cache})
     bytes += bytes_of(*v);
-  for (const auto *v : {&node_role, &dof_hold, &row_role, &row_hold, &row_extra, &lnode,
+  for (const auto *v : {&row_role, &row_hold, &row_extra, &lnode,
                         &int_nodes, &int_rows, &znode, &zextra, &zrow, &zslot, &halo_off,
                         &absorb_nodes, &held_hold, &min_extra})
     bytes += bytes_of(*v);

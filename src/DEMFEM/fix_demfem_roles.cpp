@@ -19,10 +19,10 @@
 #include "utils.h"
 
 #include "demfem_coupling.h"
-#include "demfem_fe.h"
 #include "demfem_held.h"
 #include "demfem_locate.h"
 #include "demfem_mesh.h"
+#include "demfem_partition.h"
 #include "demfem_weighted_fe.h"
 
 #include <algorithm>
@@ -36,26 +36,15 @@ using namespace LAMMPS_NS;
 void FixDEMFEM::build()
 {
   if (wprofile == WEIGHT_VARIABLE) setup_ref_formula(wvar, "weight", "w");
-
-  // weights at the nodes (replicated, so an error is raised on all ranks alike)
-  const double *Y = demfem_mesh_coords(mesh);
-  node_w.assign(nn, 0.0);
-  for (int a = 0; a < nn; a++) {
-    double Ya[3] = {Y[a * dim], Y[a * dim + 1], dim == 3 ? Y[a * dim + 2] : 0.0};
-    std::string why;
-    node_w[a] = weight_at(Ya, &why);
-    if (!(node_w[a] >= 0.0 && node_w[a] <= 1.0))
-      error->all(FLERR, weight_range_message(node_w[a], Ya, fmt::format("mesh node {}", a), why));
-  }
-
   setup_partition();
+  setup_local_nodes();
   const std::vector<Located> sites = assign_roles();
   if (absorb_gamma > 0.0) absorb_setup();    // (before the slots: Z holds the band's nodes)
+  setup_bcs();
+  number_min_dofs();
   assign_slots(sites);
   setup_storage();
-  setup_bcs();
   setup_loads();
-  setup_rows();
   F0.clear();
   balance_pending = 1;    // the prestress and the balance report wait for the first setup
 
@@ -86,16 +75,42 @@ void FixDEMFEM::build()
                    mass_option == DEMFEM_MASS_CONSISTENT ? "consistent" : "lumped");
   }
   report_partition();
-  // the whole mesh's FE model served the materials and the face loads: the held elements'
-  // model has them now; the whole mesh served the roles and the partition
-  demfem_fe_destroy(fe);
-  fe = nullptr;
-  release_mesh();
   built = 1;
 }
 
 /* ----------------------------------------------------------------------
-   nodes: prescribed = outside the overlap and in the particle domain;
+   the local nodes' rows (owned, then halo; row_X is set by the partition):
+   the weight w and the role, prescribed = outside the overlap and in the
+   particle domain.  A halo node gets the values its owner computes.
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::setup_local_nodes()
+{
+  const int nl = (int) lnode.size();
+  row_w.assign(nl, 0.0);
+  row_role.assign(nl, DEMFEM_NODE_FREE);
+  tagint bad = MAXTAGINT;    // the lowest-numbered node with a weight outside [0, 1]
+  std::string bad_msg;
+  int mine = 0;
+  for (int l = 0; l < nl; l++) {
+    double X[3] = {row_X[(size_t) l * dim], row_X[(size_t) l * dim + 1],
+                   dim == 3 ? row_X[(size_t) l * dim + 2] : 0.0};
+    std::string why;
+    row_w[l] = weight_at(X, &why);
+    if (!(row_w[l] >= 0.0 && row_w[l] <= 1.0) && lnode[l] < bad) {
+      bad = lnode[l];
+      bad_msg = weight_range_message(row_w[l], X, fmt::format("mesh node {}", lnode[l]), why);
+    }
+    const int inO = region_match(overlap_id, X);
+    const int inP = particles_id.empty() ? (row_w[l] > 0.0) : region_match(particles_id, X);
+    row_role[l] = (!inO && inP) ? DEMFEM_NODE_PRESCRIBED : DEMFEM_NODE_FREE;
+    if (l < nowned) mine += (row_role[l] == DEMFEM_NODE_PRESCRIBED);
+  }
+  error_at_min_tag(bad, bad_msg);
+  MPI_Allreduce(&mine, &nprescribed, 1, MPI_INT, MPI_SUM, world);
+}
+
+/* ----------------------------------------------------------------------
    particles: ghost = in the overlap and inside the mesh, fit = free in an
    element with a prescribed node
 ------------------------------------------------------------------------- */
@@ -105,16 +120,6 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::assign_roles()
   const int nlocal = atom->nlocal;
   const int *mask = atom->mask;
   const tagint *tag = atom->tag;
-  const double *Y = demfem_mesh_coords(mesh);
-
-  nprescribed = 0;
-  for (int a = 0; a < nn; a++) {
-    double Ya[3] = {Y[a * dim], Y[a * dim + 1], dim == 3 ? Y[a * dim + 2] : 0.0};
-    int inO = region_match(overlap_id, Ya);
-    int inP = particles_id.empty() ? (node_w[a] > 0.0) : region_match(particles_id, Ya);
-    node_role[a] = (!inO && inP) ? DEMFEM_NODE_PRESCRIBED : DEMFEM_NODE_FREE;
-    if (node_role[a] == DEMFEM_NODE_PRESCRIBED) nprescribed++;
-  }
 
   // the reference positions of the atoms (X [nlocal][3]) and the elements of the group's (the
   // sites, by local atom; returned for the slots)
@@ -162,10 +167,8 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::assign_roles()
     int r = ROLE_FREE;
     if (inO && inside)
       r = ROLE_GHOST;
-    else if (inside) {
-      for (int a = 0; a < npe; a++)
-        if (node_role[sites[i].node[a]] == DEMFEM_NODE_PRESCRIBED) r = ROLE_FIT;
-    }
+    else if (inside && sites[i].prescribed)
+      r = ROLE_FIT;
     role[i] = r;
     if (r == ROLE_GHOST) counts[1]++;
     if (r == ROLE_FIT) counts[2]++;
@@ -286,7 +289,7 @@ void FixDEMFEM::assign_slots(const std::vector<Located> &sites)
   for (size_t k = 0; k < (size_t) nfit * npe; k++) fcol[k] = zone_index(fcol[k]);
   for (size_t k = 0; k < (size_t) nghost * npe; k++) gcol[k] = zone_index(gcol[k]);
   std::vector<int> zrole(nz + 1);
-  for (int32_t z = 0; z < nz; z++) zrole[z] = node_role[znode[z]];
+  for (int32_t z = 0; z < nz; z++) zrole[z] = row_role[zrow[z]];
   demfem_csr_view Nfit = {nfit, fptr.data(), fcol.data(), fval.data()};
   demfem_csr_view Ngh = {nghost, gptr.data(), gcol.data(), gval.data()};
   if (demfem_coupling_create(nz, ndof, dim, zrole.data(), &Nfit, &Ngh, &cpl, &err))
@@ -323,37 +326,49 @@ void FixDEMFEM::assign_slots(const std::vector<Located> &sites)
 }
 
 /* ----------------------------------------------------------------------
-   boundary conditions on free nodes: the held DOFs (a later bc wins), and
-   the values of those on the stored rows
+   boundary conditions on free nodes: the holds of the local rows (a later
+   bc wins) and the held DOFs among them with their values (Z's other rows
+   get theirs from their owners: setup_zone)
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::setup_bcs()
 {
-  const double *Y = demfem_mesh_coords(mesh);
-  std::map<size_t, double> value;
+  const int nl = (int) lnode.size();
+  row_hold.assign((size_t) nl * ndof, HOLD_NONE);
+  std::vector<double> value((size_t) nl * ndof, 0.0);
   for (const BC &b : bcs) {
-    std::vector<int> nodes;
-    int32_t ns;
-    const int32_t *ids;
-    if (demfem_mesh_node_set(mesh, b.target.c_str(), &ns, &ids, nullptr) == DEMFEM_OK) {
-      nodes.assign(ids, ids + ns);
+    std::vector<char> on(nl, 0);
+    if (node_sets.count(b.target)) {
+      int32_t ns = 0;
+      const int32_t *ids = nullptr;
+      if (lmesh) demfem_mesh_node_set(lmesh, b.target.c_str(), &ns, &ids, nullptr);
+      for (int32_t k = 0; k < ns; k++) on[ids[k]] = 1;
     } else if (region_match(b.target, nullptr) >= 0) {
-      for (int a = 0; a < nn; a++) {
-        double Ya[3] = {Y[a * dim], Y[a * dim + 1], dim == 3 ? Y[a * dim + 2] : 0.0};
-        if (region_match(b.target, Ya) == 1) nodes.push_back(a);
+      for (int l = 0; l < nl; l++) {
+        const double *Y = &row_X[(size_t) l * dim];
+        double X[3] = {Y[0], Y[1], dim == 3 ? Y[2] : 0.0};
+        on[l] = (region_match(b.target, X) == 1);
       }
     } else
       error->all(FLERR, "Fix demfem: bc target {} is neither a node set of the mesh nor a region",
                  b.target);
-    if (nodes.empty()) error->all(FLERR, "Fix demfem: bc target {} selects no node", b.target);
-    for (int a : nodes) {
-      if (node_role[a] == DEMFEM_NODE_PRESCRIBED)
-        error->all(FLERR, "Fix demfem: bc on {}: node {} is prescribed by the particle fit",
-                   b.target, a);
+    int mine = 0, all;
+    tagint slaved = MAXTAGINT;    // the lowest-numbered prescribed node it selects
+    for (int l = 0; l < nl; l++) {
+      if (!on[l]) continue;
+      mine += (l < nowned);
+      if (row_role[l] == DEMFEM_NODE_PRESCRIBED) slaved = std::min(slaved, (tagint) lnode[l]);
+    }
+    MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_SUM, world);
+    if (all == 0) error->all(FLERR, "Fix demfem: bc target {} selects no node", b.target);
+    error_at_min_tag(slaved, fmt::format("Fix demfem: bc on {}: node {} is prescribed by the "
+                                         "particle fit", b.target, slaved));
+    for (int l = 0; l < nl; l++) {
+      if (!on[l]) continue;
       for (int k = 0; k < b.ncomp; k++) {
         if (!b.set[k]) continue;
-        const size_t dof = (size_t) a * ndof + b.first_dof + k;
-        dof_hold[dof] = b.hold;
+        const size_t dof = (size_t) l * ndof + b.first_dof + k;
+        row_hold[dof] = b.hold;
         value[dof] = b.val[k];
       }
     }
@@ -361,51 +376,75 @@ void FixDEMFEM::setup_bcs()
   held_dofs.clear();
   held_hold.clear();
   held_val.clear();
-  for (const auto &kv : value) {
-    const int r = stored_row((int) (kv.first / ndof));
-    if (r < 0) continue;
-    held_dofs.push_back((size_t) r * ndof + kv.first % ndof);
-    held_hold.push_back(dof_hold[kv.first]);
-    held_val.push_back(kv.second);
+  for (size_t k = 0; k < value.size(); k++) {
+    if (row_hold[k] == HOLD_NONE) continue;
+    held_dofs.push_back(k);
+    held_hold.push_back(row_hold[k]);
+    held_val.push_back(value[k]);
   }
 }
 
 /* ----------------------------------------------------------------------
    loads: constant, on faces where the continuum owns all the energy (w = 0)
-   and not on held DOFs (a reaction would absorb them)
+   and not on held DOFs (a reaction would absorb them); each owner sums the
+   faces of its nodes, in the face set's order
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::setup_loads()
 {
   static const char *comp[2][6] = {{"ux", "uy", "phiz"}, {"ux", "uy", "uz", "phix", "phiy", "phiz"}};
+  const int npf = demfem_elem_face_num_nodes((demfem_elem_type) mesh_type);
   demfem_error err;
   Fext.assign((size_t) nowned * ndof, 0.0);    // the owned nodes' rows
-  std::vector<double> F1(loads.empty() ? 0 : (size_t) nn * ndof);
+  std::vector<double> F1((size_t) nowned * ndof);
   for (const Load &l : loads) {
     const char *what = l.couple ? "couple" : "traction";
-    int32_t nf;
-    const int32_t *faces;
-    if (demfem_mesh_face_set(mesh, l.set.c_str(), &nf, &faces, &err))
-      error->all(FLERR, "Fix demfem: {}: {}", what, err.message);
+    int32_t nf = 0;    // (the set exists: check_sets)
+    const int32_t *faces = nullptr;
+    if (lmesh) demfem_mesh_face_set(lmesh, l.set.c_str(), &nf, &faces, nullptr);
     std::fill(F1.begin(), F1.end(), 0.0);
-    if (demfem_fe_face_load(fe, l.set.c_str(), l.couple ? nullptr : l.val,
-                            l.couple ? l.val : nullptr, 0.0, F1.data(), &err))
-      lib_error("face load", err.message);
-    for (int a = 0; a < nn; a++) {
-      for (int d = 0; d < ndof; d++) {
-        const size_t k = (size_t) a * ndof + d;
-        if (F1[k] == 0.0) continue;
-        if (node_w[a] > 0.0)
-          error->all(FLERR, "Fix demfem: {} on face set {}: node {} has particle weight {} > 0; "
-                     "loads must act where the continuum owns the energy (w = 0)", what, l.set,
-                     a, node_w[a]);
-        if (dof_hold[k] != HOLD_NONE)
-          error->all(FLERR, "Fix demfem: {} on face set {} acts on {} of node {}, which a bc "
-                     "holds: the reaction would absorb it", what, l.set, comp[dim - 2][d], a);
+    tagint bad = MAXTAGINT;    // a degenerate face: its first node
+    std::string bad_msg;
+    for (int32_t f = 0; f < nf; f++) {
+      const int32_t *fl = &faces[(size_t) f * npf];
+      double xf[4 * 3], ff[4 * 6] = {0.0};
+      for (int a = 0; a < npf; a++) std::copy_n(&row_X[(size_t) fl[a] * dim], dim, &xf[a * dim]);
+      if (demfem_face_load((demfem_elem_type) mesh_type, xf, l.couple ? nullptr : l.val,
+                           l.couple ? l.val : nullptr, 0.0, ff, &err)) {
+        if (lnode[fl[0]] < bad) {
+          bad = lnode[fl[0]];
+          bad_msg = fmt::format("Fix demfem: {} on face set {}: the face of nodes", what, l.set);
+          for (int a = 0; a < npf; a++) bad_msg += " " + std::to_string(lnode[fl[a]]);
+          bad_msg += " is degenerate";
+        }
+        continue;
       }
+      for (int a = 0; a < npf; a++)
+        if (fl[a] < nowned)
+          for (int d = 0; d < ndof; d++) F1[(size_t) fl[a] * ndof + d] += ff[a * ndof + d];
     }
-    for (int j = 0; j < nowned; j++)
-      for (int d = 0; d < ndof; d++) Fext[(size_t) j * ndof + d] += F1[(size_t) lnode[j] * ndof + d];
+    error_at_min_tag(bad, bad_msg);
+    tagint first = MAXTAGINT;    // the lowest-numbered node it must not load
+    std::string msg;
+    for (int j = 0; j < nowned && first == MAXTAGINT; j++)
+      for (int d = 0; d < ndof; d++) {
+        const size_t k = (size_t) j * ndof + d;
+        if (F1[k] == 0.0) continue;
+        if (row_w[j] > 0.0)
+          msg = fmt::format("Fix demfem: {} on face set {}: node {} has particle weight {} > 0; "
+                            "loads must act where the continuum owns the energy (w = 0)", what,
+                            l.set, lnode[j], row_w[j]);
+        else if (row_hold[k] != HOLD_NONE)
+          msg = fmt::format("Fix demfem: {} on face set {} acts on {} of node {}, which a bc "
+                            "holds: the reaction would absorb it", what, l.set, comp[dim - 2][d],
+                            lnode[j]);
+        else
+          continue;
+        first = lnode[j];
+        break;
+      }
+    error_at_min_tag(first, msg);
+    for (size_t k = 0; k < F1.size(); k++) Fext[k] += F1[k];
   }
 }
 
@@ -503,10 +542,9 @@ void FixDEMFEM::release_locator()
 }
 
 /* ----------------------------------------------------------------------
-   after the build nothing reads the whole mesh: every rank keeps its held
-   elements (lmesh), its stored rows' roles, holds, weights and reference
-   positions (setup_rows), and Z's coupling; the whole mesh and its per-node
-   arrays are freed
+   after the partition nothing reads the whole mesh: every rank has its held
+   elements (lmesh) with the mesh's sets on them, and its local nodes'
+   reference positions; the whole mesh is freed
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::release_mesh()
@@ -514,9 +552,6 @@ void FixDEMFEM::release_mesh()
   release_locator();
   demfem_mesh_destroy(mesh);
   mesh = nullptr;
-  std::vector<int>().swap(node_role);
-  std::vector<int>().swap(dof_hold);
-  std::vector<double>().swap(node_w);
 }
 
 /* ---------------------------------------------------------------------- */

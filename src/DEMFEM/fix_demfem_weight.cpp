@@ -233,7 +233,16 @@ double FixDEMFEM::eval_ref_formula(const RefFormula &rf, const double *X,
     return var->compute_equal(rf.eq_index);
   } catch (LAMMPSException &e) {
     ref_failed = 1;
-    if (problem) *problem = utils::trim(e.what());    // message is protected in 2026
+    // (message is protected in 2026).  Not part of it: the rank that met the error, so that
+    // the fix's message is the same whatever the rank count, and the "Last command" line
+    // that 29Sep2021 appends
+    std::string text = e.what();
+    text = utils::trim(text.substr(0, text.find('\n')));
+    const std::string on_proc = "ERROR on proc ";
+    const size_t colon = text.find(": ");
+    if (text.compare(0, on_proc.size(), on_proc) == 0 && colon != std::string::npos)
+      text.erase(0, colon + 2);
+    if (problem) *problem = text;
     return std::nan("");
   }
 }

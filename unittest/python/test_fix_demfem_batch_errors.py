@@ -237,10 +237,6 @@ class BatchErrors(unittest.TestCase):
         self.expect(script(tail="run 0\ngroup gone id 40\ndelete_atoms group gone\nrun 0\n"),
                     [r"atoms of group all were deleted or lost since the roles were set"])
 
-    def test_traction_on_held_face(self):
-        self.expect(script(extra="traction xhi 0.1 0.0 bc xhi disp 0.0 NULL"),
-                    [r"traction on face set xhi acts on ux of node \d+, which a bc holds"])
-
     def test_stale_pair_energy(self):
         # f_cpl[4] and f_cpl[6] need the pair energy of the step.  LAMMPS 29Sep2021 computes it
         # only when some output asks for pe, so without pe in the thermo line they would be
@@ -282,6 +278,61 @@ class BatchErrors(unittest.TestCase):
         self.expect(script(material="lambda 1.0 nu 0.3 kappa 1.0 beta 1.0 rho 1.0 j 0.1"),
                     [r"unknown material constant nu \(the constants are lambda mu kappa"])
 
+
+
+class BuildErrorsOnRanks(unittest.TestCase):
+    """The build's checks of nodes, elements and faces run on each rank's own part of the mesh;
+    the message must name what the serial run names (the lowest-numbered node, element or
+    face at fault), whatever the rank count."""
+
+    def setUp(self):
+        self.dir = tempfile.mkdtemp(prefix="demfem_build_")
+
+    def same_error(self, text, words):
+        lines = {}
+        for n in (1, 3):
+            rc, out, log = batch(text, os.path.join(self.dir, "np%d" % n), n)
+            self.assertNotEqual(rc, 0, out[-3000:])
+            for body in (out, log):
+                err = [l for l in body.splitlines() if l.startswith("ERROR: Fix demfem")]
+                self.assertTrue(err, body[-3000:])
+                lines.setdefault(n, re.sub(r" \(\S+:\d+\)$", "", err[0]))
+        print("  1 and 3 ranks: %s" % lines[1][:170])
+        self.assertEqual(lines[1], lines[3])
+        for w in words:
+            self.assertRegex(lines[1], w)
+
+    def test_weight_out_of_range_at_a_node(self):
+        # w = 2 at the nodes x > 11 (the rows' nodes lie at x = 4, 6, ..., 14): first node 4
+        self.same_error(script(pre='variable w atom "1 + (x>11)"', weight="v_w"),
+                        [r"mesh node 4\b", r"weight"])
+
+    def test_bc_selects_no_node(self):
+        self.same_error(script(pre="region far block 30 40 INF INF INF INF units box",
+                               extra="bc far disp 0.0 0.0"),
+                        [r"bc target far selects no node"])
+
+    def test_bc_on_a_prescribed_node(self):
+        # the nodes at x = 4 and 6 lie under the particles outside the overlap: prescribed
+        self.same_error(script(pre="region left block 5 7 INF INF INF INF units box",
+                               extra="bc left disp 0.0 0.0"),
+                        [r"bc on left: node 1 is prescribed by the particle fit"])
+
+    def test_traction_where_particles_weigh(self):
+        self.same_error(script(extra="traction xlo 0.1 0.0"),
+                        [r"traction on face set xlo: node 0 has particle weight 1 > 0"])
+
+    def test_traction_on_held_face(self):
+        self.same_error(script(extra="traction xhi 0.1 0.0 bc xhi disp 0.0 NULL"),
+                        [r"traction on face set xhi acts on ux of node 5, which a bc holds"])
+
+    def test_material_formula_fails_at_an_element(self):
+        # mu = sqrt(10 - x): no value at the centroids x = 11 and 13 of the fourth and fifth
+        # columns (LAMMPS's own error line from the variable comes first, on its rank)
+        self.same_error(script(pre='variable m atom "sqrt(10-x)"',
+                               material="lambda 1.0 mu v_m kappa 1.0 beta 1.0 rho 1.0 j 0.1"),
+                        [r"constant mu \(variable m\) cannot be evaluated: .* at the centroid "
+                         r"\(11, 0.375, 0\) of element 3\b"])
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)
