@@ -68,7 +68,7 @@ const char cite_fix_demfem[] =
 /* ---------------------------------------------------------------------- */
 
 FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
-    Fix(lmp, narg, arg), mesh(nullptr), loc(nullptr), cpl(nullptr),
+    Fix(lmp, narg, arg), mesh(nullptr), mesh_given(0), loc(nullptr), cpl(nullptr),
     held(nullptr), part(nullptr), lmesh(nullptr), lwfe(nullptr), pa(nullptr), role(nullptr),
     slot(nullptr), band_mesh(nullptr), band_loc(nullptr)
 {
@@ -102,11 +102,6 @@ FixDEMFEM::FixDEMFEM(LAMMPS *lmp, int narg, char **arg) try :
 
   parse_args(narg, arg);
 
-  nn = demfem_mesh_num_nodes(mesh);
-  mesh_type = demfem_mesh_elem_type(mesh);
-  mesh_elems = demfem_mesh_num_elems(mesh);
-  npe = demfem_elem_num_nodes(demfem_mesh_elem_type(mesh));
-  mesh_hash = mesh_checksum();
   reference_packing.measured = false;
 
   // fix settings
@@ -628,16 +623,19 @@ void FixDEMFEM::stored_node_row(int r, double *row) const
 }
 
 // the row of node a on every rank: its owner's, summed over the ranks (one contributor, exact);
-// before the first run every rank has it (the whole mesh's reference position, a restart's
-// state; no roles nor bcs yet).  Collective
+// before the first run rank 0's (the whole mesh's reference position, a restart's state; no
+// roles nor bcs yet), broadcast.  Collective
 void FixDEMFEM::fetch_row(int a, double *row)
 {
   if (!part) {
-    const bool rs = !restart_state.empty();
-    const size_t o = (size_t) a * ndof, nd = (size_t) nn * ndof;
-    node_row(demfem_mesh_coords(mesh) + (size_t) a * dim, 0,
-             rs ? &restart_state[o] : nullptr, rs ? &restart_state[nd + o] : nullptr, nullptr,
-             row);
+    if (comm->me == 0) {
+      const bool rs = !restart_state.empty();
+      const size_t o = (size_t) a * ndof, nd = (size_t) nn * ndof;
+      node_row(demfem_mesh_coords(mesh) + (size_t) a * dim, 0,
+               rs ? &restart_state[o] : nullptr, rs ? &restart_state[nd + o] : nullptr, nullptr,
+               row);
+    }
+    MPI_Bcast(row, NARRCOL, MPI_DOUBLE, 0, world);
     return;
   }
   double mine[NARRCOL] = {0.0};

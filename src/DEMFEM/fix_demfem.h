@@ -158,10 +158,11 @@ class FixDEMFEM : public Fix {
   int modify_node(int, char **);
   int modify_affine(int, char **);
 
-  // ---- the whole mesh (replicated) until the partition, its node, element and face sets
-  // and the absorbing band's elements at the first run; freed then (release_mesh: null from
-  // there on)
+  // ---- the whole mesh, on rank 0 only (null elsewhere), from the mesh keyword to the first
+  // run, which sends each rank its piece (setup_partition) and frees it (release_mesh)
   demfem_mesh *mesh;
+  int mesh_given;
+  void share_mesh_facts();
   demfem_locator *loc;    // of the held elements, through locator(); freed by release_locator
   demfem_locator *locator();
   void release_locator();
@@ -366,7 +367,6 @@ class FixDEMFEM : public Fix {
   std::vector<double> row_cache;
 
   void setup_partition();
-  void restrict_sets();
   void setup_zone(const std::vector<int32_t> &, const std::vector<int32_t> &);
   void setup_storage();
   void number_min_dofs();

@@ -37,6 +37,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <regex>
 
 using namespace LAMMPS_NS;
@@ -54,33 +55,112 @@ template <typename T> void resize_exactly(std::vector<T> &v, size_t n)
 }    // namespace
 
 /* ----------------------------------------------------------------------
-   node owners from LAMMPS's decomposition now, the held elements and the
-   exchange lists
+   the partition: rank 0 gives each node an owner from LAMMPS's decomposition
+   now (coord2proc answers for any point on any rank), cuts its whole mesh
+   into one piece per rank (demfem_partition_split) and sends each rank its
+   piece, then frees the mesh; each rank makes its partition, held elements
+   and exchange lists from its piece alone.  Collective
 ------------------------------------------------------------------------- */
+
+namespace {
+// a piece as bytes: [rank, nodes, owned, elements, mesh bytes] ints, the node ids, owners,
+// coordinates, the element ids, then the piece's mesh (demfem_mesh_pack)
+template <typename T> void put(std::vector<unsigned char> &b, const T *v, size_t n)
+{
+  const auto *c = reinterpret_cast<const unsigned char *>(v);
+  b.insert(b.end(), c, c + n * sizeof(T));
+}
+template <typename T> const unsigned char *get(const unsigned char *b, std::vector<T> &v, size_t n)
+{
+  v.resize(n + 1);    // (one entry of padding: no empty vector's data())
+  std::memcpy(v.data(), b, n * sizeof(T));
+  return b + n * sizeof(T);
+}
+
+struct SplitSend {
+  int dim;
+  MPI_Comm world;
+  std::vector<unsigned char> *own;    // rank 0's piece
+  int next;                           // the next rank to send to
+};
+
+demfem_code send_piece(const demfem_mesh_piece *pc, void *ctx, demfem_error *err)
+{
+  auto *s = static_cast<SplitSend *>(ctx);
+  std::vector<unsigned char> b;
+  const size_t mesh_bytes = pc->mesh ? demfem_mesh_packed_size(pc->mesh) : 0;
+  const int head[5] = {pc->rank, pc->n_nodes, pc->n_owned, pc->n_elems, pc->mesh ? 1 : 0};
+  put(b, head, 5);
+  put(b, pc->node_ids, pc->n_nodes);
+  put(b, pc->node_owner, pc->n_nodes);
+  put(b, pc->coords, (size_t) pc->n_nodes * s->dim);
+  put(b, pc->elem_ids, pc->n_elems);
+  const size_t at = b.size();
+  b.resize(at + mesh_bytes);
+  if (pc->mesh && demfem_mesh_pack(pc->mesh, b.data() + at, mesh_bytes, err)) return err->code;
+  if (b.size() > (size_t) MAXSMALLINT)
+    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "the piece of rank %d is %.3g GB, more than "
+                            "one MPI message carries", pc->rank, b.size() / 1e9);
+  if (pc->rank == 0)
+    s->own->swap(b);
+  else
+    MPI_Send(b.data(), (int) b.size(), MPI_BYTE, pc->rank, 0, s->world);
+  s->next = pc->rank + 1;
+  return DEMFEM_OK;
+}
+}    // namespace
 
 void FixDEMFEM::setup_partition()
 {
-  const double *Y = demfem_mesh_coords(mesh);
-  std::vector<int> owner(nn);
-  for (int a = 0; a < nn; a++) {
-    double x[3] = {Y[a * dim], Y[a * dim + 1], dim == 3 ? Y[a * dim + 2] : 0.0};
-    int ix, iy, iz;
-    owner[a] = comm->coord2proc(x, ix, iy, iz);    // outside the box: the nearest subdomain
+  const int np = comm->nprocs, me = comm->me;
+  std::vector<unsigned char> mine;
+  std::string problem;
+  if (me == 0) {
+    const double *Y = demfem_mesh_coords(mesh);
+    std::vector<int> owner(nn);
+    for (int a = 0; a < nn; a++) {
+      double x[3] = {Y[a * dim], Y[a * dim + 1], dim == 3 ? Y[a * dim + 2] : 0.0};
+      int ix, iy, iz;
+      owner[a] = comm->coord2proc(x, ix, iy, iz);    // outside the box: the nearest subdomain
+    }
+    demfem_error err;
+    SplitSend s = {dim, world, &mine, 0};
+    if (demfem_partition_split(mesh, np, owner.data(), send_piece, &s, &err))
+      problem = fmt::format("Fix demfem: partition: {}", err.message);
+    for (int p = std::max(s.next, 1); p < np; p++) MPI_Send(nullptr, 0, MPI_BYTE, p, 0, world);
+    release_mesh();
+  } else {
+    MPI_Status status;
+    int bytes;
+    MPI_Probe(0, 0, world, &status);
+    MPI_Get_count(&status, MPI_BYTE, &bytes);
+    mine.resize(bytes);
+    MPI_Recv(mine.data(), bytes, MPI_BYTE, 0, 0, world, MPI_STATUS_IGNORE);
   }
+  error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);    // (an empty piece: rank 0 failed)
+
+  int head[5];
+  const unsigned char *b = mine.data();
+  std::memcpy(head, b, sizeof head);
+  b += sizeof head;
+  std::vector<int32_t> ids, elems;
+  std::vector<int> owners;
+  b = get(b, ids, head[1]);
+  b = get(b, owners, head[1]);
+  b = get(b, row_X, (size_t) head[1] * dim);
+  b = get(b, elems, head[3]);
   demfem_error err;
-  if (demfem_partition_create(mesh, comm->nprocs, owner.data(), comm->me, &part, &err))
-    lib_error("partition", err.message);
-  const int32_t nl = demfem_partition_num_local(part);
-  const int32_t *ln = demfem_partition_local_nodes(part);
-  lnode.assign(ln, ln + nl);
-  nowned = demfem_partition_num_owned(part);
-  row_X.resize((size_t) nl * dim + 1);
-  for (int32_t l = 0; l < nl; l++) std::copy_n(&Y[(size_t) lnode[l] * dim], dim, &row_X[(size_t) l * dim]);
-  alloc_local_array(nowned);
-  if (demfem_partition_num_elems(part) > 0 &&
-      demfem_partition_local_mesh(part, mesh, &lmesh, &err))
+  if (head[4] && demfem_mesh_unpack(b, mine.data() + mine.size() - b, &lmesh, &err))
     error->one(FLERR, "Fix demfem: local mesh: {}", err.message);
-  if (lmesh) restrict_sets();
+  std::vector<unsigned char>().swap(mine);
+  const demfem_mesh_piece piece = {head[0], head[1], head[2], head[3], ids.data(), owners.data(),
+                                   row_X.data(), elems.data(), lmesh};
+  if (demfem_partition_create(np, &piece, &part, &err))
+    error->one(FLERR, "Fix demfem: partition: {}", err.message);
+  lnode.assign(ids.begin(), ids.begin() + head[1]);
+  nowned = head[2];
+  alloc_local_array(nowned);
+  const int nl = head[1];
   Floc.assign((size_t) nl * ndof + 1, 0.0);
   Fnode.assign((size_t) nowned * ndof + 1, 0.0);
 
@@ -93,61 +173,6 @@ void FixDEMFEM::setup_partition()
     halo_off[nb + k + 1] = halo_off[nb + k] + demfem_partition_recv_list(part, k, &list);
   halo_buf.assign((size_t) halo_off[2 * nb] * ndof + 1, 0.0);
   halo_req.resize(2 * nb);
-  release_mesh();    // (every rank has what it needs of it: lmesh, its sets, row_X)
-}
-
-/* ----------------------------------------------------------------------
-   the whole mesh's named sets on the held elements (lmesh), in the local
-   numbering and in each set's order: node sets on the local nodes, element
-   sets on the held elements, face sets on the faces with an owned node
-   (those that load this rank's nodes; their elements are held, so lmesh
-   orients them as the whole mesh does).  Every set is there, empty or not
-------------------------------------------------------------------------- */
-
-void FixDEMFEM::restrict_sets()
-{
-  const int32_t ne = demfem_partition_num_elems(part);
-  const int32_t *held = demfem_partition_elems(part);    // increasing ids
-  const int npf = demfem_elem_face_num_nodes((demfem_elem_type) mesh_type);
-  demfem_error err;
-  demfem_code rc = DEMFEM_OK;
-  for (int kind : {DEMFEM_SET_NODE, DEMFEM_SET_ELEM, DEMFEM_SET_FACE}) {
-    const auto k = (demfem_set_kind) kind;
-    for (int i = 0; i < demfem_mesh_num_sets(mesh, k) && rc == DEMFEM_OK; i++) {
-      const char *name = demfem_mesh_set_name(mesh, k, i);
-      int32_t n;
-      const int32_t *ids;
-      std::vector<int32_t> mine;
-      if (k == DEMFEM_SET_NODE) {
-        demfem_mesh_node_set(mesh, name, &n, &ids, nullptr);
-        for (int32_t j = 0; j < n; j++) {
-          const int32_t l = demfem_partition_local_index(part, ids[j]);
-          if (l >= 0) mine.push_back(l);
-        }
-        rc = demfem_mesh_add_node_set(lmesh, name, (int32_t) mine.size(), mine.data(), &err);
-      } else if (k == DEMFEM_SET_ELEM) {
-        demfem_mesh_elem_set(mesh, name, &n, &ids, nullptr);
-        for (int32_t j = 0; j < n; j++) {
-          const int32_t *e = std::lower_bound(held, held + ne, ids[j]);
-          if (e != held + ne && *e == ids[j]) mine.push_back((int32_t) (e - held));
-        }
-        rc = demfem_mesh_add_elem_set(lmesh, name, (int32_t) mine.size(), mine.data(), &err);
-      } else {
-        demfem_mesh_face_set(mesh, name, &n, &ids, nullptr);
-        for (int32_t f = 0; f < n; f++) {
-          int32_t l[4];
-          bool owned = false;
-          for (int a = 0; a < npf; a++) {
-            l[a] = demfem_partition_local_index(part, ids[(size_t) f * npf + a]);
-            owned |= (l[a] >= 0 && l[a] < nowned);
-          }
-          if (owned) mine.insert(mine.end(), l, l + npf);
-        }
-        rc = demfem_mesh_add_face_set(lmesh, name, (int32_t) (mine.size() / npf), mine.data(), &err);
-      }
-    }
-  }
-  if (rc) error->one(FLERR, "Fix demfem: local mesh: {}", err.message);
 }
 
 /* ----------------------------------------------------------------------

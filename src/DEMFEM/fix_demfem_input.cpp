@@ -34,17 +34,6 @@ int is_axis(const char *s)
   return (strcmp(s, "x") == 0 || strcmp(s, "y") == 0 || strcmp(s, "z") == 0);
 }
 
-// MPI_Bcast of rank 0's bytes (resized on the others), in pieces of at most MAXSMALLINT
-// bytes: MPI counts are int
-void bcast_bytes(std::vector<unsigned char> &bytes, MPI_Comm comm)
-{
-  bigint n = bytes.size();
-  MPI_Bcast(&n, 1, MPI_LMP_BIGINT, 0, comm);
-  bytes.resize(n);
-  for (bigint at = 0; at < n; at += MAXSMALLINT)
-    MPI_Bcast(bytes.data() + at, (int) std::min(n - at, (bigint) MAXSMALLINT), MPI_BYTE, 0, comm);
-}
-
 const std::set<std::string> KEYWORDS = {
     "mesh", "subset", "material", "overlap", "particles", "weight", "mass", "damp", "quad",
     "inertia", "bc", "traction", "couple", "gravity", "body", "body_couple", "prestress",
@@ -98,7 +87,7 @@ void FixDEMFEM::parse_args(int narg, char **arg)
     if (kw == "mesh") {
       parse_mesh(iarg, narg, arg);
     } else if (kw == "subset") {
-      if (!mesh) error->all(FLERR, "Fix demfem: subset needs the mesh keyword before it");
+      if (!mesh_given) error->all(FLERR, "Fix demfem: subset needs the mesh keyword before it");
       parse_subsets(iarg, narg, arg);
     } else if (kw == "material") {
       parse_material(iarg, narg, arg);
@@ -228,13 +217,11 @@ void FixDEMFEM::parse_args(int narg, char **arg)
     last.clear();
     for (int k = start; k < iarg; k++) last += (k > start ? " " : "") + std::string(arg[k]);
   }
-  if (!mesh) error->all(FLERR, "Fix demfem: the mesh keyword is required");
+  if (!mesh_given) error->all(FLERR, "Fix demfem: the mesh keyword is required");
   check_materials();
   if (overlap_id.empty()) error->all(FLERR, "Fix demfem: the overlap keyword is required");
   if (wprofile < 0) error->all(FLERR, "Fix demfem: the weight keyword is required");
-  if (demfem_mesh_dim(mesh) != dim)
-    error->all(FLERR, "Fix demfem: the mesh is {}d ({} elements) but the simulation is {}d",
-               demfem_mesh_dim(mesh), demfem_elem_name(demfem_mesh_elem_type(mesh)), dim);
+  share_mesh_facts();
   check_sets();
   if (region_match(overlap_id, nullptr) < 0)
     error->all(FLERR, "Fix demfem: overlap region {} does not exist", overlap_id);
@@ -251,18 +238,52 @@ void FixDEMFEM::parse_args(int narg, char **arg)
 
 void FixDEMFEM::check_sets()
 {
-  demfem_error err;
-  int32_t n;
-  const int32_t *ids;
-  for (const Load &l : loads)
-    if (demfem_mesh_face_set(mesh, l.set.c_str(), &n, &ids, &err))
-      error->all(FLERR, "Fix demfem: {}: {}", l.couple ? "couple" : "traction", err.message);
-  for (size_t s = 1; s < materials.size(); s++)
-    if (demfem_mesh_elem_set(mesh, materials[s].elem_set.c_str(), &n, &ids, &err))
-      error->all(FLERR, "Fix demfem: {}: {}", materials[s].what(), err.message);
+  std::string problem, names;    // (rank 0's verdict; the node sets' names, one per line)
+  if (comm->me == 0) {
+    demfem_error err;
+    int32_t n;
+    const int32_t *ids;
+    for (const Load &l : loads)
+      if (problem.empty() && demfem_mesh_face_set(mesh, l.set.c_str(), &n, &ids, &err))
+        problem = fmt::format("Fix demfem: {}: {}", l.couple ? "couple" : "traction", err.message);
+    for (size_t s = 1; s < materials.size(); s++)
+      if (problem.empty() && demfem_mesh_elem_set(mesh, materials[s].elem_set.c_str(), &n, &ids, &err))
+        problem = fmt::format("Fix demfem: {}: {}", materials[s].what(), err.message);
+    for (int i = 0; i < demfem_mesh_num_sets(mesh, DEMFEM_SET_NODE); i++)
+      names += std::string(demfem_mesh_set_name(mesh, DEMFEM_SET_NODE, i)) + "\n";
+  }
+  error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);
+  int len = (int) names.size();
+  MPI_Bcast(&len, 1, MPI_INT, 0, world);
+  names.resize(len);
+  MPI_Bcast(&names[0], len, MPI_CHAR, 0, world);
   node_sets.clear();
-  for (int i = 0; i < demfem_mesh_num_sets(mesh, DEMFEM_SET_NODE); i++)
-    node_sets.insert(demfem_mesh_set_name(mesh, DEMFEM_SET_NODE, i));
+  for (size_t at = 0, end; (end = names.find('\n', at)) != std::string::npos; at = end + 1)
+    node_sets.insert(names.substr(at, end - at));
+}
+
+/* ----------------------------------------------------------------------
+   rank 0 holds the whole mesh until the first run: its sizes, element type
+   and checksum for every rank
+------------------------------------------------------------------------- */
+
+void FixDEMFEM::share_mesh_facts()
+{
+  int facts[4] = {0, 0, 0, 0};    // dimension, element type, nodes, elements
+  if (comm->me == 0) {
+    facts[0] = demfem_mesh_dim(mesh), facts[1] = demfem_mesh_elem_type(mesh);
+    facts[2] = demfem_mesh_num_nodes(mesh), facts[3] = demfem_mesh_num_elems(mesh);
+  }
+  MPI_Bcast(facts, 4, MPI_INT, 0, world);
+  if (facts[0] != dim)
+    error->all(FLERR, "Fix demfem: the mesh is {}d ({} elements) but the simulation is {}d",
+               facts[0], demfem_elem_name((demfem_elem_type) facts[1]), dim);
+  mesh_type = facts[1];
+  nn = facts[2];
+  mesh_elems = facts[3];
+  npe = demfem_elem_num_nodes((demfem_elem_type) mesh_type);
+  mesh_hash = (comm->me == 0) ? mesh_checksum() : 0;
+  MPI_Bcast(&mesh_hash, 1, MPI_UINT64_T, 0, world);
 }
 
 /* ----------------------------------------------------------------------
@@ -274,29 +295,18 @@ void FixDEMFEM::check_sets()
 
 void FixDEMFEM::parse_mesh(int &iarg, int narg, char **arg)
 {
-  if (mesh) error->all(FLERR, "Fix demfem: mesh given twice");
+  if (mesh_given) error->all(FLERR, "Fix demfem: mesh given twice");
   if (iarg + 3 > narg) error->all(FLERR, "Fix demfem: mesh needs box ... or gmsh <file>");
+  mesh_given = 1;
+  // rank 0 makes the whole mesh (reads the file, or builds the box) and keeps it until the
+  // first run, which sends each rank its piece; its verdict is raised on every rank
   demfem_error err;
+  std::string problem;
   if (strcmp(arg[iarg + 1], "gmsh") == 0) {
-    // rank 0 reads and parses the file and broadcasts the mesh, packed; every rank (rank 0
-    // too) makes its mesh from the same bytes, and an error found on rank 0 is raised on all
     const std::string file = arg[iarg + 2];
-    std::vector<unsigned char> packed;
-    std::string problem;
-    if (comm->me == 0) {
-      demfem_mesh *read = nullptr;
-      demfem_code rc = demfem_gmsh_read(file.c_str(), &read, &err);
-      if (rc == DEMFEM_OK) {
-        packed.resize(demfem_mesh_packed_size(read));
-        rc = demfem_mesh_pack(read, packed.data(), packed.size(), &err);
-        demfem_mesh_destroy(read);
-      }
-      if (rc) problem = fmt::format("Fix demfem: cannot use mesh file {}: {}", file, err.message);
-    }
+    if (comm->me == 0 && demfem_gmsh_read(file.c_str(), &mesh, &err))
+      problem = fmt::format("Fix demfem: cannot use mesh file {}: {}", file, err.message);
     error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);
-    bcast_bytes(packed, world);
-    if (demfem_mesh_unpack(packed.data(), packed.size(), &mesh, &err))
-      error->all(FLERR, "Fix demfem: cannot use mesh file {}: {}", file, err.message);
     iarg += 3;
     return;
   }
@@ -356,10 +366,10 @@ void FixDEMFEM::parse_mesh(int &iarg, int narg, char **arg)
     for (int d = 0; d < md; d++) grade[d] = utils::numeric(FLERR, arg[iarg + 1 + d], false, lmp);
     iarg += 1 + md;
   }
-  const demfem_code rc = by_side
-      ? demfem_mesh_create_box_graded(type, n, lo, hi, sides, &mesh, &err)
-      : demfem_mesh_create_box(type, n, lo, hi, grade, &mesh, &err);
-  if (rc) error->all(FLERR, "Fix demfem: mesh box: {}", err.message);
+  if (comm->me == 0 && (by_side ? demfem_mesh_create_box_graded(type, n, lo, hi, sides, &mesh, &err)
+                                : demfem_mesh_create_box(type, n, lo, hi, grade, &mesh, &err)))
+    problem = fmt::format("Fix demfem: mesh box: {}", err.message);
+  error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);
 }
 
 // subset name parent x|y|z min max [x|y|z min max ...]: the part of the node and face set
@@ -382,11 +392,15 @@ void FixDEMFEM::parse_subsets(int &iarg, int narg, char **arg)
     }
     int32_t nnodes = 0, nfaces = 0;
     demfem_error err;
-    if (demfem_mesh_add_subset(mesh, name.c_str(), parent.c_str(), lo, hi, &nnodes, &nfaces, &err))
-      error->all(FLERR, "Fix demfem: subset {}: {}", name, err.message);
-    if (comm->me == 0)
-      utils::logmesg(lmp, "Fix demfem {}: subset {} of {}: {} nodes, {} faces\n", id, name, parent,
-                     nnodes, nfaces);
+    std::string problem;    // (the mesh is rank 0's)
+    if (comm->me == 0) {
+      if (demfem_mesh_add_subset(mesh, name.c_str(), parent.c_str(), lo, hi, &nnodes, &nfaces, &err))
+        problem = fmt::format("Fix demfem: subset {}: {}", name, err.message);
+      else
+        utils::logmesg(lmp, "Fix demfem {}: subset {} of {}: {} nodes, {} faces\n", id, name,
+                       parent, nnodes, nfaces);
+    }
+    error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);
   }
 }
 

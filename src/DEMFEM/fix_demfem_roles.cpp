@@ -544,7 +544,7 @@ void FixDEMFEM::release_locator()
 /* ----------------------------------------------------------------------
    after the partition nothing reads the whole mesh: every rank has its held
    elements (lmesh) with the mesh's sets on them, and its local nodes'
-   reference positions; the whole mesh is freed
+   reference positions; rank 0 frees the whole mesh
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::release_mesh()

@@ -3,6 +3,8 @@
 
 #include <stdlib.h>
 
+#include "demfem_element.h"
+
 struct demfem_partition {
   int nranks, me;
   int32_t n_owned, n_local;
@@ -49,138 +51,126 @@ void demfem_partition_destroy(demfem_partition *p)
   free(p);
 }
 
-/* CSR lists by partner from keys rank * nn + global (sorted, unique); local[] maps global
- * ids to local indices */
-static void fill_lists(const demfem_partition *p, const int64_t *keys, size_t n, int64_t nn,
-                       const int32_t *local, int32_t *ptr, int32_t *idx)
+/* CSR lists by partner from keys rank * 2^31 + global id (sorted, unique) */
+static void fill_lists(const demfem_partition *p, const int64_t *keys, size_t n, int32_t *ptr,
+                       int32_t *idx)
 {
   size_t j = 0;
   for (int k = 0; k < p->n_nbr; k++) {
     ptr[k] = (int32_t) j;
-    while (j < n && keys[j] / nn == p->nbr[k]) {
-      idx[j] = local[keys[j] % nn];
+    while (j < n && (keys[j] >> 31) == p->nbr[k]) {
+      idx[j] = demfem_partition_local_index(p, (int32_t) (keys[j] & 0x7fffffff));
       j++;
     }
   }
   ptr[p->n_nbr] = (int32_t) j;
 }
 
-/* a block allocated for the worst case cut to what it holds (on failure it stays as it was) */
-static void shrink(void **block, size_t bytes)
-{
-  void *smaller = realloc(*block, bytes);
-  if (smaller) *block = smaller;
-}
+static int64_t key(int rank, int32_t g) { return ((int64_t) rank << 31) | g; }
 
-demfem_code demfem_partition_create(const demfem_mesh *mesh, int nranks, const int *node_owner,
-                                    int me, demfem_partition **part, demfem_error *err)
+demfem_code demfem_partition_create(int nranks, const demfem_mesh_piece *pc,
+                                    demfem_partition **part, demfem_error *err)
 {
   if (!part) return demfem_error_set(err, DEMFEM_ERR_ARG, "partition: NULL output");
   *part = NULL;
-  if (!mesh || !node_owner) return demfem_error_set(err, DEMFEM_ERR_ARG, "partition: NULL argument");
+  if (!pc || (pc->n_nodes > 0 && (!pc->node_ids || !pc->node_owner)) ||
+      (pc->n_elems > 0 && (!pc->elem_ids || !pc->mesh)))
+    return demfem_error_set(err, DEMFEM_ERR_ARG, "partition: NULL argument");
+  const int me = pc->rank;
   if (nranks < 1 || me < 0 || me >= nranks)
     return demfem_error_set(err, DEMFEM_ERR_ARG, "partition: rank %d of %d ranks", me, nranks);
-  const int32_t nn = demfem_mesh_num_nodes(mesh), ne = demfem_mesh_num_elems(mesh);
-  const int npe = demfem_elem_num_nodes(demfem_mesh_elem_type(mesh));
-  const int32_t *conn = demfem_mesh_connectivity(mesh);
-  for (int32_t n = 0; n < nn; n++)
-    if (node_owner[n] < 0 || node_owner[n] >= nranks)
+  const int32_t nl = pc->n_nodes, no = pc->n_owned, ne = pc->n_elems;
+  const int npe = pc->mesh ? demfem_elem_num_nodes(demfem_mesh_elem_type(pc->mesh)) : 0;
+  const int32_t *conn = pc->mesh ? demfem_mesh_connectivity(pc->mesh) : NULL;
+  if (no < 0 || no > nl || (pc->mesh && (demfem_mesh_num_nodes(pc->mesh) != nl ||
+                                         demfem_mesh_num_elems(pc->mesh) != ne)))
+    return demfem_error_set(err, DEMFEM_ERR_ARG, "partition: the piece's sizes disagree");
+  for (int32_t l = 0; l < nl; l++) {
+    const int r = pc->node_owner[l];
+    if (r < 0 || r >= nranks)
       return demfem_error_set(err, DEMFEM_ERR_ARG,
-                              "partition: node %d has owner %d, not a rank of 0..%d", (int) n,
-                              node_owner[n], nranks - 1);
+                              "partition: node %d has owner %d, not a rank of 0..%d",
+                              (int) pc->node_ids[l], r, nranks - 1);
+    if ((r == me) != (l < no) || (l != 0 && l != no && pc->node_ids[l] <= pc->node_ids[l - 1]))
+      return demfem_error_set(err, DEMFEM_ERR_ARG, "partition: not a piece of rank %d (local "
+                              "node %d)", me, (int) l);
+  }
+  for (int32_t k = 0; k < ne; k++) {
+    int held = 0;
+    for (int a = 0; a < npe; a++) held |= conn[(size_t) k * npe + a] < no;
+    if (!held || (k > 0 && pc->elem_ids[k] <= pc->elem_ids[k - 1]))
+      return demfem_error_set(err, DEMFEM_ERR_ARG, "partition: not a piece of rank %d "
+                              "(element %d)", me, (int) pc->elem_ids[k]);
+  }
 
   demfem_partition *p = calloc(1, sizeof *p);
-  int32_t *local = malloc(((size_t) nn + 1) * sizeof *local); /* scratch: global -> local */
   int64_t *send = NULL, *recv = NULL;
-  if (!p || !local) goto nomem;
+  if (!p) goto nomem;
   p->nranks = nranks;
   p->me = me;
-
-  /* held elements: those with an owned node */
+  p->n_owned = no;
+  p->n_local = nl;
+  p->n_elems = ne;
+  p->local_nodes = malloc(((size_t) nl + 1) * sizeof *p->local_nodes);
+  p->by_global = malloc(((size_t) nl + 1) * sizeof *p->by_global);
   p->elems = malloc(((size_t) ne + 1) * sizeof *p->elems);
   p->counted = malloc((size_t) ne + 1);
-  if (!p->elems || !p->counted) goto nomem;
-  for (int32_t n = 0; n < nn; n++) local[n] = -1;
-  for (int32_t e = 0; e < ne; e++) {
-    const int32_t *c = conn + (size_t) e * npe;
-    int held = 0;
-    for (int a = 0; a < npe; a++) held |= node_owner[c[a]] == me;
-    if (!held) continue;
-    p->counted[p->n_elems] = node_owner[c[0]] == me;
-    p->elems[p->n_elems++] = e;
-    for (int a = 0; a < npe; a++) local[c[a]] = 0; /* held */
+  if (!p->local_nodes || !p->by_global || !p->elems || !p->counted) goto nomem;
+  for (int32_t l = 0; l < nl; l++) p->local_nodes[l] = pc->node_ids[l];
+  for (int32_t i = 0, j = no, k = 0; k < nl; k++) /* merge the two increasing groups */
+    p->by_global[k] = (j >= nl || (i < no && pc->node_ids[i] < pc->node_ids[j])) ? i++ : j++;
+  for (int32_t k = 0; k < ne; k++) {
+    p->elems[k] = pc->elem_ids[k];
+    p->counted[k] = conn[(size_t) k * npe] < no;
   }
-  shrink((void **) &p->elems, ((size_t) p->n_elems + 1) * sizeof *p->elems);
-  shrink((void **) &p->counted, (size_t) p->n_elems + 1);
-
-  /* local nodes: owned (every node this rank owns, also one in no element), then halo */
-  p->local_nodes = malloc(((size_t) nn + 1) * sizeof *p->local_nodes);
-  if (!p->local_nodes) goto nomem;
-  for (int32_t n = 0; n < nn; n++)
-    if (node_owner[n] == me) p->local_nodes[p->n_owned++] = n;
-  p->n_local = p->n_owned;
-  for (int32_t n = 0; n < nn; n++)
-    if (local[n] == 0 && node_owner[n] != me) p->local_nodes[p->n_local++] = n;
-  shrink((void **) &p->local_nodes, ((size_t) p->n_local + 1) * sizeof *p->local_nodes);
-  for (int32_t n = 0; n < nn; n++) local[n] = -1;
-  for (int32_t l = 0; l < p->n_local; l++) local[p->local_nodes[l]] = l;
-  p->by_global = malloc(((size_t) p->n_local + 1) * sizeof *p->by_global);
-  if (!p->by_global) goto nomem;
-  for (int32_t n = 0, j = 0; n < nn; n++)
-    if (local[n] >= 0) p->by_global[j++] = local[n];
 
   /* send: owned nodes of held elements to the other holders of those elements */
   size_t ns = 0, nr = 0;
-  send = malloc(((size_t) p->n_elems * npe * npe + 1) * sizeof *send);
-  recv = malloc(((size_t) p->n_local - p->n_owned + 1) * sizeof *recv);
+  send = malloc(((size_t) ne * npe * npe + 1) * sizeof *send);
+  recv = malloc(((size_t) nl - no + 1) * sizeof *recv);
   if (!send || !recv) goto nomem;
-  for (int32_t k = 0; k < p->n_elems; k++) {
-    const int32_t *c = conn + (size_t) p->elems[k] * npe;
+  for (int32_t k = 0; k < ne; k++) {
+    const int32_t *c = conn + (size_t) k * npe;
     for (int b = 0; b < npe; b++) {
-      const int r = node_owner[c[b]];
+      const int r = pc->node_owner[c[b]];
       if (r == me) continue;
       for (int a = 0; a < npe; a++)
-        if (node_owner[c[a]] == me) send[ns++] = (int64_t) r * nn + c[a];
+        if (c[a] < no) send[ns++] = key(r, pc->node_ids[c[a]]);
     }
   }
   ns = sort_unique(send, ns);
-  for (int32_t l = p->n_owned; l < p->n_local; l++) {
-    const int32_t g = p->local_nodes[l];
-    recv[nr++] = (int64_t) node_owner[g] * nn + g;
-  }
+  for (int32_t l = no; l < nl; l++) recv[nr++] = key(pc->node_owner[l], pc->node_ids[l]);
   nr = sort_unique(recv, nr);
 
   /* partners: the ranks of both lists, merged */
   p->nbr = malloc((ns + nr + 1) * sizeof *p->nbr);
   if (!p->nbr) goto nomem;
   for (size_t i = 0, j = 0; i < ns || j < nr;) {
-    const int rs = i < ns ? (int) (send[i] / nn) : nranks, rr = j < nr ? (int) (recv[j] / nn) : nranks;
+    const int rs = i < ns ? (int) (send[i] >> 31) : nranks, rr = j < nr ? (int) (recv[j] >> 31) : nranks;
     const int r = rs < rr ? rs : rr;
     p->nbr[p->n_nbr++] = r;
-    while (i < ns && send[i] / nn == r) i++;
-    while (j < nr && recv[j] / nn == r) j++;
+    while (i < ns && (send[i] >> 31) == r) i++;
+    while (j < nr && (recv[j] >> 31) == r) j++;
   }
   p->send_ptr = malloc(((size_t) p->n_nbr + 1) * sizeof *p->send_ptr);
   p->recv_ptr = malloc(((size_t) p->n_nbr + 1) * sizeof *p->recv_ptr);
   p->send_idx = malloc((ns + 1) * sizeof *p->send_idx);
   p->recv_idx = malloc((nr + 1) * sizeof *p->recv_idx);
   if (!p->send_ptr || !p->recv_ptr || !p->send_idx || !p->recv_idx) goto nomem;
-  fill_lists(p, send, ns, nn, local, p->send_ptr, p->send_idx);
-  fill_lists(p, recv, nr, nn, local, p->recv_ptr, p->recv_idx);
+  fill_lists(p, send, ns, p->send_ptr, p->send_idx);
+  fill_lists(p, recv, nr, p->recv_ptr, p->recv_idx);
 
-  free(local);
   free(send);
   free(recv);
   *part = p;
   return DEMFEM_OK;
 
 nomem:
-  free(local);
   free(send);
   free(recv);
   demfem_partition_destroy(p);
-  return demfem_error_set(err, DEMFEM_ERR_ALLOC, "partition: out of memory (%d nodes, %d elements)",
-                          (int) nn, (int) ne);
+  return demfem_error_set(err, DEMFEM_ERR_ALLOC, "partition: out of memory (%d local nodes, %d "
+                          "elements)", (int) nl, (int) ne);
 }
 
 int32_t demfem_partition_num_owned(const demfem_partition *p) { return p->n_owned; }
@@ -218,29 +208,205 @@ int32_t demfem_partition_recv_list(const demfem_partition *p, int k, const int32
   return p->recv_ptr[k + 1] - p->recv_ptr[k];
 }
 
-demfem_code demfem_partition_local_mesh(const demfem_partition *p, const demfem_mesh *mesh,
-                                        demfem_mesh **local, demfem_error *err)
+
+/* ---- the split */
+
+/* CSR: items per bucket (csr_add counts, csr_start, csr_add fills) */
+typedef struct csr {
+  int64_t *ptr; /* [n + 1] */
+  int32_t *val;
+} csr;
+
+static int csr_alloc(csr *c, int64_t n)
 {
-  if (!p || !mesh || !local) return demfem_error_set(err, DEMFEM_ERR_ARG, "partition: NULL argument");
-  *local = NULL;
+  c->ptr = calloc((size_t) n + 2, sizeof *c->ptr);
+  c->val = NULL;
+  return c->ptr != NULL;
+}
+static int csr_start(csr *c, int64_t n) /* counts in ptr[b + 2] -> starts in ptr[b + 1] */
+{
+  for (int64_t b = 0; b < n; b++) c->ptr[b + 2] += c->ptr[b + 1];
+  c->val = malloc(((size_t) c->ptr[n + 1] + 1) * sizeof *c->val);
+  return c->val != NULL;
+}
+static void csr_add(csr *c, int64_t b, int32_t v, int fill)
+{
+  if (fill)
+    c->val[c->ptr[b + 1]++] = v;
+  else
+    c->ptr[b + 2]++;
+}
+static void csr_free(csr *c)
+{
+  free(c->ptr);
+  free(c->val);
+}
+
+/* the distinct owners of the nodes nodes[n] into r[] (at most n); returns their count */
+static int owners_of(const int32_t *nodes, int n, const int *owner, int *r)
+{
+  int m = 0;
+  for (int a = 0; a < n; a++) {
+    int seen = 0;
+    for (int b = 0; b < m; b++) seen |= r[b] == owner[nodes[a]];
+    if (!seen) r[m++] = owner[nodes[a]];
+  }
+  return m;
+}
+
+demfem_code demfem_partition_split(const demfem_mesh *mesh, int nranks, const int *owner,
+                                   demfem_piece_fn emit, void *ctx, demfem_error *err)
+{
+  if (!mesh || !owner || !emit) return demfem_error_set(err, DEMFEM_ERR_ARG, "partition: NULL argument");
+  if (nranks < 1) return demfem_error_set(err, DEMFEM_ERR_ARG, "partition: %d ranks", nranks);
   const demfem_elem_type type = demfem_mesh_elem_type(mesh);
   const int dim = demfem_mesh_dim(mesh), npe = demfem_elem_num_nodes(type);
-  const double *X = demfem_mesh_coords(mesh);
+  const int npf = demfem_elem_face_num_nodes(type);
+  const int32_t nn = demfem_mesh_num_nodes(mesh), ne = demfem_mesh_num_elems(mesh);
   const int32_t *conn = demfem_mesh_connectivity(mesh);
-  double *Xl = malloc(((size_t) p->n_local * dim + 1) * sizeof *Xl);
-  int32_t *cl = malloc(((size_t) p->n_elems * npe + 1) * sizeof *cl);
+  const double *X = demfem_mesh_coords(mesh);
+  for (int32_t n = 0; n < nn; n++)
+    if (owner[n] < 0 || owner[n] >= nranks)
+      return demfem_error_set(err, DEMFEM_ERR_ARG,
+                              "partition: node %d has owner %d, not a rank of 0..%d", (int) n,
+                              owner[n], nranks - 1);
+  const int nsets[3] = {demfem_mesh_num_sets(mesh, DEMFEM_SET_NODE),
+                        demfem_mesh_num_sets(mesh, DEMFEM_SET_ELEM),
+                        demfem_mesh_num_sets(mesh, DEMFEM_SET_FACE)};
+  int r[DEMFEM_MAX_NPE];
   demfem_code code = DEMFEM_OK;
-  if (!Xl || !cl) {
-    code = demfem_error_set(err, DEMFEM_ERR_ALLOC, "partition: out of memory (local mesh)");
-  } else {
-    for (int32_t l = 0; l < p->n_local; l++)
-      for (int d = 0; d < dim; d++) Xl[(size_t) l * dim + d] = X[(size_t) p->local_nodes[l] * dim + d];
-    for (int32_t k = 0; k < p->n_elems; k++)
-      for (int a = 0; a < npe; a++)
-        cl[(size_t) k * npe + a] = demfem_partition_local_index(p, conn[(size_t) p->elems[k] * npe + a]);
-    code = demfem_mesh_create(type, p->n_local, Xl, p->n_elems, cl, local, err);
+  /* buckets: each rank's owned nodes and held elements; the sets of each node and element;
+   * each (face set, rank)'s faces, in the set's order */
+  csr own = {0}, held = {0}, nset = {0}, eset = {0}, fset = {0};
+  int32_t *loc = malloc(((size_t) nn + 1) * sizeof *loc); /* global -> local, -1 */
+  int32_t *ids = malloc(((size_t) nn + 1) * sizeof *ids);
+  int *lown = malloc(((size_t) nn + 1) * sizeof *lown);
+  double *lx = malloc(((size_t) nn * dim + 1) * sizeof *lx);
+  int32_t *eids = malloc(((size_t) ne + 1) * sizeof *eids);
+  int32_t *lconn = malloc(((size_t) ne * npe + 1) * sizeof *lconn);
+  size_t nlist = (size_t) (nn > ne ? nn : ne); /* the longest set of a piece */
+  for (int s = 0; s < nsets[2]; s++) {
+    int32_t n;
+    const int32_t *v;
+    demfem_mesh_face_set(mesh, demfem_mesh_set_name(mesh, DEMFEM_SET_FACE, s), &n, &v, NULL);
+    if ((size_t) n * npf > nlist) nlist = (size_t) n * npf;
   }
-  free(Xl);
-  free(cl);
+  int32_t *list = malloc((nlist + 1) * sizeof *list);
+  const int64_t nfb = (int64_t) nsets[2] * nranks;
+  if (!loc || !ids || !lown || !lx || !eids || !lconn || !list || !csr_alloc(&own, nranks) ||
+      !csr_alloc(&held, nranks) || !csr_alloc(&nset, nn) || !csr_alloc(&eset, ne) ||
+      !csr_alloc(&fset, nfb))
+    goto nomem;
+  for (int32_t n = 0; n < nn; n++) loc[n] = -1;
+  for (int fill = 0; fill < 2; fill++) { /* count, then fill */
+    if (fill && (!csr_start(&own, nranks) || !csr_start(&held, nranks) || !csr_start(&nset, nn) ||
+                 !csr_start(&eset, ne) || !csr_start(&fset, nfb)))
+      goto nomem;
+    for (int32_t n = 0; n < nn; n++) csr_add(&own, owner[n], n, fill);
+    for (int32_t e = 0; e < ne; e++) {
+      const int m = owners_of(conn + (size_t) e * npe, npe, owner, r);
+      for (int k = 0; k < m; k++) csr_add(&held, r[k], e, fill);
+    }
+    for (int s = 0; s < nsets[0]; s++) {
+      int32_t n;
+      const int32_t *v;
+      demfem_mesh_node_set(mesh, demfem_mesh_set_name(mesh, DEMFEM_SET_NODE, s), &n, &v, NULL);
+      for (int32_t i = 0; i < n; i++) csr_add(&nset, v[i], s, fill);
+    }
+    for (int s = 0; s < nsets[1]; s++) {
+      int32_t n;
+      const int32_t *v;
+      demfem_mesh_elem_set(mesh, demfem_mesh_set_name(mesh, DEMFEM_SET_ELEM, s), &n, &v, NULL);
+      for (int32_t i = 0; i < n; i++) csr_add(&eset, v[i], s, fill);
+    }
+    for (int s = 0; s < nsets[2]; s++) {
+      int32_t n;
+      const int32_t *v;
+      demfem_mesh_face_set(mesh, demfem_mesh_set_name(mesh, DEMFEM_SET_FACE, s), &n, &v, NULL);
+      for (int32_t f = 0; f < n; f++) {
+        const int m = owners_of(v + (size_t) f * npf, npf, owner, r);
+        for (int k = 0; k < m; k++) csr_add(&fset, (int64_t) s * nranks + r[k], f, fill);
+      }
+    }
+  }
+  /* (filling moved every start to the next bucket's: ptr[b] .. ptr[b + 1] is bucket b) */
+
+  for (int p = 0; p < nranks && code == DEMFEM_OK; p++) {
+    /* local nodes: owned (increasing, as bucketed), then the halo (sorted) */
+    int32_t nl = 0;
+    for (int64_t k = own.ptr[p]; k < own.ptr[p + 1]; k++) loc[ids[nl] = own.val[k]] = nl, nl++;
+    const int32_t no = nl;
+    for (int64_t k = held.ptr[p]; k < held.ptr[p + 1]; k++)
+      for (int a = 0; a < npe; a++) {
+        const int32_t g = conn[(size_t) held.val[k] * npe + a];
+        if (loc[g] < 0) loc[g] = 0, ids[nl++] = g; /* (numbered below) */
+      }
+    int64_t *halo = malloc(((size_t) (nl - no) + 1) * sizeof *halo);
+    if (!halo) goto nomem;
+    for (int32_t l = no; l < nl; l++) halo[l - no] = ids[l];
+    sort_unique(halo, (size_t) (nl - no));
+    for (int32_t l = no; l < nl; l++) loc[ids[l] = (int32_t) halo[l - no]] = l;
+    free(halo);
+    for (int32_t l = 0; l < nl; l++) {
+      lown[l] = owner[ids[l]];
+      for (int d = 0; d < dim; d++) lx[(size_t) l * dim + d] = X[(size_t) ids[l] * dim + d];
+    }
+    const int32_t nh = (int32_t) (held.ptr[p + 1] - held.ptr[p]);
+    for (int32_t k = 0; k < nh; k++) {
+      eids[k] = held.val[held.ptr[p] + k];
+      for (int a = 0; a < npe; a++) lconn[(size_t) k * npe + a] = loc[conn[(size_t) eids[k] * npe + a]];
+    }
+    demfem_mesh *pm = NULL;
+    if (nh > 0) code = demfem_mesh_create(type, nl, lx, nh, lconn, &pm, err);
+    /* the sets, in the whole mesh's order */
+    for (int s = 0; s < nsets[0] && pm && code == DEMFEM_OK; s++) {
+      int32_t m = 0;
+      for (int32_t l = 0; l < nl; l++)
+        for (int64_t k = nset.ptr[ids[l]]; k < nset.ptr[ids[l] + 1]; k++)
+          if (nset.val[k] == s) list[m++] = l;
+      code = demfem_mesh_add_node_set(pm, demfem_mesh_set_name(mesh, DEMFEM_SET_NODE, s), m, list, err);
+    }
+    for (int s = 0; s < nsets[1] && pm && code == DEMFEM_OK; s++) {
+      int32_t m = 0;
+      for (int32_t k = 0; k < nh; k++)
+        for (int64_t j = eset.ptr[eids[k]]; j < eset.ptr[eids[k] + 1]; j++)
+          if (eset.val[j] == s) list[m++] = k;
+      code = demfem_mesh_add_elem_set(pm, demfem_mesh_set_name(mesh, DEMFEM_SET_ELEM, s), m, list, err);
+    }
+    for (int s = 0; s < nsets[2] && pm && code == DEMFEM_OK; s++) {
+      const char *name = demfem_mesh_set_name(mesh, DEMFEM_SET_FACE, s);
+      int32_t n, m = 0;
+      const int32_t *v;
+      demfem_mesh_face_set(mesh, name, &n, &v, NULL);
+      const int64_t b = (int64_t) s * nranks + p;
+      for (int64_t k = fset.ptr[b]; k < fset.ptr[b + 1]; k++, m++)
+        for (int a = 0; a < npf; a++) list[(size_t) m * npf + a] = loc[v[(size_t) fset.val[k] * npf + a]];
+      code = demfem_mesh_add_face_set(pm, name, m, list, err);
+    }
+    if (code == DEMFEM_OK) {
+      const demfem_mesh_piece piece = {p, nl, no, nh, ids, lown, lx, eids, pm};
+      code = emit(&piece, ctx, err);
+    }
+    demfem_mesh_destroy(pm);
+    for (int32_t l = 0; l < nl; l++) loc[ids[l]] = -1;
+  }
+  goto done;
+
+nomem:
+  code = demfem_error_set(err, DEMFEM_ERR_ALLOC, "partition: out of memory (split of %d nodes, %d "
+                          "elements)", (int) nn, (int) ne);
+done:
+  free(loc);
+  free(ids);
+  free(lown);
+  free(lx);
+  free(eids);
+  free(lconn);
+  free(list);
+  csr_free(&own);
+  csr_free(&held);
+  csr_free(&nset);
+  csr_free(&eset);
+  csr_free(&fset);
   return code;
 }
