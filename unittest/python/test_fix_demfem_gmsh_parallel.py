@@ -1,5 +1,6 @@
-"""fix demfem ... mesh gmsh FILE on several ranks: rank 0 alone reads the file and broadcasts
-the mesh (doc/src/fix_demfem.rst, "Gmsh meshes"; issue 9).
+"""fix demfem ... mesh gmsh FILE on several ranks: rank 0 alone reads the file, keeps the mesh
+and at the first run sends each rank its piece, with the file's physical groups restricted to
+it (doc/src/fix_demfem.rst, "Gmsh meshes"; issue 9).
 
 1. Rank 0 alone reads it: 2 ranks started by mpirun in two working directories (MPMD,
    ``-wdir``), the Gmsh file only in rank 0's.  A rank that opened the file itself would fail
