@@ -221,12 +221,13 @@ void FixDEMFEM::lib_error(const char *what, const char *msg)
 
 /* ----------------------------------------------------------------------
    an error found on some ranks only, raised on all ranks with one message:
-   that of the atom with the smallest ID `tag` (MAXTAGINT: no error here), so
-   that it names the same atom whatever the rank count; rank 0's verdict on a
-   file it read or wrote passes tag 0
+   that of the smallest key `tag` (an atom ID, or a node or element number;
+   MAXTAGINT: no error here), so that it names the same atom, node or element
+   whatever the rank count; rank 0's verdict on what only it holds (the
+   whole mesh, a file) passes 0.  file, line: the caller's (FLERR)
 ------------------------------------------------------------------------- */
 
-void FixDEMFEM::error_at_min_tag(tagint tag, const std::string &msg)
+void FixDEMFEM::error_at_min_tag(const char *file, int line, tagint tag, const std::string &msg)
 {
   tagint first;
   MPI_Allreduce(&tag, &first, 1, MPI_LMP_TAGINT, MPI_MIN, world);
@@ -238,7 +239,7 @@ void FixDEMFEM::error_at_min_tag(tagint tag, const std::string &msg)
   MPI_Bcast(&len, 1, MPI_INT, owner, world);
   text.resize(len);
   MPI_Bcast(&text[0], len, MPI_CHAR, owner, world);
-  error->all(FLERR, text);
+  error->all(file, line, text);
 }
 
 /* ---------------------------------------------------------------------- */

@@ -504,7 +504,7 @@ class FixDEMFEM : public Fix {
   uint64_t mesh_checksum() const;
   void lib_error(const char *, const char *);
   static void flush_output(class LAMMPS *);
-  void error_at_min_tag(tagint, const std::string &);
+  void error_at_min_tag(const char *, int, tagint, const std::string &);    // (FLERR first)
 };
 
 }    // namespace LAMMPS_NS

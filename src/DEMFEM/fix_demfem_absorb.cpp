@@ -282,7 +282,7 @@ void FixDEMFEM::absorb_setup()
                         id, tags[k], X[0], X[1], X[2], gam[k]);
     }
   }
-  error_at_min_tag(outside, msg);
+  error_at_min_tag(FLERR, outside, msg);
   const int n = (int) mine.size();
   std::sort(mine.begin(), mine.end());
   mine.erase(std::unique(mine.begin(), mine.end()), mine.end());

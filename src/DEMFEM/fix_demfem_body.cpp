@@ -373,7 +373,7 @@ void FixDEMFEM::setup_prestress()
       }
     }
   }
-  error_at_min_tag(bad, bad_msg);
+  error_at_min_tag(FLERR, bad, bad_msg);
   demfem_error err;
   std::vector<double> f0l(Floc.size(), 0.0);
   if (lwfe && demfem_wfe_prestress_force(lwfe, sig.data(), f0l.data(), &err))

@@ -137,7 +137,7 @@ void FixDEMFEM::setup_partition()
     mine.resize(bytes);
     MPI_Recv(mine.data(), bytes, MPI_BYTE, 0, 0, world, MPI_STATUS_IGNORE);
   }
-  error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);    // (an empty piece: rank 0 failed)
+  error_at_min_tag(FLERR, problem.empty() ? MAXTAGINT : 0, problem);    // (an empty piece: rank 0 failed)
 
   int head[5];
   const unsigned char *b = mine.data();
@@ -395,7 +395,7 @@ void FixDEMFEM::make_local_model()
     }
     c[k] = 1.0 - w;
   }
-  error_at_min_tag(bad, bad_msg);
+  error_at_min_tag(FLERR, bad, bad_msg);
 
   int ncut[3] = {0, 0, 0}, nclass[3] = {0, 0, 0};    // none, fitted, pointwise; full, blended, empty
   const unsigned char *counted = ne ? demfem_partition_elem_counted(part) : nullptr;
@@ -446,7 +446,7 @@ void FixDEMFEM::check_continuum_mass()
                         d < dim ? "mass" : "rotational inertia", m);
       break;
     }
-  error_at_min_tag(first, msg);
+  error_at_min_tag(FLERR, first, msg);
 }
 
 /* ----------------------------------------------------------------------

@@ -252,7 +252,7 @@ void FixDEMFEM::check_sets()
     for (int i = 0; i < demfem_mesh_num_sets(mesh, DEMFEM_SET_NODE); i++)
       names += std::string(demfem_mesh_set_name(mesh, DEMFEM_SET_NODE, i)) + "\n";
   }
-  error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);
+  error_at_min_tag(FLERR, problem.empty() ? MAXTAGINT : 0, problem);
   int len = (int) names.size();
   MPI_Bcast(&len, 1, MPI_INT, 0, world);
   names.resize(len);
@@ -306,7 +306,7 @@ void FixDEMFEM::parse_mesh(int &iarg, int narg, char **arg)
     const std::string file = arg[iarg + 2];
     if (comm->me == 0 && demfem_gmsh_read(file.c_str(), &mesh, &err))
       problem = fmt::format("Fix demfem: cannot use mesh file {}: {}", file, err.message);
-    error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);
+    error_at_min_tag(FLERR, problem.empty() ? MAXTAGINT : 0, problem);
     iarg += 3;
     return;
   }
@@ -369,7 +369,7 @@ void FixDEMFEM::parse_mesh(int &iarg, int narg, char **arg)
   if (comm->me == 0 && (by_side ? demfem_mesh_create_box_graded(type, n, lo, hi, sides, &mesh, &err)
                                 : demfem_mesh_create_box(type, n, lo, hi, grade, &mesh, &err)))
     problem = fmt::format("Fix demfem: mesh box: {}", err.message);
-  error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);
+  error_at_min_tag(FLERR, problem.empty() ? MAXTAGINT : 0, problem);
 }
 
 // subset name parent x|y|z min max [x|y|z min max ...]: the part of the node and face set
@@ -400,7 +400,7 @@ void FixDEMFEM::parse_subsets(int &iarg, int narg, char **arg)
         utils::logmesg(lmp, "Fix demfem {}: subset {} of {}: {} nodes, {} faces\n", id, name,
                        parent, nnodes, nfaces);
     }
-    error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);
+    error_at_min_tag(FLERR, problem.empty() ? MAXTAGINT : 0, problem);
   }
 }
 

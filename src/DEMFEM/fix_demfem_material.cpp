@@ -154,7 +154,7 @@ void FixDEMFEM::read_material_file(const std::string &file, demfem_material &m)
       fclose(fp);
     }
   }
-  error_at_min_tag(problem.empty() ? MAXTAGINT : 0, "Fix demfem: " + problem);
+  error_at_min_tag(FLERR, problem.empty() ? MAXTAGINT : 0, "Fix demfem: " + problem);
   for (const MaterialConstant &c : MATERIAL_CONSTANTS) MPI_Bcast(&(m.*c.field), 1, MPI_DOUBLE, 0, world);
   for (const MaterialConstant &c : MATERIAL_CONSTANTS)
     if (std::isnan(m.*c.field))
@@ -268,7 +268,7 @@ std::vector<demfem_material> FixDEMFEM::held_materials()
     range[0] = std::min(range[0], M), range[1] = std::min(range[1], -M);
     range[2] = std::min(range[2], m.rho), range[3] = std::min(range[3], -m.rho);
   }
-  error_at_min_tag(bad, msg);
+  error_at_min_tag(FLERR, bad, msg);
   MPI_Allreduce(MPI_IN_PLACE, range, 4, MPI_DOUBLE, MPI_MIN, world);
   uniform_rho = (range[2] == -range[3]) ? range[2] : std::nan("");
   if (comm->me == 0)

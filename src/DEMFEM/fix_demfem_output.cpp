@@ -158,7 +158,7 @@ void FixDEMFEM::write_mesh(bigint step)
       problem = fmt::format("Fix demfem: dump_mesh {}: {}", file, err.message);
     demfem_mesh_destroy(whole);
   }
-  error_at_min_tag(problem.empty() ? MAXTAGINT : 0, problem);
+  error_at_min_tag(FLERR, problem.empty() ? MAXTAGINT : 0, problem);
 }
 
 /* ----------------------------------------------------------------------

@@ -106,7 +106,7 @@ void FixDEMFEM::setup_local_nodes()
     row_role[l] = (!inO && inP) ? DEMFEM_NODE_PRESCRIBED : DEMFEM_NODE_FREE;
     if (l < nowned) mine += (row_role[l] == DEMFEM_NODE_PRESCRIBED);
   }
-  error_at_min_tag(bad, bad_msg);
+  error_at_min_tag(FLERR, bad, bad_msg);
   MPI_Allreduce(&mine, &nprescribed, 1, MPI_INT, MPI_SUM, world);
 }
 
@@ -188,7 +188,7 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::assign_roles()
     }
   }
   for (int i = 0; i < nlocal; i++) pa[i][PA_ROLE] = role[i];
-  error_at_min_tag(bad, bad_msg);
+  error_at_min_tag(FLERR, bad, bad_msg);
 
   int all[4];
   MPI_Allreduce(counts, all, 4, MPI_INT, MPI_SUM, world);
@@ -201,7 +201,7 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::assign_roles()
   int nall;
   MPI_Allreduce(&nuncovered, &nall, 1, MPI_INT, MPI_SUM, world);
   if (nall)
-    error_at_min_tag(uncovered, fmt::format("Fix demfem: {} particles of group {} have weight "
+    error_at_min_tag(FLERR, uncovered, fmt::format("Fix demfem: {} particles of group {} have weight "
                                             "w < 1 but lie outside the mesh {}: the continuum "
                                             "share 1 - w of their contacts would be carried by "
                                             "no element; extend the mesh over the whole weight "
@@ -361,7 +361,7 @@ void FixDEMFEM::setup_bcs()
     }
     MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_SUM, world);
     if (all == 0) error->all(FLERR, "Fix demfem: bc target {} selects no node", b.target);
-    error_at_min_tag(slaved, fmt::format("Fix demfem: bc on {}: node {} is prescribed by the "
+    error_at_min_tag(FLERR, slaved, fmt::format("Fix demfem: bc on {}: node {} is prescribed by the "
                                          "particle fit", b.target, slaved));
     for (int l = 0; l < nl; l++) {
       if (!on[l]) continue;
@@ -423,7 +423,7 @@ void FixDEMFEM::setup_loads()
         if (fl[a] < nowned)
           for (int d = 0; d < ndof; d++) F1[(size_t) fl[a] * ndof + d] += ff[a * ndof + d];
     }
-    error_at_min_tag(bad, bad_msg);
+    error_at_min_tag(FLERR, bad, bad_msg);
     tagint first = MAXTAGINT;    // the lowest-numbered node it must not load
     std::string msg;
     for (int j = 0; j < nowned && first == MAXTAGINT; j++)
@@ -443,7 +443,7 @@ void FixDEMFEM::setup_loads()
         first = lnode[j];
         break;
       }
-    error_at_min_tag(first, msg);
+    error_at_min_tag(FLERR, first, msg);
     for (size_t k = 0; k < F1.size(); k++) Fext[k] += F1[k];
   }
 }

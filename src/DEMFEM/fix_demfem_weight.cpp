@@ -376,7 +376,7 @@ void FixDEMFEM::refresh_segment_reference()
       if (!why.empty() && std::min(tag[i], tag[j]) < bad) bad = std::min(tag[i], tag[j]), bad_msg = why;
     }
   }
-  error_at_min_tag(bad, bad_msg);
+  error_at_min_tag(FLERR, bad, bad_msg);
 }
 
 void FixDEMFEM::pre_force(int /*vflag*/)
