@@ -89,17 +89,23 @@ void FixDEMFEM::setup_local_nodes()
   const int nl = (int) lnode.size();
   row_w.assign(nl, 0.0);
   row_role.assign(nl, DEMFEM_NODE_FREE);
-  tagint bad = MAXTAGINT;    // the lowest-numbered node with a weight outside [0, 1]
+  // in increasing node number, up to the first weight outside [0, 1] (after a formula's
+  // failure every later value is NaN: eval_ref_formula)
+  std::vector<int> by_id(nl);
+  for (int l = 0; l < nl; l++) by_id[l] = l;
+  std::sort(by_id.begin(), by_id.end(), [&](int a, int b) { return lnode[a] < lnode[b]; });
+  tagint bad = MAXTAGINT;
   std::string bad_msg;
   int mine = 0;
-  for (int l = 0; l < nl; l++) {
+  for (int l : by_id) {
     double X[3] = {row_X[(size_t) l * dim], row_X[(size_t) l * dim + 1],
                    dim == 3 ? row_X[(size_t) l * dim + 2] : 0.0};
     std::string why;
     row_w[l] = weight_at(X, &why);
-    if (!(row_w[l] >= 0.0 && row_w[l] <= 1.0) && lnode[l] < bad) {
+    if (!(row_w[l] >= 0.0 && row_w[l] <= 1.0)) {
       bad = lnode[l];
       bad_msg = weight_range_message(row_w[l], X, fmt::format("mesh node {}", lnode[l]), why);
+      break;
     }
     const int inO = region_match(overlap_id, X);
     const int inP = particles_id.empty() ? (row_w[l] > 0.0) : region_match(particles_id, X);

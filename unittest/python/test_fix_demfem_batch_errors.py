@@ -307,6 +307,16 @@ class BuildErrorsOnRanks(unittest.TestCase):
         self.same_error(script(pre='variable w atom "1 + (x>11)"', weight="v_w"),
                         [r"mesh node 4\b", r"weight"])
 
+    def test_weight_formula_fails_at_one_node(self):
+        # a division by 0 at node 26, (8, 6.5), alone.  After a formula's failure a rank gets
+        # NaN for every later point, so a rank must meet its nodes in increasing number: in
+        # its local order (owned, then halo) the middle rank of 3 would meet halo node 0 after
+        # the failure and name it
+        self.same_error(script(pre='variable w atom "1 + 0/((x-8)^2+(y-6.5)^2)"',
+                               weight="v_w"),
+                        [r"weight variable w cannot be evaluated at mesh node 26, reference "
+                         r"point \(8, 6.5, 0\): .*(?i:divide by 0)"])
+
     def test_bc_selects_no_node(self):
         self.same_error(script(pre="region far block 30 40 INF INF INF INF units box",
                                extra="bc far disp 0.0 0.0"),
