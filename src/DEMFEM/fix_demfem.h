@@ -295,7 +295,9 @@ class FixDEMFEM : public Fix {
   // (zextra); stored_row() and stored_node() map between mesh nodes and rows.  The masses,
   // loads and the step's FE forces [owned nodes][ndof]
   std::vector<double> U, V, A, Fx;
-  std::vector<double> restart_state;    // U then V [nn][ndof] from a restart, until the first run
+  std::vector<double> restart_state;    // U then V [nn][ndof] from a restart: rank 0's, until
+                                        // the partition
+  std::vector<double> restart_rows;     // [stored rows][2 ndof] U, V of each: until setup_storage
   std::vector<double> Mw;        // the weighted lumped mass (and rotational inertia)
   std::vector<double> Fext;      // the face loads
   std::vector<double> Vw;        // int (1 - w) N_a dV, per DOF (body force densities)

@@ -242,9 +242,9 @@ double FixDEMFEM::absorb_fine_ke()
 
 /* ----------------------------------------------------------------------
    at the build: the band's elements (those that hold a band particle, over all ranks, each
-   from the rank that counts it) and their nodes, as a mesh of their own with its locator; the band's size in the
-   log.  A band particle outside the mesh has no v^h: an error.  Explicit in time, so warn
-   where gamma dt is not small
+   from the rank that counts it) and their nodes, as a mesh of their own with its locator;
+   the band's size in the log.  A band particle outside the mesh has no v^h: an error.
+   Explicit in time, so warn where gamma dt is not small
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::absorb_setup()

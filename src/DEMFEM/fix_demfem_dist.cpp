@@ -63,8 +63,9 @@ template <typename T> void resize_exactly(std::vector<T> &v, size_t n)
 ------------------------------------------------------------------------- */
 
 namespace {
-// a piece as bytes: [rank, nodes, owned, elements, mesh bytes] ints, the node ids, owners,
-// coordinates, the element ids, then the piece's mesh (demfem_mesh_pack)
+// a piece as bytes: [rank, nodes, owned, elements, has a mesh, has a state] ints, the node
+// ids, owners, coordinates, the element ids, a restart's U and V per node, then the piece's
+// mesh (demfem_mesh_pack)
 template <typename T> void put(std::vector<unsigned char> &b, const T *v, size_t n)
 {
   const auto *c = reinterpret_cast<const unsigned char *>(v);
@@ -78,7 +79,8 @@ template <typename T> const unsigned char *get(const unsigned char *b, std::vect
 }
 
 struct SplitSend {
-  int dim;
+  int dim, ndof;
+  const std::vector<double> *state;    // a restart's U then V [nodes][ndof], or empty
   MPI_Comm world;
   std::vector<unsigned char> *own;    // rank 0's piece
   int next;                           // the next rank to send to
@@ -89,12 +91,19 @@ demfem_code send_piece(const demfem_mesh_piece *pc, void *ctx, demfem_error *err
   auto *s = static_cast<SplitSend *>(ctx);
   std::vector<unsigned char> b;
   const size_t mesh_bytes = pc->mesh ? demfem_mesh_packed_size(pc->mesh) : 0;
-  const int head[5] = {pc->rank, pc->n_nodes, pc->n_owned, pc->n_elems, pc->mesh ? 1 : 0};
-  put(b, head, 5);
+  const int nd = s->ndof;
+  const bool state = !s->state->empty();
+  const int head[6] = {pc->rank, pc->n_nodes, pc->n_owned, pc->n_elems, pc->mesh ? 1 : 0, state};
+  put(b, head, 6);
   put(b, pc->node_ids, pc->n_nodes);
   put(b, pc->node_owner, pc->n_nodes);
   put(b, pc->coords, (size_t) pc->n_nodes * s->dim);
   put(b, pc->elem_ids, pc->n_elems);
+  const size_t half = s->state->size() / 2;    // (U, then V)
+  for (int32_t l = 0; l < pc->n_nodes && state; l++) {
+    put(b, &(*s->state)[(size_t) pc->node_ids[l] * nd], nd);
+    put(b, &(*s->state)[half + (size_t) pc->node_ids[l] * nd], nd);
+  }
   const size_t at = b.size();
   b.resize(at + mesh_bytes);
   if (pc->mesh && demfem_mesh_pack(pc->mesh, b.data() + at, mesh_bytes, err)) return err->code;
@@ -124,11 +133,12 @@ void FixDEMFEM::setup_partition()
       owner[a] = comm->coord2proc(x, ix, iy, iz);    // outside the box: the nearest subdomain
     }
     demfem_error err;
-    SplitSend s = {dim, world, &mine, 0};
+    SplitSend s = {dim, ndof, &restart_state, world, &mine, 0};
     if (demfem_partition_split(mesh, np, owner.data(), send_piece, &s, &err))
       problem = fmt::format("Fix demfem: partition: {}", err.message);
     for (int p = std::max(s.next, 1); p < np; p++) MPI_Send(nullptr, 0, MPI_BYTE, p, 0, world);
     release_mesh();
+    std::vector<double>().swap(restart_state);
   } else {
     MPI_Status status;
     int bytes;
@@ -137,9 +147,10 @@ void FixDEMFEM::setup_partition()
     mine.resize(bytes);
     MPI_Recv(mine.data(), bytes, MPI_BYTE, 0, 0, world, MPI_STATUS_IGNORE);
   }
-  error_at_min_tag(FLERR, problem.empty() ? MAXTAGINT : 0, problem);    // (an empty piece: rank 0 failed)
+  // (the others then received an empty piece)
+  error_at_min_tag(FLERR, problem.empty() ? MAXTAGINT : 0, problem);
 
-  int head[5];
+  int head[6];
   const unsigned char *b = mine.data();
   std::memcpy(head, b, sizeof head);
   b += sizeof head;
@@ -149,6 +160,7 @@ void FixDEMFEM::setup_partition()
   b = get(b, owners, head[1]);
   b = get(b, row_X, (size_t) head[1] * dim);
   b = get(b, elems, head[3]);
+  if (head[5]) b = get(b, restart_rows, (size_t) head[1] * 2 * ndof);
   demfem_error err;
   if (head[4] && demfem_mesh_unpack(b, mine.data() + mine.size() - b, &lmesh, &err))
     error->one(FLERR, "Fix demfem: local mesh: {}", err.message);
@@ -198,8 +210,9 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
   std::vector<double> value((size_t) nowned * ndof + 1, 0.0);    // the owned rows' bc values
   for (size_t h = 0; h < held_dofs.size(); h++)
     if (held_dofs[h] < (size_t) nowned * ndof) value[held_dofs[h]] = held_val[h];
-  // a row travels as doubles: node, role, w, X[dim], then per DOF hold, bc value, extra DOF
-  const int W = 3 + dim + 3 * ndof;
+  // a row travels as doubles: node, role, w, X[dim], then per DOF hold, bc value, extra DOF,
+  // then a restart's U and V
+  const int rs = restart_rows.empty() ? 0 : 2 * ndof, W = 3 + dim + 3 * ndof + rs;
   std::vector<double> mine;
   for (int l = 0; l < nowned; l++) {
     if (!in[l]) continue;
@@ -209,12 +222,15 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
       const size_t k = (size_t) l * ndof + d;
       mine.insert(mine.end(), {(double) row_hold[k], value[k], (double) row_extra[k]});
     }
+    if (rs)
+      mine.insert(mine.end(), &restart_rows[(size_t) l * rs], &restart_rows[(size_t) (l + 1) * rs]);
   }
   const std::vector<double> all = allgather(mine);
   const int nz = (int) (all.size() / W);
   std::vector<int> order(nz);
   for (int z = 0; z < nz; z++) order[z] = z;
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return all[(size_t) a * W] < all[(size_t) b * W]; });
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return all[(size_t) a * W] < all[(size_t) b * W]; });
   znode.resize(nz);
   zextra.clear();
   zrow.assign(nz, -1);
@@ -228,6 +244,7 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
   resize_exactly(row_role, nrow), resize_exactly(row_w, nrow);
   resize_exactly(row_X, nrow * dim + 1);
   resize_exactly(row_hold, nrow * ndof + 1), resize_exactly(row_extra, nrow * ndof + 1);
+  if (rs) resize_exactly(restart_rows, nrow * rs + 1);
   for (int z = 0; z < nz; z++) {
     const size_t row = zrow[z];
     if (row < (size_t) nl) continue;
@@ -244,6 +261,7 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
       held_hold.push_back((int) h[0]);
       held_val.push_back(h[1]);
     }
+    if (rs) std::copy_n(r + 3 + dim + 3 * ndof, rs, &restart_rows[row * rs]);
   }
   row_hold[nrow * ndof] = HOLD_NONE, row_extra[nrow * ndof] = -1;
   zslot.assign((size_t) nl + zextra.size(), -1);
@@ -254,14 +272,15 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
     if (zslot[l] < 0) int_nodes.push_back(lnode[l]), int_rows.push_back(l);
   nown_out = (int) int_nodes.size();
   for (int z = 0; z < nz; z++)
-    if (row_role[zrow[z]] == DEMFEM_NODE_FREE) int_nodes.push_back(znode[z]), int_rows.push_back(zrow[z]);
+    if (row_role[zrow[z]] == DEMFEM_NODE_FREE)
+      int_nodes.push_back(znode[z]), int_rows.push_back(zrow[z]);
   zu.assign((size_t) nz * ndof + 1, 0.0);
   zr.assign(zu.size(), 0.0);
 }
 
 /* ----------------------------------------------------------------------
-   the nodal state on the stored rows, zero or a restart's (which every rank
-   read whole; freed here)
+   the nodal state on the stored rows, zero or a restart's (the local rows'
+   came with the piece, Z's other rows' from their owners; freed here)
 ------------------------------------------------------------------------- */
 
 void FixDEMFEM::setup_storage()
@@ -270,14 +289,12 @@ void FixDEMFEM::setup_storage()
   for (auto *X : {&U, &V, &A, &Fx}) X->assign(nrow * ndof + 1, 0.0);
   if (absorb_gamma > 0.0) absorb_fz.assign(znode.size() * ndof + 1, 0.0);
   for (auto &site : absorb_site) absorb_zone_nodes(site.second);    // (met before Z was set)
-  if (restart_state.empty()) return;
-  const size_t nd = (size_t) nn * ndof;
+  if (restart_rows.empty()) return;
   for (size_t r = 0; r < nrow; r++) {
-    const size_t o = (size_t) stored_node((int) r) * ndof;
-    std::copy_n(&restart_state[o], ndof, &U[r * ndof]);
-    std::copy_n(&restart_state[nd + o], ndof, &V[r * ndof]);
+    std::copy_n(&restart_rows[r * 2 * ndof], ndof, &U[r * ndof]);
+    std::copy_n(&restart_rows[r * 2 * ndof + ndof], ndof, &V[r * ndof]);
   }
-  std::vector<double>().swap(restart_state);
+  std::vector<double>().swap(restart_rows);
 }
 
 /* ----------------------------------------------------------------------
@@ -596,7 +613,8 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
   // a node is prescribed, its nodes, the N
   const int W = 4 + 2 * npe;
   auto pack = [&](std::vector<double> &buf, int index, const Located &r) {
-    buf.insert(buf.end(), {(double) index, (double) r.elem, (double) r.counter, (double) r.prescribed});
+    buf.insert(buf.end(),
+               {(double) index, (double) r.elem, (double) r.counter, (double) r.prescribed});
     for (int a = 0; a < npe; a++) buf.push_back(r.node[a]);
     for (int a = 0; a < npe; a++) buf.push_back(r.N[a]);
   };

@@ -219,8 +219,9 @@ void FixDEMFEM::restart(char *buf)
   std::copy(d + RESTART_MEASURED, d + RESTART_BOX, sigma_measured);
   std::copy(d + RESTART_BOX, d + RESTART_BOX + 6, h_ref);
   std::copy(d + RESTART_BOX + 6, d + RESTART_HEADER, boxlo_ref);
-  const size_t nd = (size_t) nn * ndof;    // (U, V: kept whole until the first run stores its rows)
-  restart_state.assign(d + RESTART_HEADER, d + RESTART_HEADER + 2 * nd);
+  // U, V: kept whole by rank 0 until the first run sends each rank its rows with its piece
+  const size_t nd = (size_t) nn * ndof;
+  if (comm->me == 0) restart_state.assign(d + RESTART_HEADER, d + RESTART_HEADER + 2 * nd);
   absorbed = (comm->me == 0) ? d[RESTART_HEADER + 2 * nd] : 0.0;    // summed over ranks
   restart_nodal = 1;
 }
@@ -343,7 +344,7 @@ double FixDEMFEM::memory_usage()
   if (mesh)
     bytes += (double) nn * dim * sizeof(double) + (double) mesh_elems * npe * sizeof(int32_t);
   for (const auto *v : {&U, &V, &A, &Fext, &Fnode, &Fx, &Mw, &Vw, &held_val, &F0, &Fbody,
-                        &restart_state, &Floc, &zu, &zr, &halo_buf, &absorb_fz, &local_block,
+                        &restart_state, &restart_rows, &Floc, &zu, &zr, &halo_buf, &absorb_fz, &local_block,
                         &row_w, &row_X, &ghost_w, &seg_X, &commbuf, &dt_work_u,
                         &dt_work_f, &min_U0, &min_force, &row_cache})
     bytes += bytes_of(*v);
