@@ -242,6 +242,19 @@ static void csr_free(csr *c)
   free(c->val);
 }
 
+/* node sets and element sets alike: sets of items (nodes, elements) that a piece restricts
+ * to its own items */
+typedef demfem_code (*get_set_fn)(const demfem_mesh *, const char *, int32_t *, const int32_t **,
+                                  demfem_error *);
+typedef demfem_code (*add_set_fn)(demfem_mesh *, const char *, int32_t, const int32_t *,
+                                  demfem_error *);
+static const struct {
+  demfem_set_kind kind;
+  get_set_fn get;
+  add_set_fn add;
+} ITEM_SETS[2] = {{DEMFEM_SET_NODE, demfem_mesh_node_set, demfem_mesh_add_node_set},
+                  {DEMFEM_SET_ELEM, demfem_mesh_elem_set, demfem_mesh_add_elem_set}};
+
 /* the distinct owners of the nodes nodes[n] into r[] (at most n); returns their count */
 static int owners_of(const int32_t *nodes, int n, const int *owner, int *r)
 {
@@ -275,9 +288,9 @@ demfem_code demfem_partition_split(const demfem_mesh *mesh, int nranks, const in
                         demfem_mesh_num_sets(mesh, DEMFEM_SET_FACE)};
   int r[DEMFEM_MAX_NPE];
   demfem_code code = DEMFEM_OK;
-  /* buckets: each rank's owned nodes and held elements; the sets of each node and element;
-   * each (face set, rank)'s faces, in the set's order */
-  csr own = {0}, held = {0}, nset = {0}, eset = {0}, fset = {0};
+  /* buckets: each rank's owned nodes and held elements; the sets of each node (item[0]) and
+   * element (item[1]); each (face set, rank)'s faces, in the set's order */
+  csr own = {0}, held = {0}, item[2] = {{0}, {0}}, fset = {0};
   int32_t *loc = malloc(((size_t) nn + 1) * sizeof *loc); /* global -> local, -1 */
   int32_t *ids = malloc(((size_t) nn + 1) * sizeof *ids);
   int *lown = malloc(((size_t) nn + 1) * sizeof *lown);
@@ -294,31 +307,26 @@ demfem_code demfem_partition_split(const demfem_mesh *mesh, int nranks, const in
   int32_t *list = malloc((nlist + 1) * sizeof *list);
   const int64_t nfb = (int64_t) nsets[2] * nranks;
   if (!loc || !ids || !lown || !lx || !eids || !lconn || !list || !csr_alloc(&own, nranks) ||
-      !csr_alloc(&held, nranks) || !csr_alloc(&nset, nn) || !csr_alloc(&eset, ne) ||
+      !csr_alloc(&held, nranks) || !csr_alloc(&item[0], nn) || !csr_alloc(&item[1], ne) ||
       !csr_alloc(&fset, nfb))
     goto nomem;
   for (int32_t n = 0; n < nn; n++) loc[n] = -1;
   for (int fill = 0; fill < 2; fill++) { /* count, then fill */
-    if (fill && (!csr_start(&own, nranks) || !csr_start(&held, nranks) || !csr_start(&nset, nn) ||
-                 !csr_start(&eset, ne) || !csr_start(&fset, nfb)))
+    if (fill && (!csr_start(&own, nranks) || !csr_start(&held, nranks) ||
+                 !csr_start(&item[0], nn) || !csr_start(&item[1], ne) || !csr_start(&fset, nfb)))
       goto nomem;
     for (int32_t n = 0; n < nn; n++) csr_add(&own, owner[n], n, fill);
     for (int32_t e = 0; e < ne; e++) {
       const int m = owners_of(conn + (size_t) e * npe, npe, owner, r);
       for (int k = 0; k < m; k++) csr_add(&held, r[k], e, fill);
     }
-    for (int s = 0; s < nsets[0]; s++) {
-      int32_t n;
-      const int32_t *v;
-      demfem_mesh_node_set(mesh, demfem_mesh_set_name(mesh, DEMFEM_SET_NODE, s), &n, &v, NULL);
-      for (int32_t i = 0; i < n; i++) csr_add(&nset, v[i], s, fill);
-    }
-    for (int s = 0; s < nsets[1]; s++) {
-      int32_t n;
-      const int32_t *v;
-      demfem_mesh_elem_set(mesh, demfem_mesh_set_name(mesh, DEMFEM_SET_ELEM, s), &n, &v, NULL);
-      for (int32_t i = 0; i < n; i++) csr_add(&eset, v[i], s, fill);
-    }
+    for (int t = 0; t < 2; t++)
+      for (int s = 0; s < nsets[t]; s++) {
+        int32_t n;
+        const int32_t *v;
+        ITEM_SETS[t].get(mesh, demfem_mesh_set_name(mesh, ITEM_SETS[t].kind, s), &n, &v, NULL);
+        for (int32_t i = 0; i < n; i++) csr_add(&item[t], v[i], s, fill);
+      }
     for (int s = 0; s < nsets[2]; s++) {
       int32_t n;
       const int32_t *v;
@@ -358,21 +366,17 @@ demfem_code demfem_partition_split(const demfem_mesh *mesh, int nranks, const in
     }
     demfem_mesh *pm = NULL;
     if (nh > 0) code = demfem_mesh_create(type, nl, lx, nh, lconn, &pm, err);
-    /* the sets, in the whole mesh's order */
-    for (int s = 0; s < nsets[0] && pm && code == DEMFEM_OK; s++) {
-      int32_t m = 0;
-      for (int32_t l = 0; l < nl; l++)
-        for (int64_t k = nset.ptr[ids[l]]; k < nset.ptr[ids[l] + 1]; k++)
-          if (nset.val[k] == s) list[m++] = l;
-      code = demfem_mesh_add_node_set(pm, demfem_mesh_set_name(mesh, DEMFEM_SET_NODE, s), m, list, err);
-    }
-    for (int s = 0; s < nsets[1] && pm && code == DEMFEM_OK; s++) {
-      int32_t m = 0;
-      for (int32_t k = 0; k < nh; k++)
-        for (int64_t j = eset.ptr[eids[k]]; j < eset.ptr[eids[k] + 1]; j++)
-          if (eset.val[j] == s) list[m++] = k;
-      code = demfem_mesh_add_elem_set(pm, demfem_mesh_set_name(mesh, DEMFEM_SET_ELEM, s), m, list, err);
-    }
+    /* the sets, in the whole mesh's order: node and element sets on the piece's own items
+     * (its local nodes, its held elements: global ids gid[t]), in the local order */
+    const int32_t nitems[2] = {nl, nh}, *gid[2] = {ids, eids};
+    for (int t = 0; t < 2; t++)
+      for (int s = 0; s < nsets[t] && pm && code == DEMFEM_OK; s++) {
+        int32_t m = 0;
+        for (int32_t l = 0; l < nitems[t]; l++)
+          for (int64_t k = item[t].ptr[gid[t][l]]; k < item[t].ptr[gid[t][l] + 1]; k++)
+            if (item[t].val[k] == s) list[m++] = l;
+        code = ITEM_SETS[t].add(pm, demfem_mesh_set_name(mesh, ITEM_SETS[t].kind, s), m, list, err);
+      }
     for (int s = 0; s < nsets[2] && pm && code == DEMFEM_OK; s++) {
       const char *name = demfem_mesh_set_name(mesh, DEMFEM_SET_FACE, s);
       int32_t n, m = 0;
@@ -405,8 +409,8 @@ done:
   free(list);
   csr_free(&own);
   csr_free(&held);
-  csr_free(&nset);
-  csr_free(&eset);
+  csr_free(&item[0]);
+  csr_free(&item[1]);
   csr_free(&fset);
   return code;
 }
