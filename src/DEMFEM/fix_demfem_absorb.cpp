@@ -291,17 +291,15 @@ void FixDEMFEM::absorb_setup()
   std::sort(elems.begin(), elems.end());
   elems.erase(std::unique(elems.begin(), elems.end()), elems.end());
   // each element from the rank that counts it: its id, its nodes' ids and positions
-  const int32_t ne = demfem_partition_num_elems(part);
-  const int32_t *held = ne ? demfem_partition_elems(part) : nullptr;    // increasing ids
-  const unsigned char *counted = ne ? demfem_partition_elem_counted(part) : nullptr;
+  const unsigned char *counted = lmesh ? demfem_partition_elem_counted(part) : nullptr;
   const int32_t *lconn = lmesh ? demfem_mesh_connectivity(lmesh) : nullptr;
   const int W = 1 + npe * (1 + dim);
   std::vector<double> records;
   for (int e : elems) {
-    const int32_t *k = std::lower_bound(held, held + ne, e);
-    if (k == held + ne || *k != e || !counted[k - held]) continue;
+    const int32_t k = demfem_partition_elem_index(part, e);
+    if (k < 0 || !counted[k]) continue;
     records.push_back(e);
-    const int32_t *c = lconn + (size_t) (k - held) * npe;
+    const int32_t *c = lconn + (size_t) k * npe;
     for (int a = 0; a < npe; a++) records.push_back(lnode[c[a]]);
     for (int a = 0; a < npe; a++)
       records.insert(records.end(), &row_X[(size_t) c[a] * dim], &row_X[(size_t) (c[a] + 1) * dim]);

@@ -466,7 +466,6 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
   // per counted covered element: 9 sums; over them all: the volume, the 9 sums, the first
   // moments sum_c X_d s_c [9][3], the count
   const int ne = demfem_partition_num_elems(part);
-  const int32_t *elems = ne ? demfem_partition_elems(part) : nullptr;
   const unsigned char *counted = ne ? demfem_partition_elem_counted(part) : nullptr;
   const std::vector<char> covered = covered_elements();
   const std::vector<double> ve = element_volumes();
@@ -475,8 +474,7 @@ bool FixDEMFEM::packing_stress(double *sigma, double &vol, double &ncontact, dou
   double *T1 = tot + 10;
   for (const auto &from : got)
     for (size_t k = 0; k < from.size(); k += 10) {
-      const int32_t g = (int32_t) from[k];
-      const int e = (int) (std::lower_bound(elems, elems + ne, g) - elems);
+      const int e = demfem_partition_elem_index(part, (int32_t) from[k]);    // (held: counted)
       if (!covered[e]) continue;
       const double *M = &from[k + 1], *del = M + 3, *F = del + 3;
       for (int a = 0; a < 3; a++)

@@ -6,8 +6,9 @@
  * one element on up to npe ranks), on 1 to 5 ranks.  Checked on every rank:
  *   1. the local numbering: owned nodes first, then halo, each in increasing global id;
  *      local_index inverts it and is -1 for nodes not held;
- *   2. holding: exactly the elements with an owned node; every node of a held element is
- *      local; over all ranks every element is counted exactly once;
+ *   2. holding: exactly the elements with an owned node (elem_index finds them, and is -1
+ *      for the others); every node of a held element is local; over all ranks every
+ *      element is counted exactly once;
  *   3. the exchange: what rank a sends to b is, in the same order, what b receives from a;
  *      every halo node is received exactly once, from its owner; after one emulated
  *      exchange from garbage, every halo value equals its owner's;
@@ -219,9 +220,12 @@ static void check_partition(demfem_elem_type type, int how, int nranks)
     for (int32_t e = 0; e < ne; e++) {
       int held = 0;
       for (int a = 0; a < npe; a++) held |= owner[conn[(size_t) e * npe + a]] == r;
-      if (!held) continue;
+      if (!held) {
+        ok &= demfem_partition_elem_index(p, e) == -1;
+        continue;
+      }
       expect++;
-      ok &= k < nh && el[k] == e;
+      ok &= k < nh && el[k] == e && demfem_partition_elem_index(p, e) == k;
       if (k < nh) counted[e] += cnt[k];
       for (int a = 0; a < npe; a++) ok &= demfem_partition_local_index(p, conn[(size_t) e * npe + a]) >= 0;
       k++;

@@ -196,6 +196,20 @@ int32_t demfem_partition_local_index(const demfem_partition *p, int32_t g)
   return -1;
 }
 
+int32_t demfem_partition_elem_index(const demfem_partition *p, int32_t e)
+{
+  int32_t lo = 0, hi = p->n_elems - 1;
+  while (lo <= hi) {
+    const int32_t mid = lo + (hi - lo) / 2;
+    if (p->elems[mid] == e) return mid;
+    if (p->elems[mid] < e)
+      lo = mid + 1;
+    else
+      hi = mid - 1;
+  }
+  return -1;
+}
+
 int32_t demfem_partition_send_list(const demfem_partition *p, int k, const int32_t **local)
 {
   *local = p->send_idx + p->send_ptr[k];

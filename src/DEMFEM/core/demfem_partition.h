@@ -87,6 +87,8 @@ int32_t demfem_partition_local_index(const demfem_partition *part, int32_t g);
 int32_t demfem_partition_num_elems(const demfem_partition *part);
 /* [num_elems] the global id of each held element */
 const int32_t *demfem_partition_elems(const demfem_partition *part);
+/* the local index of global element e, or -1 if this rank does not hold it (binary search) */
+int32_t demfem_partition_elem_index(const demfem_partition *part, int32_t e);
 /* [num_elems] 1 where this rank counts the element in global sums, else 0 */
 const unsigned char *demfem_partition_elem_counted(const demfem_partition *part);
 
