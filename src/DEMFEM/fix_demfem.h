@@ -379,6 +379,7 @@ class FixDEMFEM : public Fix {
   void check_continuum_mass();
   void exchange_halo(double *);
   std::vector<double> allgather(const std::vector<double> &, std::vector<int> * = nullptr);
+  static std::vector<int> record_order(const std::vector<double> &, int);
   std::vector<double> gather_to_root(const double *, int);
   std::vector<double> gather_owned(const double *, int);
   std::vector<int32_t> gather_elements();

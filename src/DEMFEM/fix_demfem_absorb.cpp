@@ -305,12 +305,9 @@ void FixDEMFEM::absorb_setup()
       records.insert(records.end(), &row_X[(size_t) c[a] * dim], &row_X[(size_t) (c[a] + 1) * dim]);
   }
   const std::vector<double> band_elems = allgather(records);
-  std::vector<int> order(band_elems.size() / W);
-  for (size_t k = 0; k < order.size(); k++) order[k] = (int) k;
   // the band's mesh: its elements in increasing id, so that a point on a shared face is found
   // in the element the whole mesh's locator gives (the lowest id)
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return band_elems[(size_t) a * W] < band_elems[(size_t) b * W]; });
+  const std::vector<int> order = record_order(band_elems, W);
   absorb_nodes.clear();
   for (int k : order)
     for (int a = 0; a < npe; a++) absorb_nodes.push_back((int) band_elems[(size_t) k * W + 1 + a]);

@@ -227,10 +227,7 @@ void FixDEMFEM::setup_zone(const std::vector<int32_t> &fcol, const std::vector<i
   }
   const std::vector<double> all = allgather(mine);
   const int nz = (int) (all.size() / W);
-  std::vector<int> order(nz);
-  for (int z = 0; z < nz; z++) order[z] = z;
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return all[(size_t) a * W] < all[(size_t) b * W]; });
+  const std::vector<int> order = record_order(all, W);
   znode.resize(nz);
   zextra.clear();
   zrow.assign(nz, -1);
@@ -311,11 +308,12 @@ void FixDEMFEM::number_min_dofs()
   auto is_extra = [&](int l, int d) {
     return row_role[l] != DEMFEM_NODE_PRESCRIBED && row_hold[(size_t) l * ndof + d] == HOLD_NONE;
   };
+  auto block_of = [&](int l) { return (int) ((int64_t) lnode[l] * np / nn); };    // (its rank)
   std::vector<std::vector<double>> to(np);    // node, count
   for (int l = 0; l < nowned; l++) {
     int c = 0;
     for (int d = 0; d < ndof; d++) c += is_extra(l, d);
-    const int block = (int) ((int64_t) lnode[l] * np / nn);
+    const int block = block_of(l);
     to[block].insert(to[block].end(), {(double) lnode[l], (double) c});
   }
   std::vector<std::vector<double>> got = exchange_all(to);
@@ -339,7 +337,7 @@ void FixDEMFEM::number_min_dofs()
   std::vector<double> number((size_t) nl * ndof + 1, -1.0);
   std::vector<size_t> next(np, 0);
   for (int l = 0; l < nowned; l++) {
-    const int block = (int) ((int64_t) lnode[l] * np / nn);
+    const int block = block_of(l);
     int k = (int) first[block][next[block] + 1];
     next[block] += 2;
     for (int d = 0; d < ndof; d++)
@@ -709,6 +707,18 @@ std::vector<FixDEMFEM::Located> FixDEMFEM::locate_points(const std::vector<doubl
   for (int p = 0; p < np; p++)
     for (size_t k = 0; k < answers[p].size(); k += W) unpack(&answers[p][k]);
   return out;
+}
+
+// the records of `width` doubles in `records` in increasing first value (a tag, node or
+// element id, the same on every rank)
+std::vector<int> FixDEMFEM::record_order(const std::vector<double> &records, int width)
+{
+  std::vector<int> order(records.size() / width);
+  for (size_t k = 0; k < order.size(); k++) order[k] = (int) k;
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return records[(size_t) a * width] < records[(size_t) b * width];
+  });
+  return order;
 }
 
 std::vector<std::vector<double>> FixDEMFEM::exchange_all(const std::vector<std::vector<double>> &to)

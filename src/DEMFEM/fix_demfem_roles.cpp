@@ -255,11 +255,7 @@ void FixDEMFEM::assign_slots(const std::vector<Located> &sites)
   }
   const int REC = 5 + 2 * npe;
   const std::vector<double> allrec = allgather(mine);
-  const int nrec = (int) allrec.size() / REC;
-  std::vector<int> order(nrec);
-  for (int k = 0; k < nrec; k++) order[k] = k;
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return allrec[a * REC] < allrec[b * REC]; });
+  const std::vector<int> order = record_order(allrec, REC);
 
   // the interpolation rows of the fit particles and of the ghosts, in slot order (every
   // array padded by one entry, so that no pointer is NULL when a set is empty)
