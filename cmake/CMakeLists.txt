@@ -32,6 +32,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/DEMFEMCommon.cmake)
 file(GLOB DEMFEM_CORE_SOURCES CONFIGURE_DEPENDS ${DEMFEM_CORE_DIR}/*.c)
 file(GLOB DEMFEM_CORE_TESTS CONFIGURE_DEPENDS ${DEMFEM_ROOT}/unittest/core/test_*.c)
 enable_testing()
+find_package(Threads REQUIRED)    # (the C tests that play several ranks by threads)
 
 # demfem: the library; demfem_asan: the same sources under ASan/UBSan, for the C tests only.
 # Each unittest/core/test_*.c is one program and one ctest test per variant
@@ -57,7 +58,7 @@ foreach(lib ${variants})
   foreach(src ${DEMFEM_CORE_TESTS})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${label}_${name} ${src})
-    target_link_libraries(${label}_${name} PRIVATE ${lib})
+    target_link_libraries(${label}_${name} PRIVATE ${lib} Threads::Threads)
     target_compile_options(${label}_${name} PRIVATE ${DEMFEM_C_WARNINGS})
     add_test(NAME ${label}.${name} COMMAND ${label}_${name} WORKING_DIRECTORY ${DEMFEM_ROOT}/unittest/core)
     set_tests_properties(${label}.${name} PROPERTIES LABELS ${label})

@@ -1,0 +1,357 @@
+/* libdemfem: distributed sparse solve (see demfem_dsolve.h).
+ *
+ * Right-preconditioned restarted GMRES (Saad and Schultz, SIAM J. Sci. Stat.
+ * Comput. 7 (1986) 856; Saad, Iterative Methods for Sparse Linear Systems,
+ * 2nd ed., SIAM 2003, sections 6.5 and 9.3.2): A M^-1 t = b, x = M^-1 t, M the
+ * block diagonal of A over the ranks.  Arnoldi by classical Gram-Schmidt
+ * applied twice (one reduction per pass instead of one per vector), Givens
+ * rotations for the least-squares problem.  The columns advance in lockstep;
+ * a column whose estimate has converged stops growing its basis.  Every
+ * decision is taken on reduced values, so all ranks take the same path.
+ */
+#include "demfem_dsolve.h"
+
+#include <klu.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define NC DEMFEM_DSOLVE_NCOL_MAX
+#define MR DEMFEM_DSOLVE_RESTART
+
+struct demfem_dsolve {
+  int32_t no, nl; /* owned and local unknowns */
+  int width;
+  int32_t *ptr, *col;
+  double *val;
+  klu_common kc;
+  klu_symbolic *ks;
+  klu_numeric *kn;
+  demfem_comm comm;
+  int32_t last_iter;
+  /* work, sized for NC columns: V [MR + 1][no][NC]; z [nl][NC]; w, r [no][NC]; kb [NC][no] */
+  double *V, *z, *w, *r, *kb;
+};
+
+static void *xcalloc(size_t n, size_t size) { return calloc(n ? n : 1, size); }
+
+void demfem_dsolve_destroy(demfem_dsolve *s)
+{
+  if (!s) return;
+  if (s->kn) klu_free_numeric(&s->kn, &s->kc);
+  if (s->ks) klu_free_symbolic(&s->ks, &s->kc);
+  free(s->ptr);
+  free(s->col);
+  free(s->val);
+  free(s->V);
+  free(s->z);
+  free(s->w);
+  free(s->r);
+  free(s->kb);
+  free(s);
+}
+
+typedef struct entry {
+  int32_t col;
+  double val;
+} entry;
+
+static int by_col(const void *a, const void *b)
+{
+  const int32_t x = ((const entry *)a)->col, y = ((const entry *)b)->col;
+  return (x > y) - (x < y);
+}
+
+/* The diagonal block (owned rows and columns, duplicates summed) as CSR, which KLU reads as
+ * the CSC of its transpose: so the block is solved by klu_tsolve. */
+static demfem_code factor_block(demfem_dsolve *s, demfem_error *err)
+{
+  const int32_t no = s->no, nnz = s->ptr[no];
+  int32_t *bp = xcalloc((size_t)no + 1, sizeof(int32_t)), *bi = xcalloc((size_t)nnz, sizeof(int32_t));
+  double *bx = xcalloc((size_t)nnz, sizeof(double));
+  entry *row = xcalloc((size_t)nnz, sizeof(entry));
+  demfem_code rc = DEMFEM_OK;
+  if (!bp || !bi || !bx || !row) {
+    rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory");
+    goto done;
+  }
+  for (int32_t i = 0, n = 0; i < no; ++i) {
+    int32_t m = 0;
+    for (int32_t e = s->ptr[i]; e < s->ptr[i + 1]; ++e)
+      if (s->col[e] < no) row[m].col = s->col[e], row[m++].val = s->val[e];
+    qsort(row, (size_t)m, sizeof(entry), by_col);
+    for (int32_t k = 0; k < m; ++k) {
+      if (n > bp[i] && bi[n - 1] == row[k].col)
+        bx[n - 1] += row[k].val;
+      else
+        bi[n] = row[k].col, bx[n++] = row[k].val;
+    }
+    bp[i + 1] = n;
+  }
+  if (no == 0) goto done;
+  s->ks = klu_analyze(no, bp, bi, &s->kc);
+  if (s->ks) s->kn = klu_factor(bp, bi, bx, s->ks, &s->kc);
+  if (!s->kn) {
+    if (s->kc.status == KLU_SINGULAR)
+      rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR,
+                            "dsolve: the diagonal block of this rank's %d unknowns is singular (unknown %d)", no,
+                            (int)s->kc.singular_col);
+    else
+      rc = demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: KLU failed (status %d)", s->kc.status);
+  }
+done:
+  free(bp);
+  free(bi);
+  free(bx);
+  free(row);
+  return rc;
+}
+
+demfem_code demfem_dsolve_create(int32_t n_owned, int32_t n_local, int width, const int32_t *row_ptr,
+                                 const int32_t *cols, const double *vals, const demfem_comm *comm,
+                                 demfem_dsolve **out, demfem_error *err)
+{
+  demfem_dsolve *s;
+  demfem_code rc;
+  int32_t nnz;
+  *out = NULL;
+  if (n_owned < 0 || n_local < n_owned || width < 1 || !row_ptr || !comm || !comm->halo || !comm->sum ||
+      !comm->max)
+    return demfem_error_set(err, DEMFEM_ERR_ARG, "dsolve: bad sizes (n_owned %d, n_local %d, width %d) or arguments",
+                            n_owned, n_local, width);
+  if (row_ptr[0] != 0) return demfem_error_set(err, DEMFEM_ERR_ARG, "dsolve: row_ptr[0] = %d", row_ptr[0]);
+  for (int32_t i = 0; i < n_owned * width; ++i)
+    if (row_ptr[i + 1] < row_ptr[i]) return demfem_error_set(err, DEMFEM_ERR_ARG, "dsolve: row_ptr decreases at row %d", i);
+  nnz = row_ptr[n_owned * width];
+  if (nnz > 0 && (!cols || !vals)) return demfem_error_set(err, DEMFEM_ERR_ARG, "dsolve: cols or vals is NULL");
+  for (int32_t e = 0; e < nnz; ++e)
+    if (cols[e] < 0 || cols[e] >= n_local * width || !isfinite(vals[e]))
+      return demfem_error_set(err, DEMFEM_ERR_ARG, "dsolve: entry %d (column %d, value %g) is outside [0, %d) or not finite",
+                              e, cols[e], vals[e], n_local * width);
+  s = calloc(1, sizeof(*s));
+  if (!s) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory");
+  s->no = n_owned * width;
+  s->nl = n_local * width;
+  s->width = width;
+  s->comm = *comm;
+  klu_defaults(&s->kc);
+  s->ptr = xcalloc((size_t)s->no + 1, sizeof(int32_t));
+  s->col = xcalloc((size_t)nnz, sizeof(int32_t));
+  s->val = xcalloc((size_t)nnz, sizeof(double));
+  s->V = xcalloc((size_t)(MR + 1) * (size_t)s->no * NC, sizeof(double));
+  s->z = xcalloc((size_t)s->nl * NC, sizeof(double));
+  s->w = xcalloc((size_t)s->no * NC, sizeof(double));
+  s->r = xcalloc((size_t)s->no * NC, sizeof(double));
+  s->kb = xcalloc((size_t)s->no * NC, sizeof(double));
+  if (!s->ptr || !s->col || !s->val || !s->V || !s->z || !s->w || !s->r || !s->kb) {
+    demfem_dsolve_destroy(s);
+    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory");
+  }
+  memcpy(s->ptr, row_ptr, ((size_t)s->no + 1) * sizeof(int32_t));
+  if (nnz) {
+    memcpy(s->col, cols, (size_t)nnz * sizeof(int32_t));
+    memcpy(s->val, vals, (size_t)nnz * sizeof(double));
+  }
+  rc = factor_block(s, err);
+  if (rc != DEMFEM_OK) {
+    demfem_dsolve_destroy(s);
+    return rc;
+  }
+  *out = s;
+  return DEMFEM_OK;
+}
+
+int32_t demfem_dsolve_iterations(const demfem_dsolve *s) { return s ? s->last_iter : 0; }
+
+void demfem_dsolve_apply(const demfem_dsolve *s, int ncol, const double *x, double *y)
+{
+  for (int32_t i = 0; i < s->no; ++i) {
+    double acc[NC] = {0};
+    for (int32_t e = s->ptr[i]; e < s->ptr[i + 1]; ++e) {
+      const double a = s->val[e], *xj = x + (size_t)s->col[e] * ncol;
+      for (int k = 0; k < ncol; ++k) acc[k] += a * xj[k];
+    }
+    for (int k = 0; k < ncol; ++k) y[(size_t)i * ncol + k] = acc[k];
+  }
+}
+
+/* z[no][ncol] = M^-1 v (owned unknowns); z and v may alias */
+static int precondition(demfem_dsolve *s, int ncol, const double *v, double *z)
+{
+  const int32_t no = s->no;
+  if (no == 0) return 1;
+  for (int32_t i = 0; i < no; ++i)
+    for (int k = 0; k < ncol; ++k) s->kb[(size_t)k * no + i] = v[(size_t)i * ncol + k];
+  if (!klu_tsolve(s->ks, s->kn, no, ncol, s->kb, &s->kc)) return 0;
+  for (int32_t i = 0; i < no; ++i)
+    for (int k = 0; k < ncol; ++k) z[(size_t)i * ncol + k] = s->kb[(size_t)k * no + i];
+  return 1;
+}
+
+/* out[k] = this rank's part of u_k . v_k (interleaved [no][ncol]) */
+static void dots(const demfem_dsolve *s, int ncol, const double *u, const double *v, double *out)
+{
+  for (int k = 0; k < ncol; ++k) out[k] = 0.0;
+  for (int32_t i = 0; i < s->no; ++i)
+    for (int k = 0; k < ncol; ++k) out[k] += u[(size_t)i * ncol + k] * v[(size_t)i * ncol + k];
+}
+
+static demfem_code comm_failed(demfem_error *err)
+{
+  return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: a communication callback failed");
+}
+
+/* r = b - A x over the owned unknowns (x's halo current); norms[k] = |r_k|_2 (reduced) */
+static int residual(demfem_dsolve *s, int ncol, const double *b, const double *x, double *norms)
+{
+  const size_t n = (size_t)s->no * ncol;
+  demfem_dsolve_apply(s, ncol, x, s->r);
+  for (size_t i = 0; i < n; ++i) s->r[i] = b[i] - s->r[i];
+  dots(s, ncol, s->r, s->r, norms);
+  if (!s->comm.sum(s->comm.ctx, norms, ncol)) return 0;
+  for (int k = 0; k < ncol; ++k) norms[k] = sqrt(norms[k]);
+  return 1;
+}
+
+demfem_code demfem_dsolve_solve(demfem_dsolve *s, int ncol, const double *b, double *x, demfem_error *err)
+{
+  const int32_t no = s->no;
+  const size_t nv = (size_t)no * ncol;
+  /* per column k: H[l][j] at H[(l * MR + j) * NC + k], the rest [l][k] at [l * NC + k] */
+  double H[(MR + 1) * MR * NC], g[(MR + 1) * NC], cs[MR * NC], sn[MR * NC], y[MR * NC];
+  double h[(MR + 1) * NC], h2[(MR + 1) * NC];
+  double bnorm[NC], rnorm[NC], prev[NC];
+  int expo[NC], steps[NC], active[NC], done[NC], left = 0;
+  double *bs = NULL;
+  int32_t it = 0;
+  if (ncol < 1 || ncol > NC)
+    return demfem_error_set(err, DEMFEM_ERR_ARG, "dsolve: %d right-hand sides (1 .. %d)", ncol, NC);
+  s->last_iter = 0;
+  memset(x, 0, (size_t)s->nl * ncol * sizeof(double));
+  /* each column scaled by a power of two (exact) to max |b| in [0.5, 1): the squares of a
+   * tiny right-hand side would underflow */
+  for (int k = 0; k < ncol; ++k) bnorm[k] = 0.0;
+  for (size_t i = 0; i < nv; ++i) bnorm[i % ncol] = fmax(bnorm[i % ncol], fabs(b[i]));
+  if (!s->comm.max(s->comm.ctx, bnorm, ncol)) return comm_failed(err);
+  for (int k = 0; k < ncol; ++k) {
+    expo[k] = 0;
+    done[k] = !(bnorm[k] > 0.0);
+    if (!done[k]) frexp(bnorm[k], &expo[k]);
+    left |= !done[k];
+    prev[k] = INFINITY;
+  }
+  if (!left) return s->comm.halo(s->comm.ctx, x, s->width * ncol) ? DEMFEM_OK : comm_failed(err);
+  bs = malloc((nv ? nv : 1) * sizeof(double));
+  if (!bs) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory");
+  for (size_t i = 0; i < nv; ++i) bs[i] = ldexp(b[i], -expo[i % ncol]);
+  dots(s, ncol, bs, bs, bnorm);
+  if (!s->comm.sum(s->comm.ctx, bnorm, ncol)) goto comm_fail;
+  for (int k = 0; k < ncol; ++k) bnorm[k] = sqrt(bnorm[k]);
+
+  for (;;) {
+    /* a cycle: the true residual and the convergence test, then up to MR Arnoldi steps */
+    if (!residual(s, ncol, bs, x, rnorm)) goto comm_fail;
+    left = 0;
+    for (int k = 0; k < ncol; ++k) {
+      if (done[k]) continue;
+      if (rnorm[k] <= DEMFEM_DSOLVE_TOL * bnorm[k] ||
+          (rnorm[k] > 0.5 * prev[k] && rnorm[k] <= DEMFEM_DSOLVE_FLOOR * bnorm[k]))
+        done[k] = 1;
+      else
+        left = 1;
+      prev[k] = rnorm[k];
+    }
+    if (!left) break;
+    if (it >= DEMFEM_DSOLVE_MAXIT) {
+      int k = 0;
+      while (done[k]) ++k;
+      free(bs);
+      return demfem_error_set(err, DEMFEM_ERR_SINGULAR,
+                              "dsolve: GMRES did not converge in %d iterations (right-hand side %d: relative "
+                              "residual %.2e, target %.0e)",
+                              it, k, rnorm[k] / bnorm[k], DEMFEM_DSOLVE_TOL);
+    }
+    for (int k = 0; k < ncol; ++k) {
+      const double inv = done[k] ? 0.0 : 1.0 / rnorm[k];
+      active[k] = !done[k];
+      steps[k] = 0;
+      g[k] = done[k] ? 0.0 : rnorm[k];
+      for (int32_t i = 0; i < no; ++i) s->V[(size_t)i * ncol + k] = s->r[(size_t)i * ncol + k] * inv;
+    }
+    for (int j = 0; j < MR && it < DEMFEM_DSOLVE_MAXIT; ++j) {
+      const double *Vj = s->V + (size_t)j * nv;
+      double *Vn = s->V + (size_t)(j + 1) * nv;
+      int any = 0;
+      if (!precondition(s, ncol, Vj, s->z)) goto klu_fail;
+      if (!s->comm.halo(s->comm.ctx, s->z, s->width * ncol)) goto comm_fail;
+      demfem_dsolve_apply(s, ncol, s->z, s->w);
+      for (int pass = 0; pass < 2; ++pass) { /* w -= V (V^T w), twice */
+        double *hp = pass ? h2 : h;
+        for (int l = 0; l <= j; ++l) dots(s, ncol, s->V + (size_t)l * nv, s->w, hp + l * ncol);
+        if (!s->comm.sum(s->comm.ctx, hp, (j + 1) * ncol)) goto comm_fail;
+        for (int l = 0; l <= j; ++l) {
+          const double *Vl = s->V + (size_t)l * nv;
+          for (int32_t i = 0; i < no; ++i)
+            for (int k = 0; k < ncol; ++k) s->w[(size_t)i * ncol + k] -= hp[l * ncol + k] * Vl[(size_t)i * ncol + k];
+        }
+      }
+      dots(s, ncol, s->w, s->w, h + (j + 1) * ncol);
+      if (!s->comm.sum(s->comm.ctx, h + (j + 1) * ncol, ncol)) goto comm_fail;
+      ++it;
+      for (int k = 0; k < ncol; ++k) {
+        const double hn = sqrt(h[(j + 1) * ncol + k]);
+        const double inv = (active[k] && hn > 0.0) ? 1.0 / hn : 0.0;
+        double a, d;
+        for (int32_t i = 0; i < no; ++i) Vn[(size_t)i * ncol + k] = s->w[(size_t)i * ncol + k] * inv;
+        if (!active[k]) continue;
+#define HH(l, m) H[((l) * MR + (m)) * NC + k]
+        for (int l = 0; l <= j; ++l) HH(l, j) = h[l * ncol + k] + h2[l * ncol + k];
+        for (int l = 0; l < j; ++l) { /* the earlier rotations on the new column */
+          const double t = cs[l * NC + k] * HH(l, j) + sn[l * NC + k] * HH(l + 1, j);
+          HH(l + 1, j) = -sn[l * NC + k] * HH(l, j) + cs[l * NC + k] * HH(l + 1, j);
+          HH(l, j) = t;
+        }
+        a = HH(j, j);
+        d = hypot(a, hn);
+        cs[j * NC + k] = d > 0.0 ? a / d : 1.0;
+        sn[j * NC + k] = d > 0.0 ? hn / d : 0.0;
+        HH(j, j) = d;
+        g[(j + 1) * NC + k] = -sn[j * NC + k] * g[j * NC + k];
+        g[j * NC + k] = cs[j * NC + k] * g[j * NC + k];
+        steps[k] = j + 1;
+        if (fabs(g[(j + 1) * NC + k]) <= DEMFEM_DSOLVE_TOL * bnorm[k] || hn == 0.0)
+          active[k] = 0; /* converged by the estimate, or the Krylov space is exhausted */
+        else
+          any = 1;
+      }
+      if (!any) break;
+    }
+    /* x += M^-1 V y, y = H^-1 g (upper triangular, steps[k] square) */
+    memset(s->w, 0, nv * sizeof(double));
+    for (int k = 0; k < ncol; ++k) {
+      for (int l = steps[k] - 1; l >= 0; --l) {
+        double t = g[l * NC + k];
+        for (int m = l + 1; m < steps[k]; ++m) t -= HH(l, m) * y[m * NC + k];
+        y[l * NC + k] = HH(l, l) != 0.0 ? t / HH(l, l) : 0.0;
+      }
+#undef HH
+      for (int l = 0; l < steps[k]; ++l) {
+        const double *Vl = s->V + (size_t)l * nv;
+        for (int32_t i = 0; i < no; ++i) s->w[(size_t)i * ncol + k] += y[l * NC + k] * Vl[(size_t)i * ncol + k];
+      }
+    }
+    if (!precondition(s, ncol, s->w, s->w)) goto klu_fail;
+    for (size_t i = 0; i < nv; ++i) x[i] += s->w[i];
+    if (!s->comm.halo(s->comm.ctx, x, s->width * ncol)) goto comm_fail;
+  }
+  for (size_t i = 0; i < (size_t)s->nl * ncol; ++i) x[i] = ldexp(x[i], expo[i % ncol]);
+  free(bs);
+  s->last_iter = it;
+  return DEMFEM_OK;
+comm_fail:
+  free(bs);
+  return comm_failed(err);
+klu_fail:
+  free(bs);
+  return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: KLU solve failed (status %d)", s->kc.status);
+}

@@ -1,0 +1,89 @@
+/* libdemfem: a sparse linear system distributed over ranks by rows, solved by
+ * restarted GMRES, right-preconditioned by each rank's own diagonal block
+ * (block Jacobi, LU-factored by KLU).
+ *
+ * No MPI here: the caller passes the communication as callbacks (fix demfem:
+ * MPI on the ranks of the coupling zone; a test: threads that play the
+ * ranks).  Every rank calls every function below collectively, in the same
+ * order, with the same ncol.
+ *
+ * Numbering (as demfem_partition's): the unknowns come in local rows of
+ * `width` unknowns each; rows 0 .. n_owned-1 are this rank's own, rows
+ * n_owned .. n_local-1 its halo (other ranks' rows that its matrix rows
+ * reference).  Unknown u = row * width + k.  Each rank gives the matrix
+ * rows of its own unknowns, with columns among its local unknowns; the
+ * global matrix is the union of the owners' rows, and must be nonsingular,
+ * as must every rank's diagonal block (its own rows and columns).  A
+ * symmetric or unsymmetric, definite or indefinite matrix alike.
+ *
+ * Several right-hand sides (ncol <= DEMFEM_DSOLVE_NCOL_MAX) share the matrix
+ * and advance together: one reduction per step for all of them.
+ * Vectors are [rows][width][ncol] (row-major, ncol fastest): b over the
+ * owned rows, x over all local rows.
+ *
+ * Cost per iteration: one product with the local rows, one block solve, one
+ * halo exchange, and three sums of ncol (j + 1) values (Gram-Schmidt twice,
+ * and a norm), j the iteration's index in its cycle.  On one rank the
+ * preconditioner is the inverse, and a solve takes one iteration.
+ */
+#ifndef DEMFEM_DSOLVE_H
+#define DEMFEM_DSOLVE_H
+
+#include <stdint.h>
+
+#include "demfem_error.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define DEMFEM_DSOLVE_NCOL_MAX 6
+/* Converged when the true residual's 2-norm is at most DEMFEM_DSOLVE_TOL times the
+ * right-hand side's, per column; or at the round-off floor: a restart that no longer
+ * halves it, below DEMFEM_DSOLVE_FLOOR times |b|. */
+#define DEMFEM_DSOLVE_TOL 1e-14
+#define DEMFEM_DSOLVE_FLOOR 1e-12
+#define DEMFEM_DSOLVE_RESTART 30  /* Krylov vectors per cycle */
+#define DEMFEM_DSOLVE_MAXIT 1000  /* iterations of one solve, over its cycles */
+
+/* The communication.  Each callback returns nonzero on success, and must be called by
+ * every rank in the same sequence (they are collective). */
+typedef struct demfem_comm {
+  void *ctx;
+  /* x[n_local][nval]: set the halo rows [n_owned, n_local) to their owners' values */
+  int (*halo)(void *ctx, double *x, int nval);
+  /* v[n]: replace by the sum (resp. maximum) over the ranks, the same on every rank */
+  int (*sum)(void *ctx, double *v, int n);
+  int (*max)(void *ctx, double *v, int n);
+} demfem_comm;
+
+typedef struct demfem_dsolve demfem_dsolve;
+
+/* The owned rows of the matrix, CSR: row_ptr[n_owned * width + 1], cols[nnz] (local
+ * unknowns in [0, n_local * width)), vals[nnz]; duplicates are summed.  Copied.  comm is
+ * copied (its ctx is borrowed).  Local: no communication.  Fails with DEMFEM_ERR_ARG for
+ * bad sizes or indices, DEMFEM_ERR_SINGULAR (naming the owned unknown) if the diagonal
+ * block is singular.  The caller must agree on the verdict over the ranks. */
+demfem_code demfem_dsolve_create(int32_t n_owned, int32_t n_local, int width,
+                                 const int32_t *row_ptr, const int32_t *cols, const double *vals,
+                                 const demfem_comm *comm, demfem_dsolve **s, demfem_error *err);
+void demfem_dsolve_destroy(demfem_dsolve *s);
+
+/* y = A x for the owned rows: x[n_local][width][ncol] with its halo current (not
+ * changed), y[n_owned][width][ncol].  Local. */
+void demfem_dsolve_apply(const demfem_dsolve *s, int ncol, const double *x, double *y);
+
+/* A x = b.  In: b[n_owned][width][ncol].  Out: x[n_local][width][ncol], the halo rows
+ * included (exchanged).  Collective.  DEMFEM_ERR_SINGULAR if it does not converge in
+ * DEMFEM_DSOLVE_MAXIT iterations (the same verdict on every rank); DEMFEM_ERR_INTERNAL
+ * if a callback fails. */
+demfem_code demfem_dsolve_solve(demfem_dsolve *s, int ncol, const double *b, double *x,
+                                demfem_error *err);
+
+/* Iterations of the last solve (0 for zero right-hand sides). */
+int32_t demfem_dsolve_iterations(const demfem_dsolve *s);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
