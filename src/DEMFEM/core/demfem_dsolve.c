@@ -62,30 +62,50 @@ static int by_col(const void *a, const void *b)
   return (x > y) - (x < y);
 }
 
-/* The diagonal block (owned rows and columns, duplicates summed) as CSR, which KLU reads as
- * the CSC of its transpose: so the block is solved by klu_tsolve. */
+/* The matrix's rows sorted by column, duplicates summed. */
+static demfem_code store_rows(demfem_dsolve *s, const int32_t *row_ptr, const int32_t *cols, const double *vals,
+                              demfem_error *err)
+{
+  const int32_t nnz = row_ptr[s->no];
+  entry *row = xcalloc((size_t)nnz, sizeof(entry));
+  s->ptr = xcalloc((size_t)s->no + 1, sizeof(int32_t));
+  s->col = xcalloc((size_t)nnz, sizeof(int32_t));
+  s->val = xcalloc((size_t)nnz, sizeof(double));
+  if (!row || !s->ptr || !s->col || !s->val) {
+    free(row);
+    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory");
+  }
+  for (int32_t i = 0, n = 0; i < s->no; ++i) {
+    const int32_t m = row_ptr[i + 1] - row_ptr[i];
+    for (int32_t k = 0; k < m; ++k) row[k].col = cols[row_ptr[i] + k], row[k].val = vals[row_ptr[i] + k];
+    qsort(row, (size_t)m, sizeof(entry), by_col);
+    for (int32_t k = 0; k < m; ++k) {
+      if (n > s->ptr[i] && s->col[n - 1] == row[k].col)
+        s->val[n - 1] += row[k].val;
+      else
+        s->col[n] = row[k].col, s->val[n++] = row[k].val;
+    }
+    s->ptr[i + 1] = n;
+  }
+  free(row);
+  return DEMFEM_OK;
+}
+
+/* The diagonal block (owned rows and columns) as CSR, which KLU reads as the CSC of its
+ * transpose: so the block is solved by klu_tsolve. */
 static demfem_code factor_block(demfem_dsolve *s, demfem_error *err)
 {
   const int32_t no = s->no, nnz = s->ptr[no];
   int32_t *bp = xcalloc((size_t)no + 1, sizeof(int32_t)), *bi = xcalloc((size_t)nnz, sizeof(int32_t));
   double *bx = xcalloc((size_t)nnz, sizeof(double));
-  entry *row = xcalloc((size_t)nnz, sizeof(entry));
   demfem_code rc = DEMFEM_OK;
-  if (!bp || !bi || !bx || !row) {
+  if (!bp || !bi || !bx) {
     rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory");
     goto done;
   }
   for (int32_t i = 0, n = 0; i < no; ++i) {
-    int32_t m = 0;
     for (int32_t e = s->ptr[i]; e < s->ptr[i + 1]; ++e)
-      if (s->col[e] < no) row[m].col = s->col[e], row[m++].val = s->val[e];
-    qsort(row, (size_t)m, sizeof(entry), by_col);
-    for (int32_t k = 0; k < m; ++k) {
-      if (n > bp[i] && bi[n - 1] == row[k].col)
-        bx[n - 1] += row[k].val;
-      else
-        bi[n] = row[k].col, bx[n++] = row[k].val;
-    }
+      if (s->col[e] < no) bi[n] = s->col[e], bx[n++] = s->val[e];
     bp[i + 1] = n;
   }
   if (no == 0) goto done;
@@ -103,7 +123,6 @@ done:
   free(bp);
   free(bi);
   free(bx);
-  free(row);
   return rc;
 }
 
@@ -135,24 +154,17 @@ demfem_code demfem_dsolve_create(int32_t n_owned, int32_t n_local, int width, co
   s->width = width;
   s->comm = *comm;
   klu_defaults(&s->kc);
-  s->ptr = xcalloc((size_t)s->no + 1, sizeof(int32_t));
-  s->col = xcalloc((size_t)nnz, sizeof(int32_t));
-  s->val = xcalloc((size_t)nnz, sizeof(double));
   s->V = xcalloc((size_t)(MR + 1) * (size_t)s->no * NC, sizeof(double));
   s->z = xcalloc((size_t)s->nl * NC, sizeof(double));
   s->w = xcalloc((size_t)s->no * NC, sizeof(double));
   s->r = xcalloc((size_t)s->no * NC, sizeof(double));
   s->kb = xcalloc((size_t)s->no * NC, sizeof(double));
-  if (!s->ptr || !s->col || !s->val || !s->V || !s->z || !s->w || !s->r || !s->kb) {
+  if (!s->V || !s->z || !s->w || !s->r || !s->kb) {
     demfem_dsolve_destroy(s);
     return demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory");
   }
-  memcpy(s->ptr, row_ptr, ((size_t)s->no + 1) * sizeof(int32_t));
-  if (nnz) {
-    memcpy(s->col, cols, (size_t)nnz * sizeof(int32_t));
-    memcpy(s->val, vals, (size_t)nnz * sizeof(double));
-  }
-  rc = factor_block(s, err);
+  rc = store_rows(s, row_ptr, cols, vals, err);
+  if (rc == DEMFEM_OK) rc = factor_block(s, err);
   if (rc != DEMFEM_OK) {
     demfem_dsolve_destroy(s);
     return rc;
