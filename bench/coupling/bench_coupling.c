@@ -3,10 +3,13 @@
  * 0.33 (about 9 per cell) for x < 0.75 n, nodes x < s0 = 0.25 n + 0.5
  * prescribed, ghosts in [s0, 0.75 n), linear weight across the ghosts;
  * 3 components (2d micropolar).  One step = fit + ghosts + pull-back + mass
- * solve.  Usage: bench_coupling [consistent|lumped] n1 n2 ... */
+ * solve.  Per n two rows: "whole", demfem_coupling (the replicated zone), and
+ * "part", demfem_coupling_part on one rank (the distributed operators, whose
+ * communication is then nothing).  Usage: bench_coupling [consistent|lumped] n1 n2 ... */
 #define _POSIX_C_SOURCE 199309L
 #include <time.h>
 
+#include "demfem_coupling_part.h"
 #include "test_coupling_common.h"
 
 static double now(void)
@@ -16,12 +19,58 @@ static double now(void)
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
+/* one rank: nothing to exchange or reduce */
+static int no_halo(void *ctx, double *x, int nval) { (void)ctx, (void)x, (void)nval; return 1; }
+static int no_reduce(void *ctx, double *v, int n) { (void)ctx, (void)v, (void)n; return 1; }
+
+/* the step of demfem_coupling_part on one rank, on the same problem and state */
+static int time_part(const tc_problem *p, int opt, const double *fm, const double *fi, const double *gm,
+                     const double *gi, const double *gw, const double *nm, const double *ni, double *t)
+{
+  demfem_comm comm = {NULL, no_halo, no_reduce, no_reduce};
+  demfem_coupling_part *c = NULL;
+  demfem_error err;
+  double t0 = now();
+  if (demfem_coupling_part_create(p->nn, p->nn, 3, 2, p->role, &p->Cfit, &p->Cgh, &comm, &c, &err) ||
+      demfem_coupling_part_set_mass(c, opt ? DEMFEM_MASS_LUMPED : DEMFEM_MASS_CONSISTENT, fm, fi, NULL, gm, gi, gw,
+                                    nm, ni, NULL, &err)) {
+    fprintf(stderr, "%s\n", err.message);
+    return -1;
+  }
+  t[4] = now() - t0;
+  double *q = calloc(3 * (size_t)p->nfit, 8), *u = calloc(3 * (size_t)p->nn, 8), *gq = calloc(3 * (size_t)p->nghost, 8);
+  double *fx = calloc(3 * (size_t)p->nfit, 8), *fn = calloc(3 * (size_t)p->nn, 8);
+  int32_t iter = 0;
+  for (size_t i = 0; i < 3 * (size_t)p->nfit; ++i) q[i] = sin(0.7 * (double)i);
+  for (size_t i = 0; i < 3 * (size_t)p->nn; ++i) u[i] = cos(0.3 * (double)i);
+  const int reps = 20;
+  for (int r = 0; r < reps; ++r) {
+    double a = now();
+    demfem_coupling_part_fit(c, q, u, NULL, &err);
+    double b = now();
+    demfem_coupling_part_ghosts(c, u, gq, &err);
+    double cc = now();
+    demfem_coupling_part_pullback(c, q, gq, u, fx, fn, &err);
+    double d = now();
+    if (demfem_coupling_part_mass_solve(c, fx, fn, fx, fn, &err)) {
+      fprintf(stderr, "%s\n", err.message);
+      return -1;
+    }
+    double e = now();
+    if (demfem_coupling_part_mass_iterations(c) > iter) iter = demfem_coupling_part_mass_iterations(c);
+    t[0] += (b - a) / reps, t[1] += (cc - b) / reps, t[2] += (d - cc) / reps, t[3] += (e - d) / reps;
+  }
+  free(q), free(u), free(gq), free(fx), free(fn);
+  demfem_coupling_part_destroy(c);
+  return (int)iter;
+}
+
 int main(int argc, char **argv)
 {
   int opt = argc > 1 && strcmp(argv[1], "lumped") == 0;
   tc_build_dense = 0;
-  printf("%6s %8s %8s %8s %8s %7s %9s %10s %9s %9s %9s %9s %6s\n", "n", "nodes", "presc", "fit", "ghosts", "active",
-         "create_s", "setmass_s", "fit_ms", "ghost_ms", "pull_ms", "solve_ms", "iter");
+  printf("%6s %6s %8s %8s %8s %8s %7s %9s %10s %9s %9s %9s %9s %6s\n", "n", "object", "nodes", "presc", "fit", "ghosts",
+         "active", "create_s", "setmass_s", "fit_ms", "ghost_ms", "pull_ms", "solve_ms", "iter");
   for (int arg = 2; arg < argc; ++arg) {
     int n = atoi(argv[arg]);
     tc_grid g;
@@ -80,9 +129,15 @@ int main(int argc, char **argv)
       if (demfem_coupling_mass_iterations(c) > iter) iter = demfem_coupling_mass_iterations(c);
       tt[0] += b - a, tt[1] += cc - b, tt[2] += d - cc, tt[3] += e - d;
     }
-    printf("%6d %8d %8d %8d %8d %7d %9.3f %10.3f %9.2f %9.2f %9.2f %9.2f %6d\n", n, p.nn, demfem_coupling_num_prescribed(c),
-           p.nfit, p.nghost, demfem_coupling_num_active_prescribed(c), t1 - t0, t2 - t1, 1e3 * tt[0] / reps,
-           1e3 * tt[1] / reps, 1e3 * tt[2] / reps, 1e3 * tt[3] / reps, (int)iter);
+    printf("%6d %6s %8d %8d %8d %8d %7d %9.3f %10.3f %9.2f %9.2f %9.2f %9.2f %6d\n", n, "whole", p.nn,
+           demfem_coupling_num_prescribed(c), p.nfit, p.nghost, demfem_coupling_num_active_prescribed(c), t1 - t0,
+           t2 - t1, 1e3 * tt[0] / reps, 1e3 * tt[1] / reps, 1e3 * tt[2] / reps, 1e3 * tt[3] / reps, (int)iter);
+    double tp[5] = {0, 0, 0, 0, 0};
+    const int piter = time_part(&p, opt, fm, fi, gm, gi, gw, nm, ni, tp);
+    if (piter < 0) return 1;
+    printf("%6d %6s %8d %8d %8d %8d %7s %9s %10.3f %9.2f %9.2f %9.2f %9.2f %6d\n", n, "part", p.nn,
+           demfem_coupling_num_prescribed(c), p.nfit, p.nghost, "", "", tp[4], 1e3 * tp[0], 1e3 * tp[1],
+           1e3 * tp[2], 1e3 * tp[3], piter);
     free(fm), free(fi), free(gm), free(gi), free(gw), free(nm), free(ni), free(q), free(u), free(gq), free(fx), free(fn);
     demfem_coupling_destroy(c);
     tc_problem_free(&p);

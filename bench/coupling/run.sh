@@ -8,7 +8,7 @@ lib=${DEMFEM_LIB:-$root/build/coupling/libdemfem.a}
 out=$root/build/bench
 mkdir -p "$out"
 ${CC:-gcc} -std=c11 -O2 -DNDEBUG -I"$root/src/DEMFEM/core" -I"$root/unittest/core" -I/usr/include/suitesparse \
-  "$here/bench_coupling.c" "$lib" -lcholmod -lfftw3 -lm -o "$out/bench_coupling"
+  "$here/bench_coupling.c" "$lib" -lcholmod -lklu -lfftw3 -lm -fopenmp -o "$out/bench_coupling"
 mode=${1:-consistent}
 [ $# -gt 0 ] && shift
 [ $# -gt 0 ] || set -- 32 64 128

@@ -7,6 +7,7 @@
 #include "test_ranks.h" /* (first: it selects POSIX) */
 
 #include "demfem_coupling_part.h"
+#include "demfem_held.h"
 #include "demfem_test.h"
 #include "test_coupling_common.h"
 
@@ -28,7 +29,7 @@ typedef struct rank_view {
   /* inputs and outputs */
   double *q, *u, *res, *gq, *ff, *gf, *nf, *fx, *nfx;
   demfem_code rc;
-  int32_t iters;
+  int32_t iters, nco, *cnode; /* (a copy of the coupled nodes) */
   char msg[DEMFEM_ERROR_MESSAGE_SIZE];
 } rank_view;
 
@@ -134,7 +135,8 @@ static void make_view(const global *G, int r, rank_view *v)
 static void free_view(rank_view *v)
 {
   void *ptrs[] = {v->node, v->role, v->halo_owner, v->halo_row, v->fit_row, v->ghost_row, v->fptr, v->fcol, v->gptr,
-                  v->gcol, v->fval, v->gval, v->q, v->u, v->res, v->gq, v->ff, v->gf, v->nf, v->fx, v->nfx};
+                  v->gcol, v->fval, v->gval, v->q, v->u, v->res, v->gq, v->ff, v->gf, v->nf, v->fx, v->nfx,
+                  v->cnode};
   for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; ++i) free(ptrs[i]);
 }
 
@@ -151,6 +153,11 @@ static void run_rank(tr_rank *me, void *arg)
   if (!v->rc) v->iters = demfem_coupling_part_iterations(cp);
   if (!v->rc) v->rc = demfem_coupling_part_ghosts(cp, v->u, v->gq, &err);
   if (!v->rc) v->rc = demfem_coupling_part_pullback(cp, v->ff, v->gf, v->nf, v->fx, v->nfx, &err);
+  if (!v->rc) {
+    const int32_t *cn = demfem_coupling_part_coupled_nodes(cp, &v->nco);
+    v->cnode = malloc(sizeof(int32_t) * (size_t)(v->nco + 1));
+    memcpy(v->cnode, cn, sizeof(int32_t) * (size_t)v->nco);
+  }
   if (v->rc) snprintf(v->msg, sizeof v->msg, "%s", err.message);
   demfem_coupling_part_destroy(cp);
 }
@@ -213,19 +220,27 @@ static void check_case(int which, int pattern, int nranks)
 
   const double su = max_abs(G.u, (size_t)nn * nd), sg = max_abs(G.gq, (size_t)p.nghost * nd);
   const double sf = max_abs(G.fx, (size_t)p.nfit * nd), sn = max_abs(G.nfx, (size_t)nn * nd);
-  double eu = 0, eg = 0, ef = 0, en = 0, er = 0;
+  double eu = 0, eg = 0, ef = 0, en = 0, er = 0, eid = 0;
   int32_t rows[2] = {0, 0};
+  int written = 1;
   for (int r = 0; r < nranks; ++r) {
     CHECK(v[r].rc == DEMFEM_OK);
     if (v[r].rc) fprintf(stderr, "%s rank %d: %s\n", tc_case_name(which), r, v[r].msg);
     CHECK(v[r].iters == v[0].iters);
     if (nranks == 1) CHECK(v[r].iters == 1);
+    char *coupled = calloc((size_t)v[r].n_local + 1, 1);
+    for (int32_t j = 0; j < v[r].nco; ++j) coupled[v[r].cnode[j]] = 1;
     for (int32_t l = 0; l < v[r].n_local; ++l)
       for (int k = 0; k < nd; ++k) {
         const int a = v[r].node[l];
         eu = fmax(eu, fabs(v[r].u[l * nd + k] - G.u[a * nd + k]));
-        if (l < v[r].n_owned) en = fmax(en, fabs(v[r].nfx[l * nd + k] - G.nfx[a * nd + k]));
+        if (l >= v[r].n_owned) continue;
+        if (coupled[l])
+          en = fmax(en, fabs(v[r].nfx[l * nd + k] - G.nfx[a * nd + k]));
+        else /* the caller's part: the identity */
+          eid = fmax(eid, fabs(G.nf[a * nd + k] - G.nfx[a * nd + k])), written &= v[r].nfx[l * nd + k] == 0.0;
       }
+    free(coupled);
     for (int32_t i = 0; i < v[r].nfit; ++i)
       for (int k = 0; k < nd; ++k) ef = fmax(ef, fabs(v[r].fx[i * nd + k] - G.fx[v[r].fit_row[i] * nd + k]));
     for (int32_t i = 0; i < v[r].nghost; ++i)
@@ -238,6 +253,7 @@ static void check_case(int which, int pattern, int nranks)
   CHECK(ef <= TOL * sf);
   CHECK(en <= TOL * sn);
   CHECK(er <= TOL * su);
+  CHECK(eid == 0.0 && written);
   CHECK(rows[0] >= p.nfit && rows[1] >= p.nghost); /* every row on some rank */
   printf("%s, %s, %d ranks: %d iterations; errors (relative) u %.1e, ghosts %.1e, fit_fx %.1e, node_fx %.1e, "
          "residual %.1e\n",
@@ -246,6 +262,199 @@ static void check_case(int which, int pattern, int nranks)
   for (int r = 0; r < nranks; ++r) free_view(&v[r]);
   void *ptrs[] = {G.owner, G.q, G.ff, G.fx, G.gq, G.gf, G.u, G.nf, G.nfx, G.res};
   for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; ++i) free(ptrs[i]);
+  tc_problem_free(&p);
+}
+
+/* ---- the effective mass, with held DOFs ---- */
+
+typedef struct mass_case {
+  const masses *M;
+  const int *held; /* [nn][ndof] */
+  int option;
+  const double *fr, *nr; /* right-hand sides: [nfit][ndof], [nn][ndof] */
+} mass_case;
+
+typedef struct mass_view {
+  rank_view *v;
+  const mass_case *mc;
+  double *fm, *fi, *fw, *gm, *gi, *gw, *nm, *ni, *fr, *nr, *fa, *na;
+  int *held;
+  demfem_code rc;
+  int diagonal;
+  int32_t iters, coupled_held, nco;
+  const int32_t *cnode;
+  char msg[DEMFEM_ERROR_MESSAGE_SIZE];
+} mass_view;
+
+static void mass_rank(tr_rank *me, void *arg)
+{
+  mass_view *w = (mass_view *)arg + me->rank;
+  rank_view *v = w->v;
+  const tc_problem *p = v->p;
+  demfem_comm comm = tr_comm(me);
+  demfem_csr_view F = {v->nfit, v->fptr, v->fcol, v->fval}, Gh = {v->nghost, v->gptr, v->gcol, v->gval};
+  demfem_coupling_part *cp = NULL;
+  demfem_error err;
+  w->rc = demfem_coupling_part_create(v->n_owned, v->n_local, p->ndof, p->ntrans, v->role, &F, &Gh, &comm, &cp, &err);
+  if (!w->rc)
+    w->rc = demfem_coupling_part_set_mass(cp, (demfem_mass_option)w->mc->option, w->fm, w->fi, w->fw, w->gm, w->gi,
+                                          w->gw, w->nm, w->ni, w->held, &err);
+  if (!w->rc) w->rc = demfem_coupling_part_mass_solve(cp, w->fr, w->nr, w->fa, w->na, &err);
+  if (!w->rc) {
+    w->diagonal = demfem_coupling_part_mass_is_diagonal(cp);
+    w->iters = demfem_coupling_part_mass_iterations(cp);
+    w->coupled_held = demfem_coupling_part_num_coupled_held(cp);
+    w->cnode = demfem_coupling_part_coupled_nodes(cp, &w->nco);
+    /* (copied: the object is destroyed below) */
+    int32_t *copy = malloc(sizeof(int32_t) * (size_t)(w->nco + 1));
+    memcpy(copy, w->cnode, sizeof(int32_t) * (size_t)w->nco);
+    w->cnode = copy;
+  }
+  if (w->rc) snprintf(w->msg, sizeof w->msg, "%s", err.message);
+  demfem_coupling_part_destroy(cp);
+}
+
+static void check_mass(int which, int pattern, int nranks, int option, int step)
+{
+  tc_problem p;
+  global G;
+  masses M;
+  static tr_world world;
+  rank_view v[TR_MAX_RANKS];
+  mass_view w[TR_MAX_RANKS];
+  demfem_coupling *c;
+  demfem_held *h = NULL;
+  demfem_error err;
+  tc_setup_case(which, &p);
+  masses_make(&p, step, &M);
+  const int nd = p.ndof, nn = p.nn;
+  int *held = calloc((size_t)nn * nd, sizeof(int));
+  for (int a = 0; a < nn; ++a) { /* every DOF of the free nodes at x = 2, the first one at x = 4 */
+    double Y[3];
+    tc_grid_coords(&p.g, a, Y);
+    if (Y[0] == 2.0)
+      for (int k = 0; k < nd; ++k) held[a * nd + k] = 1;
+    if (Y[0] == 4.0) held[a * nd] = 1;
+  }
+  memset(&G, 0, sizeof G);
+  G.p = &p;
+  G.owner = malloc(sizeof(int) * (size_t)nn);
+  for (int a = 0; a < nn; ++a) {
+    double Y[3];
+    tc_grid_coords(&p.g, a, Y);
+    const int axis = pattern == ACROSS ? p.g.dim - 1 : 0;
+    G.owner[a] = pattern == SCATTERED ? (a * 7 + 3) % nranks
+                                      : (int)(Y[axis] / (p.g.n[axis] * p.g.h[axis] + 1e-9) * nranks);
+  }
+  double *fr = calloc((size_t)p.nfit * nd + 1, 8), *nr = calloc((size_t)nn * nd, 8);
+  double *fa = calloc((size_t)p.nfit * nd + 1, 8), *na = calloc((size_t)nn * nd, 8);
+  for (int i = 0; i < p.nfit * nd; ++i) fr[i] = tc_randu();
+  for (int i = 0; i < nn * nd; ++i) nr[i] = tc_randu();
+  /* the reference: demfem_coupling and demfem_held on the whole problem */
+  CHECK(demfem_coupling_create(nn, nd, p.ntrans, p.role, &p.Cfit, &p.Cgh, &c, &err) == DEMFEM_OK);
+  CHECK(demfem_coupling_set_mass(c, (demfem_mass_option)option, M.fm, M.fi, M.fw, M.gm, M.gi, M.gw, M.nm, M.ni,
+                                 &err) == DEMFEM_OK);
+  CHECK(demfem_held_create(c, nn, nd, held, &h, &err) == DEMFEM_OK);
+  CHECK(demfem_held_mass_solve(h, fr, nr, fa, na, &err) == DEMFEM_OK);
+  const int ref_diagonal = demfem_coupling_mass_is_diagonal(c), ref_coupled = demfem_held_num_coupled(h);
+  demfem_held_destroy(h);
+  demfem_coupling_destroy(c);
+
+  /* the inputs the object does not get are still set for make_view */
+  G.q = calloc((size_t)p.nfit * nd + 1, 8), G.ff = calloc((size_t)p.nfit * nd + 1, 8);
+  G.gf = calloc((size_t)p.nghost * nd + 1, 8), G.u = calloc((size_t)nn * nd, 8), G.nf = calloc((size_t)nn * nd, 8);
+  mass_case mc = {&M, held, option, fr, nr};
+  for (int r = 0; r < nranks; ++r) {
+    make_view(&G, r, &v[r]);
+    mass_view *x = &w[r];
+    memset(x, 0, sizeof *x);
+    x->v = &v[r];
+    x->mc = &mc;
+    const int32_t nf = v[r].nfit, ng = v[r].nghost, nl = v[r].n_local;
+    x->fm = calloc((size_t)nf + 1, 8), x->fi = calloc((size_t)nf + 1, 8), x->fw = calloc((size_t)nf + 1, 8);
+    x->gm = calloc((size_t)ng + 1, 8), x->gi = calloc((size_t)ng + 1, 8), x->gw = calloc((size_t)ng + 1, 8);
+    x->nm = calloc((size_t)nl + 1, 8), x->ni = calloc((size_t)nl + 1, 8);
+    x->fr = calloc((size_t)(nf + 1) * nd, 8), x->fa = calloc((size_t)(nf + 1) * nd, 8);
+    x->nr = calloc((size_t)(nl + 1) * nd, 8), x->na = calloc((size_t)(nl + 1) * nd, 8);
+    x->held = calloc((size_t)(nl + 1) * nd, sizeof(int));
+    for (int32_t i = 0; i < nf; ++i) {
+      const int32_t g = v[r].fit_row[i];
+      x->fm[i] = M.fm[g], x->fi[i] = M.fi[g], x->fw[i] = M.fw[g];
+      for (int k = 0; k < nd; ++k) x->fr[i * nd + k] = fr[g * nd + k];
+    }
+    for (int32_t i = 0; i < ng; ++i) {
+      const int32_t g = v[r].ghost_row[i];
+      x->gm[i] = M.gm[g], x->gi[i] = M.gi[g], x->gw[i] = M.gw[g];
+    }
+    for (int32_t l = 0; l < nl; ++l) {
+      const int a = v[r].node[l];
+      for (int k = 0; k < nd; ++k) x->held[l * nd + k] = held[a * nd + k];
+      if (l >= v[r].n_owned) continue; /* (the halo's masses and right-hand sides are not read) */
+      x->nm[l] = M.nm[a], x->ni[l] = M.ni[a];
+      for (int k = 0; k < nd; ++k) x->nr[l * nd + k] = nr[a * nd + k];
+    }
+  }
+  memset(&world, 0, sizeof world);
+  world.nranks = nranks;
+  for (int r = 0; r < nranks; ++r) {
+    world.ranks[r].n_owned = v[r].n_owned;
+    world.ranks[r].n_local = v[r].n_local;
+    world.ranks[r].halo_owner = v[r].halo_owner;
+    world.ranks[r].halo_row = v[r].halo_row;
+  }
+  tr_run(&world, mass_rank, w);
+
+  const double sf = max_abs(fa, (size_t)p.nfit * nd), sn = max_abs(na, (size_t)nn * nd);
+  double ef = 0.0, en = 0.0, eid = 0.0;
+  int written = 1;
+  for (int r = 0; r < nranks; ++r) {
+    CHECK(w[r].rc == DEMFEM_OK);
+    if (w[r].rc) {
+      fprintf(stderr, "%s rank %d: %s\n", tc_case_name(which), r, w[r].msg);
+      continue;
+    }
+    CHECK(w[r].diagonal == ref_diagonal);
+    CHECK(w[r].iters == w[0].iters);
+    if (nranks == 1 && option == DEMFEM_MASS_CONSISTENT && !ref_diagonal) CHECK(w[r].iters == 1);
+    for (int32_t i = 0; i < v[r].nfit; ++i)
+      for (int k = 0; k < nd; ++k) ef = fmax(ef, fabs(w[r].fa[i * nd + k] - fa[v[r].fit_row[i] * nd + k]));
+    char *coupled = calloc((size_t)v[r].n_local + 1, 1);
+    for (int32_t j = 0; j < w[r].nco; ++j) coupled[w[r].cnode[j]] = 1;
+    for (int32_t l = 0; l < v[r].n_owned; ++l) {
+      const int a = v[r].node[l];
+      for (int k = 0; k < nd; ++k) {
+        if (coupled[l]) {
+          en = fmax(en, fabs(w[r].na[l * nd + k] - na[a * nd + k]));
+        } else { /* the caller's part: a = r / m, 0 where held */
+          const double m = k < p.ntrans ? M.nm[a] : M.ni[a];
+          const double expect = held[a * nd + k] ? 0.0 : nr[a * nd + k] / m;
+          eid = fmax(eid, fabs(expect - na[a * nd + k]));
+          written &= w[r].na[l * nd + k] == 0.0; /* (not written) */
+        }
+      }
+    }
+    free(coupled);
+  }
+  CHECK(ef <= TOL * sf);
+  CHECK(en <= TOL * sn);
+  CHECK(eid <= 1e-15 * sn);
+  CHECK(written);
+  if (option == DEMFEM_MASS_CONSISTENT) CHECK(w[0].coupled_held >= ref_coupled);
+  printf("%s %s %s, %s, %d ranks: %s, %d iterations, coupled held %d (reference %d); errors (relative) fit %.1e, "
+         "nodes %.1e\n",
+         tc_case_name(which), step ? "step" : "linear", option == DEMFEM_MASS_LUMPED ? "lumped" : "consistent",
+         pattern_names[pattern], nranks, ref_diagonal ? "diagonal" : "non-diagonal", w[0].iters, w[0].coupled_held,
+         ref_coupled, ef / sf, en / sn);
+  for (int r = 0; r < nranks; ++r) {
+    mass_view *x = &w[r];
+    void *ptrs[] = {x->fm, x->fi, x->fw, x->gm, x->gi, x->gw, x->nm, x->ni, x->fr, x->fa, x->nr, x->na, x->held,
+                    (void *)x->cnode};
+    for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; ++i) free(ptrs[i]);
+    free_view(&v[r]);
+  }
+  void *ptrs[] = {G.owner, G.q, G.ff, G.gf, G.u, G.nf, fr, nr, fa, na, held};
+  for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; ++i) free(ptrs[i]);
+  masses_free(&M);
   tc_problem_free(&p);
 }
 
@@ -283,6 +492,11 @@ int main(void)
   for (int which = 0; which < 5; ++which)
     for (int pattern = ALONG; pattern <= SCATTERED; ++pattern)
       for (int nranks = 1; nranks <= 5; ++nranks) check_case(which, pattern, nranks);
+  for (int which = 0; which < 5; ++which)
+    for (int pattern = ALONG; pattern <= SCATTERED; ++pattern)
+      for (int nranks = 1; nranks <= 4; nranks += (pattern == ALONG ? 3 : 1))
+        for (int option = 0; option < 2; ++option)
+          for (int step = 0; step < 2; ++step) check_mass(which, pattern, nranks, option, step);
   check_errors();
   return demfem_test_summary("test_coupling_part");
 }

@@ -29,8 +29,9 @@ struct demfem_dsolve {
   klu_numeric *kn;
   demfem_comm comm;
   int32_t last_iter;
-  /* work, sized for NC columns: V [MR + 1][no][NC]; z [nl][NC]; w, r [no][NC]; kb [NC][no] */
-  double *V, *z, *w, *r, *kb;
+  /* work, sized for NC columns: V [MR + 1][no][NC], Z = M^-1 V [MR][no][NC]; z [nl][NC]; w, r
+   * [no][NC]; kb [NC][no] */
+  double *V, *Z, *z, *w, *r, *kb;
 };
 
 static void *xcalloc(size_t n, size_t size) { return calloc(n ? n : 1, size); }
@@ -44,6 +45,7 @@ void demfem_dsolve_destroy(demfem_dsolve *s)
   free(s->col);
   free(s->val);
   free(s->V);
+  free(s->Z);
   free(s->z);
   free(s->w);
   free(s->r);
@@ -155,11 +157,12 @@ demfem_code demfem_dsolve_create(int32_t n_owned, int32_t n_local, int width, co
   s->comm = *comm;
   klu_defaults(&s->kc);
   s->V = xcalloc((size_t)(MR + 1) * (size_t)s->no * NC, sizeof(double));
+  s->Z = xcalloc((size_t)MR * (size_t)s->no * NC, sizeof(double));
   s->z = xcalloc((size_t)s->nl * NC, sizeof(double));
   s->w = xcalloc((size_t)s->no * NC, sizeof(double));
   s->r = xcalloc((size_t)s->no * NC, sizeof(double));
   s->kb = xcalloc((size_t)s->no * NC, sizeof(double));
-  if (!s->V || !s->z || !s->w || !s->r || !s->kb) {
+  if (!s->V || !s->Z || !s->z || !s->w || !s->r || !s->kb) {
     demfem_dsolve_destroy(s);
     return demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory");
   }
@@ -260,9 +263,13 @@ demfem_code demfem_dsolve_solve(demfem_dsolve *s, int ncol, const double *b, dou
   if (!s->comm.sum(s->comm.ctx, bnorm, ncol)) goto comm_fail;
   for (int k = 0; k < ncol; ++k) bnorm[k] = sqrt(bnorm[k]);
 
-  for (;;) {
+  for (int cycle = 0;; ++cycle) {
     /* a cycle: the true residual and the convergence test, then up to MR Arnoldi steps */
-    if (!residual(s, ncol, bs, x, rnorm)) goto comm_fail;
+    if (cycle == 0) { /* x = 0 */
+      memcpy(s->r, bs, nv * sizeof(double));
+      memcpy(rnorm, bnorm, sizeof rnorm);
+    } else if (!residual(s, ncol, bs, x, rnorm))
+      goto comm_fail;
     left = 0;
     for (int k = 0; k < ncol; ++k) {
       if (done[k]) continue;
@@ -295,6 +302,7 @@ demfem_code demfem_dsolve_solve(demfem_dsolve *s, int ncol, const double *b, dou
       double *Vn = s->V + (size_t)(j + 1) * nv;
       int any = 0;
       if (!precondition(s, ncol, Vj, s->z)) goto klu_fail;
+      memcpy(s->Z + (size_t)j * nv, s->z, nv * sizeof(double)); /* (kept: x += Z y, no more solves) */
       if (!s->comm.halo(s->comm.ctx, s->z, s->width * ncol)) goto comm_fail;
       demfem_dsolve_apply(s, ncol, s->z, s->w);
       for (int pass = 0; pass < 2; ++pass) { /* w -= V (V^T w), twice */
@@ -338,7 +346,7 @@ demfem_code demfem_dsolve_solve(demfem_dsolve *s, int ncol, const double *b, dou
       }
       if (!any) break;
     }
-    /* x += M^-1 V y, y = H^-1 g (upper triangular, steps[k] square) */
+    /* x += Z y = M^-1 V y, y = H^-1 g (upper triangular, steps[k] square) */
     memset(s->w, 0, nv * sizeof(double));
     for (int k = 0; k < ncol; ++k) {
       for (int l = steps[k] - 1; l >= 0; --l) {
@@ -348,11 +356,10 @@ demfem_code demfem_dsolve_solve(demfem_dsolve *s, int ncol, const double *b, dou
       }
 #undef HH
       for (int l = 0; l < steps[k]; ++l) {
-        const double *Vl = s->V + (size_t)l * nv;
-        for (int32_t i = 0; i < no; ++i) s->w[(size_t)i * ncol + k] += y[l * NC + k] * Vl[(size_t)i * ncol + k];
+        const double *Zl = s->Z + (size_t)l * nv;
+        for (int32_t i = 0; i < no; ++i) s->w[(size_t)i * ncol + k] += y[l * NC + k] * Zl[(size_t)i * ncol + k];
       }
     }
-    if (!precondition(s, ncol, s->w, s->w)) goto klu_fail;
     for (size_t i = 0; i < nv; ++i) x[i] += s->w[i];
     if (!s->comm.halo(s->comm.ctx, x, s->width * ncol)) goto comm_fail;
   }
