@@ -132,6 +132,25 @@ static void make_view(const global *G, int r, rank_view *v)
   free(in);
 }
 
+static int *make_owners(const tc_problem *p, int pattern, int nranks)
+{
+  int *owner = malloc(sizeof(int) * (size_t)p->nn);
+  const int axis = pattern == ACROSS ? p->g.dim - 1 : 0; /* (slabs across the band: the last axis) */
+  for (int a = 0; a < p->nn; ++a) {
+    double Y[3];
+    tc_grid_coords(&p->g, a, Y);
+    owner[a] = pattern == SCATTERED ? (a * 7 + 3) % nranks
+                                    : (int)(Y[axis] / (p->g.n[axis] * p->g.h[axis] + 1e-9) * nranks);
+  }
+  return owner;
+}
+
+static void setup_world(tr_world *w, const rank_view *v, int nranks)
+{
+  tr_world_init(w, nranks);
+  for (int r = 0; r < nranks; ++r) tr_set_rank(w, r, v[r].n_owned, v[r].n_local, v[r].halo_owner, v[r].halo_row);
+}
+
 static void free_view(rank_view *v)
 {
   void *ptrs[] = {v->node, v->role, v->halo_owner, v->halo_row, v->fit_row, v->ghost_row, v->fptr, v->fcol, v->gptr,
@@ -180,14 +199,7 @@ static void check_case(int which, int pattern, int nranks)
   tc_setup_case(which, &p);
   const int nd = p.ndof, nn = p.nn;
   G.p = &p;
-  G.owner = malloc(sizeof(int) * (size_t)nn);
-  for (int a = 0; a < nn; ++a) {
-    double Y[3];
-    tc_grid_coords(&p.g, a, Y);
-    const int axis = pattern == ACROSS ? p.g.dim - 1 : 0; /* (slabs across the band: the last axis) */
-    G.owner[a] = pattern == SCATTERED ? (a * 7 + 3) % nranks
-                                      : (int)(Y[axis] / (p.g.n[axis] * p.g.h[axis] + 1e-9) * nranks);
-  }
+  G.owner = make_owners(&p, pattern, nranks);
   G.q = calloc((size_t)p.nfit * nd + 1, sizeof(double));
   G.ff = calloc((size_t)p.nfit * nd + 1, sizeof(double));
   G.fx = calloc((size_t)p.nfit * nd + 1, sizeof(double));
@@ -208,14 +220,7 @@ static void check_case(int which, int pattern, int nranks)
   demfem_coupling_destroy(c);
 
   for (int r = 0; r < nranks; ++r) make_view(&G, r, &v[r]);
-  memset(&world, 0, sizeof world);
-  world.nranks = nranks;
-  for (int r = 0; r < nranks; ++r) {
-    world.ranks[r].n_owned = v[r].n_owned;
-    world.ranks[r].n_local = v[r].n_local;
-    world.ranks[r].halo_owner = v[r].halo_owner;
-    world.ranks[r].halo_row = v[r].halo_row;
-  }
+  setup_world(&world, v, nranks);
   tr_run(&world, run_rank, v);
 
   const double su = max_abs(G.u, (size_t)nn * nd), sg = max_abs(G.gq, (size_t)p.nghost * nd);
@@ -338,14 +343,7 @@ static void check_mass(int which, int pattern, int nranks, int option, int step)
   }
   memset(&G, 0, sizeof G);
   G.p = &p;
-  G.owner = malloc(sizeof(int) * (size_t)nn);
-  for (int a = 0; a < nn; ++a) {
-    double Y[3];
-    tc_grid_coords(&p.g, a, Y);
-    const int axis = pattern == ACROSS ? p.g.dim - 1 : 0;
-    G.owner[a] = pattern == SCATTERED ? (a * 7 + 3) % nranks
-                                      : (int)(Y[axis] / (p.g.n[axis] * p.g.h[axis] + 1e-9) * nranks);
-  }
+  G.owner = make_owners(&p, pattern, nranks);
   double *fr = calloc((size_t)p.nfit * nd + 1, 8), *nr = calloc((size_t)nn * nd, 8);
   double *fa = calloc((size_t)p.nfit * nd + 1, 8), *na = calloc((size_t)nn * nd, 8);
   for (int i = 0; i < p.nfit * nd; ++i) fr[i] = tc_randu();
@@ -394,14 +392,7 @@ static void check_mass(int which, int pattern, int nranks, int option, int step)
       for (int k = 0; k < nd; ++k) x->nr[l * nd + k] = nr[a * nd + k];
     }
   }
-  memset(&world, 0, sizeof world);
-  world.nranks = nranks;
-  for (int r = 0; r < nranks; ++r) {
-    world.ranks[r].n_owned = v[r].n_owned;
-    world.ranks[r].n_local = v[r].n_local;
-    world.ranks[r].halo_owner = v[r].halo_owner;
-    world.ranks[r].halo_row = v[r].halo_row;
-  }
+  setup_world(&world, v, nranks);
   tr_run(&world, mass_rank, w);
 
   const double sf = max_abs(fa, (size_t)p.nfit * nd), sn = max_abs(na, (size_t)nn * nd);
@@ -466,8 +457,7 @@ static void check_errors(void)
   demfem_coupling_part *cp = NULL;
   demfem_error err;
   tc_setup_case(1, &p);
-  memset(&world, 0, sizeof world);
-  world.nranks = 1;
+  tr_world_init(&world, 1);
   comm = tr_comm(&world.ranks[0]);
   /* a prescribed node that no fit particle touches (the far corner) */
   int *role = malloc(sizeof(int) * (size_t)p.nn);

@@ -176,14 +176,8 @@ static void solve_rank(tr_rank *me, void *arg)
 
 static void setup_world(tr_world *w, view *v, int nranks)
 {
-  memset(w, 0, sizeof(*w));
-  w->nranks = nranks;
-  for (int r = 0; r < nranks; ++r) {
-    w->ranks[r].n_owned = v[r].n_owned;
-    w->ranks[r].n_local = v[r].n_local;
-    w->ranks[r].halo_owner = v[r].halo_owner;
-    w->ranks[r].halo_row = v[r].halo_row;
-  }
+  tr_world_init(w, nranks);
+  for (int r = 0; r < nranks; ++r) tr_set_rank(w, r, v[r].n_owned, v[r].n_local, v[r].halo_owner, v[r].halo_row);
 }
 
 static int max_iters[3][2][6];
@@ -269,14 +263,8 @@ static void check_errors(void)
   comm.max = NULL;
   CHECK(demfem_dsolve_create(2, 2, 1, ptr, colz, val, &comm, &s, &err) == DEMFEM_ERR_ARG);
 
-  memset(&world, 0, sizeof world);
-  world.nranks = 2;
-  for (int r = 0; r < 2; ++r) {
-    world.ranks[r].n_owned = 1;
-    world.ranks[r].n_local = 2;
-    world.ranks[r].halo_owner = r ? two_owner1 : two_owner;
-    world.ranks[r].halo_row = two_row;
-  }
+  tr_world_init(&world, 2);
+  for (int r = 0; r < 2; ++r) tr_set_rank(&world, r, 1, 2, r ? two_owner1 : two_owner, two_row);
   two_col[1][0] = 0, two_col[1][1] = 1; /* rank 1: its own unknown is local 0, the halo 1 */
   tr_run(&world, singular_rank, NULL);
   for (int r = 0; r < 2; ++r) {

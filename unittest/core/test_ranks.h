@@ -40,6 +40,22 @@ struct tr_world {
   double buf[TR_MAX_RANKS][TR_MAX_VALUES];
 };
 
+static inline void tr_world_init(tr_world *w, int nranks)
+{
+  memset(w, 0, sizeof *w);
+  w->nranks = nranks;
+}
+
+/* rank r's rows: n_owned, n_local, and its halo rows' owners and rows there */
+static inline void tr_set_rank(tr_world *w, int r, int32_t n_owned, int32_t n_local, const int *halo_owner,
+                               const int32_t *halo_row)
+{
+  w->ranks[r].n_owned = n_owned;
+  w->ranks[r].n_local = n_local;
+  w->ranks[r].halo_owner = halo_owner;
+  w->ranks[r].halo_row = halo_row;
+}
+
 static inline int tr_halo(void *ctx, double *x, int nval)
 {
   tr_rank *me = ctx;

@@ -20,6 +20,7 @@
  * all the columns.
  */
 #include "demfem_coupling.h"
+#include "demfem_rows.h"
 #include "demfem_threads.h"
 
 #include <cholmod.h>
@@ -29,11 +30,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef struct csr_t {
-  int32_t *ptr; /* [n_rows + 1] */
-  int32_t *col; /* position in the sub-space */
-  double *val;
-} csr_t;
 
 typedef struct solver_t {
   cholmod_factor *L;
@@ -80,8 +76,8 @@ struct demfem_coupling {
   int32_t n_fc, n_xc; /* free nodes under a fit particle or a ghost; n_xc = n_fit + n_fc */
   int ndof, ntrans;
   int32_t *pnode, *ppos, *fnode, *fpos, *pcount;
-  csr_t A, C, gP, gF;
-  csr_t gPt; /* gP transposed: rows = prescribed positions, col = ghost */
+  demfem_rows A, C, gP, gF;
+  demfem_rows gPt; /* gP transposed: rows = prescribed positions, col = ghost */
   cholmod_common cm;
   int cm_started;
   klu_common kc;
@@ -102,15 +98,6 @@ struct demfem_coupling {
 /* ------------------------------------------------------------------------ */
 
 static void *xcalloc(size_t n, size_t size) { return calloc(n ? n : 1, size); }
-
-static void csr_free(csr_t *m)
-{
-  free(m->ptr);
-  free(m->col);
-  free(m->val);
-  m->ptr = m->col = NULL;
-  m->val = NULL;
-}
 
 static void solver_free(cholmod_common *cm, solver_t *s)
 {
@@ -230,62 +217,9 @@ static demfem_code factor_spd(cholmod_common *cm, cholmod_triplet *T, solver_t *
 }
 
 /* ------------------------------------------------------------------------ */
-/* Input checks and splitting of a CSR matrix into prescribed / free parts.  */
+/* Transposition of split rows.                                              */
 
-static demfem_code check_csr(const char *name, const demfem_csr_view *m, int32_t n_nodes,
-                             demfem_error *err)
-{
-  if (m->n_rows < 0) return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling: %s has %d rows", name, m->n_rows);
-  if (m->n_rows == 0) return DEMFEM_OK;
-  if (!m->row_ptr) return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling: %s row_ptr is NULL", name);
-  if (m->row_ptr[0] != 0)
-    return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling: %s row_ptr[0] = %d, expected 0", name, m->row_ptr[0]);
-  for (int32_t i = 0; i < m->n_rows; ++i)
-    if (m->row_ptr[i + 1] < m->row_ptr[i])
-      return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling: %s row_ptr decreases at row %d", name, i);
-  if (m->row_ptr[m->n_rows] > 0 && (!m->cols || !m->vals))
-    return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling: %s cols or vals is NULL", name);
-  for (int32_t e = 0; e < m->row_ptr[m->n_rows]; ++e) {
-    if (m->cols[e] < 0 || m->cols[e] >= n_nodes)
-      return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling: %s entry %d has node %d outside [0, %d)", name, e,
-                              m->cols[e], n_nodes);
-    if (!isfinite(m->vals[e]))
-      return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling: %s entry %d (row with node %d) is not finite", name, e,
-                              m->cols[e]);
-  }
-  return DEMFEM_OK;
-}
-
-/* Split m by node role into P (prescribed positions) and F (free positions). */
-static int split_csr(const demfem_coupling *c, const demfem_csr_view *m, csr_t *P, csr_t *F)
-{
-  int32_t n = m ? m->n_rows : 0, nnz = n ? m->row_ptr[n] : 0, np = 0, nf = 0;
-  P->ptr = xcalloc((size_t)n + 1, sizeof(int32_t));
-  F->ptr = xcalloc((size_t)n + 1, sizeof(int32_t));
-  P->col = xcalloc((size_t)nnz, sizeof(int32_t));
-  F->col = xcalloc((size_t)nnz, sizeof(int32_t));
-  P->val = xcalloc((size_t)nnz, sizeof(double));
-  F->val = xcalloc((size_t)nnz, sizeof(double));
-  if (!P->ptr || !F->ptr || !P->col || !F->col || !P->val || !F->val) return 0;
-  for (int32_t i = 0; i < n; ++i) {
-    for (int32_t e = m->row_ptr[i]; e < m->row_ptr[i + 1]; ++e) {
-      int32_t a = m->cols[e];
-      if (m->vals[e] == 0.0) continue;
-      if (c->ppos[a] >= 0) {
-        P->col[np] = c->ppos[a];
-        P->val[np++] = m->vals[e];
-      } else {
-        F->col[nf] = c->fpos[a];
-        F->val[nf++] = m->vals[e];
-      }
-    }
-    P->ptr[i + 1] = np;
-    F->ptr[i + 1] = nf;
-  }
-  return 1;
-}
-
-static int transpose_csr(const csr_t *m, int32_t n_rows, int32_t n_cols, csr_t *t)
+static int transpose_csr(const demfem_rows *m, int32_t n_rows, int32_t n_cols, demfem_rows *t)
 {
   int32_t nnz = m->ptr[n_rows];
   int32_t *next;
@@ -447,8 +381,8 @@ demfem_code demfem_coupling_create(int32_t n_nodes, int ndof, int ntrans, const 
     if (node_role[a] != DEMFEM_NODE_FREE && node_role[a] != DEMFEM_NODE_PRESCRIBED)
       return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling: node %d has role %d (expected %d free or %d prescribed)",
                               a, node_role[a], DEMFEM_NODE_FREE, DEMFEM_NODE_PRESCRIBED);
-  if (N_fit && (rc = check_csr("N_fit", N_fit, n_nodes, err)) != DEMFEM_OK) return rc;
-  if (N_ghost && (rc = check_csr("N_ghost", N_ghost, n_nodes, err)) != DEMFEM_OK) return rc;
+  if ((rc = demfem_rows_check("coupling", "N_fit", N_fit, n_nodes, err)) != DEMFEM_OK) return rc;
+  if ((rc = demfem_rows_check("coupling", "N_ghost", N_ghost, n_nodes, err)) != DEMFEM_OK) return rc;
 
   c = calloc(1, sizeof *c);
   if (!c) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling: out of memory");
@@ -488,7 +422,7 @@ demfem_code demfem_coupling_create(int32_t n_nodes, int ndof, int ntrans, const 
   mark = NULL;
   c->n_x = c->n_fit + c->n_f;
   c->n_xc = c->n_fit + c->n_fc;
-  if (!split_csr(c, N_fit, &c->A, &c->C) || !split_csr(c, N_ghost, &c->gP, &c->gF)) goto oom;
+  if (!demfem_rows_split(N_fit, c->ppos, c->fpos, &c->A, &c->C) || !demfem_rows_split(N_ghost, c->ppos, c->fpos, &c->gP, &c->gF)) goto oom;
   if (!transpose_csr(&c->gP, c->n_ghost, c->n_p, &c->gPt)) goto oom;
 
   /* scratch */
@@ -605,11 +539,11 @@ void demfem_coupling_destroy(demfem_coupling *c)
     solver_free(&c->cm, &c->G);
     cholmod_finish(&c->cm);
   }
-  csr_free(&c->A);
-  csr_free(&c->C);
-  csr_free(&c->gP);
-  csr_free(&c->gF);
-  csr_free(&c->gPt);
+  demfem_rows_free(&c->A);
+  demfem_rows_free(&c->C);
+  demfem_rows_free(&c->gP);
+  demfem_rows_free(&c->gF);
+  demfem_rows_free(&c->gPt);
   free(c->pnode);
   free(c->ppos);
   free(c->fnode);
@@ -1056,10 +990,10 @@ static demfem_code kkt_setup(demfem_coupling *c, mass_class *m, demfem_error *er
   for (int32_t g = 0; g < c->n_ghost; ++g) {
     if (m->mg[g] == 0.0) continue;
     for (int pass1 = 0; pass1 < 2; ++pass1) {
-      const csr_t *M1 = pass1 ? &c->gP : &c->gF;
+      const demfem_rows *M1 = pass1 ? &c->gP : &c->gF;
       for (int32_t e1 = M1->ptr[g]; e1 < M1->ptr[g + 1]; ++e1)
         for (int pass2 = 0; pass2 < 2; ++pass2) {
-          const csr_t *M2 = pass2 ? &c->gP : &c->gF;
+          const demfem_rows *M2 = pass2 ? &c->gP : &c->gF;
           for (int32_t e2 = M2->ptr[g]; e2 < M2->ptr[g + 1]; ++e2)
             kkt_add(T, (pass1 ? ip : nf) + M1->col[e1], (pass2 ? ip : nf) + M2->col[e2],
                     m->mg[g] * M1->val[e1] * M2->val[e2]);

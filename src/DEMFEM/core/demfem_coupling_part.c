@@ -9,15 +9,12 @@
  * rows into gP and gF.
  */
 #include "demfem_coupling_part.h"
+#include "demfem_rows.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-typedef struct split_t {
-  int32_t *ptr, *col;
-  double *val;
-} split_t;
 
 /* The consistent mass solve of a group of components (one mass class, the same held DOFs):
  * the saddle-point system on the coupled nodes, two unknowns per node (slot 0: a_d of a free
@@ -35,7 +32,7 @@ struct demfem_coupling_part {
   int32_t nc, nco; /* coupled local nodes, the owned ones first */
   int32_t *cpos;   /* [nl] index among the coupled nodes, or -1 */
   int32_t *cnode;  /* [nc] */
-  split_t A, C, gP, gF;
+  demfem_rows A, C, gP, gF;
   demfem_dsolve *G;
   demfem_comm user, compact, coupled; /* the caller's exchange; its use on the two numberings */
   double *full;                       /* [nl][2 DEMFEM_DSOLVE_NCOL_MAX] scratch of those */
@@ -51,13 +48,6 @@ struct demfem_coupling_part {
 };
 
 static void *xcalloc(size_t n, size_t size) { return calloc(n ? n : 1, size); }
-
-static void split_free(split_t *m)
-{
-  free(m->ptr);
-  free(m->col);
-  free(m->val);
-}
 
 static void mass_free(demfem_coupling_part *cp)
 {
@@ -88,10 +78,10 @@ void demfem_coupling_part_destroy(demfem_coupling_part *cp)
   free(cp->cnode);
   free(cp->pos);
   free(cp->pnode);
-  split_free(&cp->A);
-  split_free(&cp->C);
-  split_free(&cp->gP);
-  split_free(&cp->gF);
+  demfem_rows_free(&cp->A);
+  demfem_rows_free(&cp->C);
+  demfem_rows_free(&cp->gP);
+  demfem_rows_free(&cp->gF);
   free(cp->full);
   free(cp->b);
   free(cp->x);
@@ -142,54 +132,11 @@ static int compact_max(void *ctx, double *v, int n)
   return cp->user.max(cp->user.ctx, v, n);
 }
 
-static demfem_code check_rows(const char *name, const demfem_csr_view *m, int32_t nl, demfem_error *err)
-{
-  if (!m || m->n_rows == 0) return DEMFEM_OK;
-  if (m->n_rows < 0 || !m->row_ptr || m->row_ptr[0] != 0)
-    return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling part: %s: bad row count or row_ptr", name);
-  for (int32_t i = 0; i < m->n_rows; ++i)
-    if (m->row_ptr[i + 1] < m->row_ptr[i])
-      return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling part: %s: row_ptr decreases at row %d", name, i);
-  for (int32_t e = 0; e < m->row_ptr[m->n_rows]; ++e)
-    if (m->cols[e] < 0 || m->cols[e] >= nl || !isfinite(m->vals[e]))
-      return demfem_error_set(err, DEMFEM_ERR_ARG,
-                              "coupling part: %s: entry %d (local node %d) is outside [0, %d) or not finite", name, e,
-                              m->cols[e], nl);
-  return DEMFEM_OK;
-}
-
-/* m's rows split by the role of their columns: P (compact prescribed index), F (local node) */
-static int split_rows(const demfem_coupling_part *cp, const demfem_csr_view *m, split_t *P, split_t *F)
-{
-  const int32_t n = m ? m->n_rows : 0, nnz = n ? m->row_ptr[n] : 0;
-  int32_t np = 0, nf = 0;
-  P->ptr = xcalloc((size_t)n + 1, sizeof(int32_t));
-  F->ptr = xcalloc((size_t)n + 1, sizeof(int32_t));
-  P->col = xcalloc((size_t)nnz, sizeof(int32_t));
-  F->col = xcalloc((size_t)nnz, sizeof(int32_t));
-  P->val = xcalloc((size_t)nnz, sizeof(double));
-  F->val = xcalloc((size_t)nnz, sizeof(double));
-  if (!P->ptr || !F->ptr || !P->col || !F->col || !P->val || !F->val) return 0;
-  for (int32_t i = 0; i < n; ++i) {
-    for (int32_t e = m->row_ptr[i]; e < m->row_ptr[i + 1]; ++e) {
-      const int32_t a = m->cols[e];
-      if (m->vals[e] == 0.0) continue;
-      if (cp->pos[a] >= 0)
-        P->col[np] = cp->pos[a], P->val[np++] = m->vals[e];
-      else
-        F->col[nf] = a, F->val[nf++] = m->vals[e];
-    }
-    P->ptr[i + 1] = np;
-    F->ptr[i + 1] = nf;
-  }
-  return 1;
-}
-
 /* The rows of G = A^T A of the owned prescribed nodes (duplicates summed by demfem_dsolve),
  * and its solver.  A prescribed node that no fit particle touches is named here. */
 static demfem_code setup_G(demfem_coupling_part *cp, demfem_error *err)
 {
-  const split_t *A = &cp->A;
+  const demfem_rows *A = &cp->A;
   int32_t *ptr = xcalloc((size_t)cp->npo + 1, sizeof(int32_t)), *next = NULL, *col = NULL;
   double *val = NULL;
   demfem_code rc = DEMFEM_OK;
@@ -255,7 +202,9 @@ demfem_code demfem_coupling_part_create(int32_t n_owned, int32_t n_local, int nd
   for (int32_t a = 0; a < n_local; ++a)
     if (node_role[a] != DEMFEM_NODE_FREE && node_role[a] != DEMFEM_NODE_PRESCRIBED)
       return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling part: local node %d has role %d", a, node_role[a]);
-  if ((rc = check_rows("N_fit", N_fit, n_local, err)) || (rc = check_rows("N_ghost", N_ghost, n_local, err))) return rc;
+  if ((rc = demfem_rows_check("coupling part", "N_fit", N_fit, n_local, err)) ||
+      (rc = demfem_rows_check("coupling part", "N_ghost", N_ghost, n_local, err)))
+    return rc;
   cp = calloc(1, sizeof(*cp));
   if (!cp) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling part: out of memory");
   cp->no = n_owned;
@@ -281,7 +230,8 @@ demfem_code demfem_coupling_part_create(int32_t n_owned, int32_t n_local, int nd
     }
   cp->b = xcalloc((size_t)cp->npo * ndof, sizeof(double));
   cp->x = xcalloc((size_t)cp->np * ndof, sizeof(double));
-  if (!cp->b || !cp->x || !split_rows(cp, N_fit, &cp->A, &cp->C) || !split_rows(cp, N_ghost, &cp->gP, &cp->gF))
+  if (!cp->b || !cp->x || !demfem_rows_split(N_fit, cp->pos, NULL, &cp->A, &cp->C) ||
+      !demfem_rows_split(N_ghost, cp->pos, NULL, &cp->gP, &cp->gF))
     goto nomem;
   /* the coupled nodes: prescribed, or free with an entry in a row (owned ones first) */
   for (int32_t a = 0; a < n_local; ++a) cp->cpos[a] = node_role[a] == DEMFEM_NODE_PRESCRIBED;
@@ -486,12 +436,12 @@ static demfem_code group_setup(demfem_coupling_part *cp, mass_group *grp, demfem
   for (int32_t g = 0; g < cp->n_ghost && ok; ++g) {
     if (mg[g] == 0.0) continue;
     for (int p1 = 0; p1 < 2; ++p1) {
-      const split_t *M1 = p1 ? &cp->gP : &cp->gF;
+      const demfem_rows *M1 = p1 ? &cp->gP : &cp->gF;
       for (int32_t e1 = M1->ptr[g]; e1 < M1->ptr[g + 1] && ok; ++e1) {
         const int32_t n1 = p1 ? cp->pnode[M1->col[e1]] : M1->col[e1];
         if (!OWNED(n1) || (!p1 && !FREE_UNHELD(n1))) continue;
         for (int p2 = 0; p2 < 2; ++p2) {
-          const split_t *M2 = p2 ? &cp->gP : &cp->gF;
+          const demfem_rows *M2 = p2 ? &cp->gP : &cp->gF;
           for (int32_t e2 = M2->ptr[g]; e2 < M2->ptr[g + 1] && ok; ++e2) {
             const int32_t n2 = p2 ? cp->pnode[M2->col[e2]] : M2->col[e2];
             if (!p2 && !FREE_UNHELD(n2)) continue;
