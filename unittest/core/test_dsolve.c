@@ -1,7 +1,8 @@
 /* libdemfem: the distributed sparse solve (demfem_dsolve.h) on 1 to 5 ranks played by
  * threads, against a dense LU solve of the whole matrix: a symmetric positive definite
  * grid operator, a symmetric indefinite saddle-point system (two unknowns per row) and an
- * unsymmetric convection-diffusion operator; owners in slabs and scattered.  The solution
+ * unsymmetric convection-diffusion operator, and uncoupled 2 x 2 blocks (no rank's rows reach
+ * its halo: one block solve); owners in slabs and scattered.  The solution
  * on every rank's owned and halo rows, several right-hand sides at once (one zero, one of
  * size 1e-300), one iteration on one rank; the errors. */
 #include "test_ranks.h" /* (first: it selects POSIX) */
@@ -15,7 +16,7 @@
 #define NN (NX * NY)
 #define NCOL 3
 
-enum { SPD, SADDLE, UNSYMMETRIC };
+enum { SPD, SADDLE, UNSYMMETRIC, BLOCKS }; /* BLOCKS: a saddle point per node, no coupling between nodes */
 
 typedef struct problem {
   int width, n; /* unknowns per node, unknowns */
@@ -30,7 +31,7 @@ static void add(problem *p, int r, int c, double v) { p->A[(size_t)r * p->n + c]
 
 static void make_problem(int kind, problem *p)
 {
-  p->width = kind == SADDLE ? 2 : 1;
+  p->width = kind == SADDLE || kind == BLOCKS ? 2 : 1;
   p->n = NN * p->width;
   p->A = calloc((size_t)p->n * p->n, sizeof(double));
   p->b = calloc((size_t)p->n * NCOL, sizeof(double));
@@ -40,6 +41,11 @@ static void make_problem(int kind, problem *p)
       const int a = node_of(i, j), w = p->width;
       const int nb[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
       add(p, a * w, a * w, 4.1 + 0.3 * tc_rand());
+      if (kind == BLOCKS) {
+        add(p, a * 2 + 1, a * 2, 1.0 + tc_rand());
+        add(p, a * 2, a * 2 + 1, p->A[(size_t)(a * 2 + 1) * p->n + a * 2]);
+        continue;
+      }
       for (int k = 0; k < 4; ++k) {
         if (nb[k][0] < 0 || nb[k][0] >= NX || nb[k][1] < 0 || nb[k][1] >= NY) continue;
         const int c = node_of(nb[k][0], nb[k][1]);
@@ -180,7 +186,7 @@ static void setup_world(tr_world *w, view *v, int nranks)
   for (int r = 0; r < nranks; ++r) tr_set_rank(w, r, v[r].n_owned, v[r].n_local, v[r].halo_owner, v[r].halo_row);
 }
 
-static int max_iters[3][2][6];
+static int max_iters[4][2][6];
 
 static void check_solve(int kind, int scattered, int nranks)
 {
@@ -202,7 +208,7 @@ static void check_solve(int kind, int scattered, int nranks)
     CHECK(v[r].create_rc == DEMFEM_OK && v[r].solve_rc == DEMFEM_OK);
     if (v[r].create_rc || v[r].solve_rc) fprintf(stderr, "rank %d: %s\n", r, v[r].msg);
     CHECK(v[r].iters == v[0].iters);
-    if (nranks == 1) CHECK(v[r].iters == 1);
+    if (nranks == 1 || kind == BLOCKS) CHECK(v[r].iters == 1); /* (uncoupled blocks: one block solve) */
     double e[NCOL] = {0};
     for (int32_t l = 0; l < v[r].n_local; ++l) /* owned and halo rows */
       for (int ku = 0; ku < p.width; ++ku)
@@ -276,11 +282,11 @@ static void check_errors(void)
 
 int main(void)
 {
-  const char *names[3] = {"SPD", "saddle point", "unsymmetric"};
-  for (int kind = 0; kind < 3; ++kind)
+  const char *names[4] = {"SPD", "saddle point", "unsymmetric", "uncoupled blocks"};
+  for (int kind = 0; kind < 4; ++kind)
     for (int scattered = 0; scattered < 2; ++scattered)
       for (int nranks = 1; nranks <= 5; ++nranks) check_solve(kind, scattered, nranks);
-  for (int kind = 0; kind < 3; ++kind)
+  for (int kind = 0; kind < 4; ++kind)
     for (int scattered = 0; scattered < 2; ++scattered)
       printf("%s, %s: iterations on 1-5 ranks: %d %d %d %d %d\n", names[kind], scattered ? "scattered" : "slabs",
              max_iters[kind][scattered][1], max_iters[kind][scattered][2], max_iters[kind][scattered][3],

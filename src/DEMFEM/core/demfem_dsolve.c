@@ -29,6 +29,7 @@ struct demfem_dsolve {
   klu_numeric *kn;
   demfem_comm comm;
   int32_t last_iter;
+  int halo_refs; /* some rank's rows reference its halo (max over the ranks; -1: not known yet) */
   /* work, sized for NC columns: V [MR + 1][no][NC], Z = M^-1 V [MR][no][NC]; z [nl][NC]; w, r
    * [no][NC]; kb [NC][no] */
   double *V, *Z, *z, *w, *r, *kb;
@@ -155,6 +156,7 @@ demfem_code demfem_dsolve_create(int32_t n_owned, int32_t n_local, int width, co
   s->nl = n_local * width;
   s->width = width;
   s->comm = *comm;
+  s->halo_refs = -1;
   klu_defaults(&s->kc);
   s->V = xcalloc((size_t)(MR + 1) * (size_t)s->no * NC, sizeof(double));
   s->Z = xcalloc((size_t)MR * (size_t)s->no * NC, sizeof(double));
@@ -235,7 +237,7 @@ demfem_code demfem_dsolve_solve(demfem_dsolve *s, int ncol, const double *b, dou
   /* per column k: H[l][j] at H[(l * MR + j) * NC + k], the rest [l][k] at [l * NC + k] */
   double H[(MR + 1) * MR * NC], g[(MR + 1) * NC], cs[MR * NC], sn[MR * NC], y[MR * NC];
   double h[(MR + 1) * NC], h2[(MR + 1) * NC];
-  double bnorm[NC], rnorm[NC], prev[NC];
+  double bnorm[NC + 1], rnorm[NC], prev[NC];
   int expo[NC], steps[NC], active[NC], done[NC], left = 0;
   double *bs = NULL;
   int32_t it = 0;
@@ -247,7 +249,16 @@ demfem_code demfem_dsolve_solve(demfem_dsolve *s, int ncol, const double *b, dou
    * tiny right-hand side would underflow */
   for (int k = 0; k < ncol; ++k) bnorm[k] = 0.0;
   for (size_t i = 0; i < nv; ++i) bnorm[i % ncol] = fmax(bnorm[i % ncol], fabs(b[i]));
-  if (!s->comm.max(s->comm.ctx, bnorm, ncol)) return comm_failed(err);
+  /* (at the first solve, in the same reduction: does any rank's row reference its halo?) */
+  bnorm[ncol] = 0.0;
+  for (int32_t e = 0; s->halo_refs < 0 && e < s->ptr[no]; ++e) bnorm[ncol] = fmax(bnorm[ncol], s->col[e] >= no);
+  if (!s->comm.max(s->comm.ctx, bnorm, ncol + (s->halo_refs < 0))) return comm_failed(err);
+  if (s->halo_refs < 0) s->halo_refs = bnorm[ncol] > 0.0;
+  if (!s->halo_refs) { /* the blocks are uncoupled: the preconditioner is the inverse */
+    if (!precondition(s, ncol, b, x)) return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: KLU solve failed");
+    s->last_iter = 1;
+    return s->comm.halo(s->comm.ctx, x, s->width * ncol) ? DEMFEM_OK : comm_failed(err);
+  }
   for (int k = 0; k < ncol; ++k) {
     expo[k] = 0;
     done[k] = !(bnorm[k] > 0.0);

@@ -23,8 +23,9 @@
  *
  * Cost per iteration: one product with the local rows, one block solve, one
  * halo exchange, and three sums of ncol (j + 1) values (Gram-Schmidt twice,
- * and a norm), j the iteration's index in its cycle.  On one rank the
- * preconditioner is the inverse, and a solve takes one iteration.
+ * and a norm), j the iteration's index in its cycle.  When no rank's rows reference its
+ * halo (one rank, or blocks that do not couple: found at the first solve) the
+ * preconditioner is the inverse, and a solve is one block solve ("one iteration").
  */
 #ifndef DEMFEM_DSOLVE_H
 #define DEMFEM_DSOLVE_H
