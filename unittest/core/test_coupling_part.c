@@ -9,23 +9,12 @@
 #include "demfem_coupling_part.h"
 #include "demfem_held.h"
 #include "demfem_test.h"
-#include "test_coupling_common.h"
+#include "test_coupling_part_common.h"
 
 #define TOL 1e-12
 
-/* node owners: slabs along x (the prescribed nodes, x < 1.5, on few ranks), slabs along the
- * last axis (every rank has some), scattered */
-enum { ALONG, ACROSS, SCATTERED };
-static const char *pattern_names[] = {"slabs along x", "slabs across", "scattered"};
-
 typedef struct rank_view {
-  const tc_problem *p;
-  int32_t n_owned, n_local, *node; /* local -> global node */
-  int *role, *halo_owner;
-  int32_t *halo_row;
-  int32_t nfit, nghost, *fit_row, *ghost_row; /* this rank's rows: their global row index */
-  int32_t *fptr, *fcol, *gptr, *gcol;
-  double *fval, *gval;
+  part_view pv;
   /* inputs and outputs */
   double *q, *u, *res, *gq, *ff, *gf, *nf, *fx, *nfx;
   demfem_code rc;
@@ -40,134 +29,62 @@ typedef struct global {
   double *q, *u, *gq, *res, *ff, *gf, *nf, *fx, *nfx;
 } global;
 
-static void rows_of_rank(const tc_problem *p, const int *owner, int r, int ghosts, int32_t *local_of, rank_view *v)
-{
-  const int32_t n = ghosts ? p->nghost : p->nfit;
-  const int32_t *ptr = ghosts ? p->gh_ptr : p->fit_ptr, *col = ghosts ? p->gh_col : p->fit_col;
-  const double *val = ghosts ? p->gh_val : p->fit_val;
-  int32_t *rows = calloc((size_t)n + 1, sizeof(int32_t)), *rp = calloc((size_t)n + 1, sizeof(int32_t));
-  int32_t *rc = calloc((size_t)ptr[n] + 1, sizeof(int32_t)), nr = 0;
-  double *rv = calloc((size_t)ptr[n] + 1, sizeof(double));
-  for (int32_t i = 0; i < n; ++i) {
-    int held = 0;
-    for (int32_t e = ptr[i]; e < ptr[i + 1]; ++e) held |= owner[col[e]] == r;
-    if (!held) continue;
-    rows[nr] = i;
-    rp[nr + 1] = rp[nr];
-    for (int32_t e = ptr[i]; e < ptr[i + 1]; ++e) {
-      rc[rp[nr + 1]] = local_of[col[e]];
-      rv[rp[nr + 1]++] = val[e];
-    }
-    ++nr;
-  }
-  if (ghosts)
-    v->nghost = nr, v->ghost_row = rows, v->gptr = rp, v->gcol = rc, v->gval = rv;
-  else
-    v->nfit = nr, v->fit_row = rows, v->fptr = rp, v->fcol = rc, v->fval = rv;
-}
-
+/* rank r's view and its inputs: its rows and owned nodes (the halo's node values must come
+ * from the owners) */
 static void make_view(const global *G, int r, rank_view *v)
 {
   const tc_problem *p = G->p;
-  const int nn = p->nn, nd = p->ndof;
-  int32_t *local_of = malloc(sizeof(int32_t) * (size_t)nn), *own_index = malloc(sizeof(int32_t) * (size_t)nn);
-  char *in = calloc((size_t)nn, 1);
+  const int nd = p->ndof;
   memset(v, 0, sizeof(*v));
-  v->p = p;
-  v->node = malloc(sizeof(int32_t) * (size_t)nn);
-  for (int q = 0, k[TR_MAX_RANKS] = {0}; q < nn; ++q) own_index[q] = k[G->owner[q]]++;
-  for (int a = 0; a < nn; ++a)
-    if (G->owner[a] == r) local_of[a] = v->n_owned, v->node[v->n_owned++] = a, in[a] = 1;
-  v->n_local = v->n_owned;
-  for (int ghosts = 0; ghosts < 2; ++ghosts) { /* the halo: the other nodes of the rows held */
-    const int32_t n = ghosts ? p->nghost : p->nfit, *ptr = ghosts ? p->gh_ptr : p->fit_ptr;
-    const int32_t *col = ghosts ? p->gh_col : p->fit_col;
-    for (int32_t i = 0; i < n; ++i) {
-      int held = 0;
-      for (int32_t e = ptr[i]; e < ptr[i + 1]; ++e) held |= G->owner[col[e]] == r;
-      if (held)
-        for (int32_t e = ptr[i]; e < ptr[i + 1]; ++e) in[col[e]] |= 2;
-    }
-  }
-  for (int a = 0; a < nn; ++a)
-    if (in[a] == 2) local_of[a] = v->n_local, v->node[v->n_local++] = a;
-  v->role = malloc(sizeof(int) * (size_t)(v->n_local + 1));
-  v->halo_owner = malloc(sizeof(int) * (size_t)(v->n_local + 1));
-  v->halo_row = malloc(sizeof(int32_t) * (size_t)(v->n_local + 1));
-  for (int32_t l = 0; l < v->n_local; ++l) {
-    v->role[l] = p->role[v->node[l]];
-    if (l >= v->n_owned) {
-      v->halo_owner[l - v->n_owned] = G->owner[v->node[l]];
-      v->halo_row[l - v->n_owned] = own_index[v->node[l]];
-    }
-  }
-  rows_of_rank(p, G->owner, r, 0, local_of, v);
-  rows_of_rank(p, G->owner, r, 1, local_of, v);
-  /* inputs: this rank's rows and owned nodes (the halo's node values must come from the owners) */
-  v->q = calloc((size_t)(v->nfit + 1) * nd, sizeof(double));
-  v->ff = calloc((size_t)(v->nfit + 1) * nd, sizeof(double));
-  v->fx = calloc((size_t)(v->nfit + 1) * nd, sizeof(double));
-  v->gq = calloc((size_t)(v->nghost + 1) * nd, sizeof(double));
-  v->gf = calloc((size_t)(v->nghost + 1) * nd, sizeof(double));
-  v->u = calloc((size_t)(v->n_local + 1) * nd, sizeof(double));
-  v->nf = calloc((size_t)(v->n_local + 1) * nd, sizeof(double));
-  v->nfx = calloc((size_t)(v->n_local + 1) * nd, sizeof(double));
+  part_view_make(p, G->owner, r, &v->pv);
+  v->q = calloc((size_t)(v->pv.nfit + 1) * nd, sizeof(double));
+  v->ff = calloc((size_t)(v->pv.nfit + 1) * nd, sizeof(double));
+  v->fx = calloc((size_t)(v->pv.nfit + 1) * nd, sizeof(double));
+  v->gq = calloc((size_t)(v->pv.nghost + 1) * nd, sizeof(double));
+  v->gf = calloc((size_t)(v->pv.nghost + 1) * nd, sizeof(double));
+  v->u = calloc((size_t)(v->pv.n_local + 1) * nd, sizeof(double));
+  v->nf = calloc((size_t)(v->pv.n_local + 1) * nd, sizeof(double));
+  v->nfx = calloc((size_t)(v->pv.n_local + 1) * nd, sizeof(double));
   v->res = calloc((size_t)nd, sizeof(double));
-  for (int32_t i = 0; i < v->nfit; ++i)
+  for (int32_t i = 0; i < v->pv.nfit; ++i)
     for (int k = 0; k < nd; ++k) {
-      v->q[i * nd + k] = G->q[v->fit_row[i] * nd + k];
-      v->ff[i * nd + k] = G->ff[v->fit_row[i] * nd + k];
+      v->q[i * nd + k] = G->q[v->pv.fit_row[i] * nd + k];
+      v->ff[i * nd + k] = G->ff[v->pv.fit_row[i] * nd + k];
     }
-  for (int32_t i = 0; i < v->nghost; ++i)
-    for (int k = 0; k < nd; ++k) v->gf[i * nd + k] = G->gf[v->ghost_row[i] * nd + k];
-  for (int32_t l = 0; l < v->n_owned; ++l)
+  for (int32_t i = 0; i < v->pv.nghost; ++i)
+    for (int k = 0; k < nd; ++k) v->gf[i * nd + k] = G->gf[v->pv.ghost_row[i] * nd + k];
+  for (int32_t l = 0; l < v->pv.n_owned; ++l)
     for (int k = 0; k < nd; ++k) {
-      v->u[l * nd + k] = p->role[v->node[l]] == DEMFEM_NODE_FREE ? G->u[v->node[l] * nd + k] : 0.0;
-      v->nf[l * nd + k] = G->nf[v->node[l] * nd + k];
+      v->u[l * nd + k] = p->role[v->pv.node[l]] == DEMFEM_NODE_FREE ? G->u[v->pv.node[l] * nd + k] : 0.0;
+      v->nf[l * nd + k] = G->nf[v->pv.node[l] * nd + k];
     }
-  for (int32_t l = v->n_owned; l < v->n_local; ++l) /* stale halo values: the fit must exchange */
+  for (int32_t l = v->pv.n_owned; l < v->pv.n_local; ++l) /* stale halo values: the fit must exchange */
     for (int k = 0; k < nd; ++k) v->u[l * nd + k] = 1e3;
-  free(local_of);
-  free(own_index);
-  free(in);
-}
-
-static int *make_owners(const tc_problem *p, int pattern, int nranks)
-{
-  int *owner = malloc(sizeof(int) * (size_t)p->nn);
-  const int axis = pattern == ACROSS ? p->g.dim - 1 : 0; /* (slabs across the band: the last axis) */
-  for (int a = 0; a < p->nn; ++a) {
-    double Y[3];
-    tc_grid_coords(&p->g, a, Y);
-    owner[a] = pattern == SCATTERED ? (a * 7 + 3) % nranks
-                                    : (int)(Y[axis] / (p->g.n[axis] * p->g.h[axis] + 1e-9) * nranks);
-  }
-  return owner;
 }
 
 static void setup_world(tr_world *w, const rank_view *v, int nranks)
 {
   tr_world_init(w, nranks);
-  for (int r = 0; r < nranks; ++r) tr_set_rank(w, r, v[r].n_owned, v[r].n_local, v[r].halo_owner, v[r].halo_row);
+  for (int r = 0; r < nranks; ++r)
+    tr_set_rank(w, r, v[r].pv.n_owned, v[r].pv.n_local, v[r].pv.halo_owner, v[r].pv.halo_row);
 }
 
 static void free_view(rank_view *v)
 {
-  void *ptrs[] = {v->node, v->role, v->halo_owner, v->halo_row, v->fit_row, v->ghost_row, v->fptr, v->fcol, v->gptr,
-                  v->gcol, v->fval, v->gval, v->q, v->u, v->res, v->gq, v->ff, v->gf, v->nf, v->fx, v->nfx,
-                  v->cnode};
+  void *ptrs[] = {v->q, v->u, v->res, v->gq, v->ff, v->gf, v->nf, v->fx, v->nfx, v->cnode};
   for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; ++i) free(ptrs[i]);
+  part_view_free(&v->pv);
 }
 
 static void run_rank(tr_rank *me, void *arg)
 {
   rank_view *v = (rank_view *)arg + me->rank;
-  const tc_problem *p = v->p;
+  const tc_problem *p = v->pv.p;
   demfem_comm comm = tr_comm(me);
-  demfem_csr_view F = {v->nfit, v->fptr, v->fcol, v->fval}, Gh = {v->nghost, v->gptr, v->gcol, v->gval};
+  demfem_csr_view F = {v->pv.nfit, v->pv.fptr, v->pv.fcol, v->pv.fval}, Gh = {v->pv.nghost, v->pv.gptr, v->pv.gcol, v->pv.gval};
   demfem_coupling_part *cp = NULL;
   demfem_error err;
-  v->rc = demfem_coupling_part_create(v->n_owned, v->n_local, p->ndof, p->ntrans, v->role, &F, &Gh, &comm, &cp, &err);
+  v->rc = demfem_coupling_part_create(v->pv.n_owned, v->pv.n_local, p->ndof, p->ntrans, v->pv.role, &F, &Gh, &comm, &cp, &err);
   if (!v->rc) v->rc = demfem_coupling_part_fit(cp, v->q, v->u, v->res, &err);
   if (!v->rc) v->iters = demfem_coupling_part_iterations(cp);
   if (!v->rc) v->rc = demfem_coupling_part_ghosts(cp, v->u, v->gq, &err);
@@ -233,25 +150,25 @@ static void check_case(int which, int pattern, int nranks)
     if (v[r].rc) fprintf(stderr, "%s rank %d: %s\n", tc_case_name(which), r, v[r].msg);
     CHECK(v[r].iters == v[0].iters);
     if (nranks == 1) CHECK(v[r].iters == 1);
-    char *coupled = calloc((size_t)v[r].n_local + 1, 1);
+    char *coupled = calloc((size_t)v[r].pv.n_local + 1, 1);
     for (int32_t j = 0; j < v[r].nco; ++j) coupled[v[r].cnode[j]] = 1;
-    for (int32_t l = 0; l < v[r].n_local; ++l)
+    for (int32_t l = 0; l < v[r].pv.n_local; ++l)
       for (int k = 0; k < nd; ++k) {
-        const int a = v[r].node[l];
+        const int a = v[r].pv.node[l];
         eu = fmax(eu, fabs(v[r].u[l * nd + k] - G.u[a * nd + k]));
-        if (l >= v[r].n_owned) continue;
+        if (l >= v[r].pv.n_owned) continue;
         if (coupled[l])
           en = fmax(en, fabs(v[r].nfx[l * nd + k] - G.nfx[a * nd + k]));
         else /* the caller's part: the identity */
           eid = fmax(eid, fabs(G.nf[a * nd + k] - G.nfx[a * nd + k])), written &= v[r].nfx[l * nd + k] == 0.0;
       }
     free(coupled);
-    for (int32_t i = 0; i < v[r].nfit; ++i)
-      for (int k = 0; k < nd; ++k) ef = fmax(ef, fabs(v[r].fx[i * nd + k] - G.fx[v[r].fit_row[i] * nd + k]));
-    for (int32_t i = 0; i < v[r].nghost; ++i)
-      for (int k = 0; k < nd; ++k) eg = fmax(eg, fabs(v[r].gq[i * nd + k] - G.gq[v[r].ghost_row[i] * nd + k]));
+    for (int32_t i = 0; i < v[r].pv.nfit; ++i)
+      for (int k = 0; k < nd; ++k) ef = fmax(ef, fabs(v[r].fx[i * nd + k] - G.fx[v[r].pv.fit_row[i] * nd + k]));
+    for (int32_t i = 0; i < v[r].pv.nghost; ++i)
+      for (int k = 0; k < nd; ++k) eg = fmax(eg, fabs(v[r].gq[i * nd + k] - G.gq[v[r].pv.ghost_row[i] * nd + k]));
     for (int k = 0; k < nd; ++k) er = fmax(er, fabs(v[r].res[k] - G.res[k]));
-    rows[0] += v[r].nfit, rows[1] += v[r].nghost;
+    rows[0] += v[r].pv.nfit, rows[1] += v[r].pv.nghost;
   }
   CHECK(eu <= TOL * su);
   CHECK(eg <= TOL * sg);
@@ -295,12 +212,12 @@ static void mass_rank(tr_rank *me, void *arg)
 {
   mass_view *w = (mass_view *)arg + me->rank;
   rank_view *v = w->v;
-  const tc_problem *p = v->p;
+  const tc_problem *p = v->pv.p;
   demfem_comm comm = tr_comm(me);
-  demfem_csr_view F = {v->nfit, v->fptr, v->fcol, v->fval}, Gh = {v->nghost, v->gptr, v->gcol, v->gval};
+  demfem_csr_view F = {v->pv.nfit, v->pv.fptr, v->pv.fcol, v->pv.fval}, Gh = {v->pv.nghost, v->pv.gptr, v->pv.gcol, v->pv.gval};
   demfem_coupling_part *cp = NULL;
   demfem_error err;
-  w->rc = demfem_coupling_part_create(v->n_owned, v->n_local, p->ndof, p->ntrans, v->role, &F, &Gh, &comm, &cp, &err);
+  w->rc = demfem_coupling_part_create(v->pv.n_owned, v->pv.n_local, p->ndof, p->ntrans, v->pv.role, &F, &Gh, &comm, &cp, &err);
   if (!w->rc)
     w->rc = demfem_coupling_part_set_mass(cp, (demfem_mass_option)w->mc->option, w->fm, w->fi, w->fw, w->gm, w->gi,
                                           w->gw, w->nm, w->ni, w->held, &err);
@@ -368,7 +285,7 @@ static void check_mass(int which, int pattern, int nranks, int option, int step)
     memset(x, 0, sizeof *x);
     x->v = &v[r];
     x->mc = &mc;
-    const int32_t nf = v[r].nfit, ng = v[r].nghost, nl = v[r].n_local;
+    const int32_t nf = v[r].pv.nfit, ng = v[r].pv.nghost, nl = v[r].pv.n_local;
     x->fm = calloc((size_t)nf + 1, 8), x->fi = calloc((size_t)nf + 1, 8), x->fw = calloc((size_t)nf + 1, 8);
     x->gm = calloc((size_t)ng + 1, 8), x->gi = calloc((size_t)ng + 1, 8), x->gw = calloc((size_t)ng + 1, 8);
     x->nm = calloc((size_t)nl + 1, 8), x->ni = calloc((size_t)nl + 1, 8);
@@ -376,18 +293,18 @@ static void check_mass(int which, int pattern, int nranks, int option, int step)
     x->nr = calloc((size_t)(nl + 1) * nd, 8), x->na = calloc((size_t)(nl + 1) * nd, 8);
     x->held = calloc((size_t)(nl + 1) * nd, sizeof(int));
     for (int32_t i = 0; i < nf; ++i) {
-      const int32_t g = v[r].fit_row[i];
+      const int32_t g = v[r].pv.fit_row[i];
       x->fm[i] = M.fm[g], x->fi[i] = M.fi[g], x->fw[i] = M.fw[g];
       for (int k = 0; k < nd; ++k) x->fr[i * nd + k] = fr[g * nd + k];
     }
     for (int32_t i = 0; i < ng; ++i) {
-      const int32_t g = v[r].ghost_row[i];
+      const int32_t g = v[r].pv.ghost_row[i];
       x->gm[i] = M.gm[g], x->gi[i] = M.gi[g], x->gw[i] = M.gw[g];
     }
     for (int32_t l = 0; l < nl; ++l) {
-      const int a = v[r].node[l];
+      const int a = v[r].pv.node[l];
       for (int k = 0; k < nd; ++k) x->held[l * nd + k] = held[a * nd + k];
-      if (l >= v[r].n_owned) continue; /* (the halo's masses and right-hand sides are not read) */
+      if (l >= v[r].pv.n_owned) continue; /* (the halo's masses and right-hand sides are not read) */
       x->nm[l] = M.nm[a], x->ni[l] = M.ni[a];
       for (int k = 0; k < nd; ++k) x->nr[l * nd + k] = nr[a * nd + k];
     }
@@ -407,12 +324,12 @@ static void check_mass(int which, int pattern, int nranks, int option, int step)
     CHECK(w[r].diagonal == ref_diagonal);
     CHECK(w[r].iters == w[0].iters);
     if (nranks == 1 && option == DEMFEM_MASS_CONSISTENT && !ref_diagonal) CHECK(w[r].iters == 1);
-    for (int32_t i = 0; i < v[r].nfit; ++i)
-      for (int k = 0; k < nd; ++k) ef = fmax(ef, fabs(w[r].fa[i * nd + k] - fa[v[r].fit_row[i] * nd + k]));
-    char *coupled = calloc((size_t)v[r].n_local + 1, 1);
+    for (int32_t i = 0; i < v[r].pv.nfit; ++i)
+      for (int k = 0; k < nd; ++k) ef = fmax(ef, fabs(w[r].fa[i * nd + k] - fa[v[r].pv.fit_row[i] * nd + k]));
+    char *coupled = calloc((size_t)v[r].pv.n_local + 1, 1);
     for (int32_t j = 0; j < w[r].nco; ++j) coupled[w[r].cnode[j]] = 1;
-    for (int32_t l = 0; l < v[r].n_owned; ++l) {
-      const int a = v[r].node[l];
+    for (int32_t l = 0; l < v[r].pv.n_owned; ++l) {
+      const int a = v[r].pv.node[l];
       for (int k = 0; k < nd; ++k) {
         if (coupled[l]) {
           en = fmax(en, fabs(w[r].na[l * nd + k] - na[a * nd + k]));
