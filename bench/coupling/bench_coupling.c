@@ -27,11 +27,11 @@ static int no_reduce(void *ctx, double *v, int n) { (void)ctx, (void)v, (void)n;
 static int time_part(const tc_problem *p, int opt, const double *fm, const double *fi, const double *gm,
                      const double *gi, const double *gw, const double *nm, const double *ni, double *t)
 {
-  demfem_comm comm = {NULL, no_halo, no_reduce, no_reduce};
+  demfem_comm comm = {NULL, no_halo, no_reduce, no_reduce, 0, 1};
   demfem_coupling_part *c = NULL;
   demfem_error err;
   double t0 = now();
-  if (demfem_coupling_part_create(p->nn, p->nn, 3, 2, p->role, &p->Cfit, &p->Cgh, &comm, &c, &err) ||
+  if (demfem_coupling_part_create(p->nn, p->nn, 3, 2, DEMFEM_DSOLVE_SCHUR, p->role, &p->Cfit, &p->Cgh, &comm, &c, &err) ||
       demfem_coupling_part_set_mass(c, opt ? DEMFEM_MASS_LUMPED : DEMFEM_MASS_CONSISTENT, fm, fi, NULL, gm, gi, gw,
                                     nm, ni, NULL, &err)) {
     fprintf(stderr, "%s\n", err.message);

@@ -4,16 +4,19 @@
  * n x n/2 x n/2 cells), its nodes owned by P ranks played by threads (test_ranks.h) in slabs
  * along x or across (along the last axis), or scattered.  Per P: the GMRES iterations of the
  * fit's G solve, of the pull-back's, and of the consistent mass solve (max over the
- * groups), and the CPU time of one step (fit + ghosts + pull-back + mass solve) of the
+ * groups), and the CPU time of one step (fit + ghosts + pull-back + mass solve; the second
+ * step: the first carries what a method sets up at its first solve, shown apart) of the
  * busiest rank: its own work, without its waits (the threads sleep in the barriers), so
  * meaningful also with more ranks than cores.
- * Usage: bench_part_ranks [2d|3d] n P1 P2 ... */
+ * Usage: bench_part_ranks [2d|3d] [schur|gmres] n P1 P2 ... */
 #include "test_ranks.h" /* (first: it selects POSIX) */
 
 #include <time.h>
 
 #include "demfem_coupling_part.h"
 #include "test_coupling_part_common.h"
+
+static int method; /* of the solves: DEMFEM_DSOLVE_SCHUR or DEMFEM_DSOLVE_GMRES */
 
 static double now(void)
 {
@@ -26,7 +29,7 @@ typedef struct job {
   part_view v;
   double s0, s1;
   int it_fit, it_pull, it_mass;
-  double t_step;
+  double t_step, t_first;
   char msg[DEMFEM_ERROR_MESSAGE_SIZE];
 } job;
 
@@ -56,7 +59,7 @@ static void run(tr_rank *me, void *arg)
     nm[l] = 9.0 * (1.0 - demfem_weight_profile_eval(DEMFEM_WEIGHT_LINEAR, Y[0] + 1.0, j->s0, j->s1));
     ni[l] = 0.1 * nm[l];
   }
-  if (demfem_coupling_part_create(v->n_owned, v->n_local, nd, dim, v->role, &F, &G, &comm, &c, &err) ||
+  if (demfem_coupling_part_create(v->n_owned, v->n_local, nd, dim, method, v->role, &F, &G, &comm, &c, &err) ||
       demfem_coupling_part_set_mass(c, DEMFEM_MASS_CONSISTENT, fm, fi, NULL, gm, gi, gw, nm, ni, NULL, &err)) {
     snprintf(j->msg, sizeof j->msg, "%s", err.message);
     return; /* (the other ranks then wait: the bench stops on the first error) */
@@ -65,27 +68,33 @@ static void run(tr_rank *me, void *arg)
     for (int k = 0; k < nd; ++k) q[(size_t)i * nd + k] = sin(0.7 * (double)(v->fit_row[i] * nd + k));
   for (int32_t l = 0; l < v->n_local; ++l)
     for (int k = 0; k < nd; ++k) u[(size_t)l * nd + k] = cos(0.3 * (double)(v->node[l] * nd + k));
-  double t0 = now();
-  if (demfem_coupling_part_fit(c, q, u, NULL, &err) == DEMFEM_OK) j->it_fit = demfem_coupling_part_iterations(c);
-  demfem_coupling_part_ghosts(c, u, gq, &err);
-  if (demfem_coupling_part_pullback(c, q, gq, u, fx, fn, &err) == DEMFEM_OK)
-    j->it_pull = demfem_coupling_part_iterations(c);
-  if (demfem_coupling_part_mass_solve(c, fx, fn, fx, fn, &err) == DEMFEM_OK)
-    j->it_mass = demfem_coupling_part_mass_iterations(c);
-  else
-    snprintf(j->msg, sizeof j->msg, "%s", err.message);
-  j->t_step = now() - t0;
+  for (int step = 0; step < 2; ++step) { /* (the second is timed: the first sets up what a method sets up lazily) */
+    double t0 = now();
+    if (demfem_coupling_part_fit(c, q, u, NULL, &err) == DEMFEM_OK) j->it_fit = demfem_coupling_part_iterations(c);
+    demfem_coupling_part_ghosts(c, u, gq, &err);
+    if (demfem_coupling_part_pullback(c, q, gq, u, fx, fn, &err) == DEMFEM_OK)
+      j->it_pull = demfem_coupling_part_iterations(c);
+    if (demfem_coupling_part_mass_solve(c, fx, fn, fx, fn, &err) == DEMFEM_OK)
+      j->it_mass = demfem_coupling_part_mass_iterations(c);
+    else {
+      snprintf(j->msg, sizeof j->msg, "%s", err.message);
+      break;
+    }
+    j->t_step = now() - t0;
+    if (step == 0) j->t_first = j->t_step;
+  }
   free(fm), free(fi), free(gm), free(gi), free(gw), free(nm), free(ni), free(q), free(u), free(gq), free(fx), free(fn);
   demfem_coupling_part_destroy(c);
 }
 
 int main(int argc, char **argv)
 {
-  if (argc < 4) {
-    fprintf(stderr, "usage: bench_part_ranks [2d|3d] n P1 P2 ...\n");
+  if (argc < 5) {
+    fprintf(stderr, "usage: bench_part_ranks [2d|3d] [schur|gmres] n P1 P2 ...\n");
     return 2;
   }
-  const int three = strcmp(argv[1], "3d") == 0, n = atoi(argv[2]);
+  const int three = strcmp(argv[1], "3d") == 0, n = atoi(argv[3]);
+  method = strcmp(argv[2], "gmres") == 0 ? DEMFEM_DSOLVE_GMRES : DEMFEM_DSOLVE_SCHUR;
   tc_grid g;
   memset(&g, 0, sizeof g);
   g.dim = three ? 3 : 2;
@@ -95,10 +104,12 @@ int main(int argc, char **argv)
   tc_problem p;
   tc_build_dense = 0;
   tc_problem_build(&p, &g, three ? 6 : 3, g.dim, plo, phi, three ? 0.5 : 0.33, 0.3, s0, s1);
-  printf("%s, n = %d: %d nodes, %d fit, %d ghosts\n", three ? "H8" : "Q4", n, p.nn, p.nfit, p.nghost);
-  printf("%-14s %3s %8s %9s %9s %14s\n", "owners", "P", "fit it", "pull it", "mass it", "step CPU ms");
+  printf("%s, n = %d: %d nodes, %d fit, %d ghosts; %s\n", three ? "H8" : "Q4", n, p.nn, p.nfit, p.nghost,
+         method == DEMFEM_DSOLVE_SCHUR ? "interface Schur complement" : "block-Jacobi GMRES");
+  printf("%-14s %3s %8s %9s %9s %14s %15s\n", "owners", "P", "fit it", "pull it", "mass it", "step CPU ms",
+         "first step ms");
   for (int pattern = ALONG; pattern <= SCATTERED; ++pattern)
-    for (int a = 3; a < argc; ++a) {
+    for (int a = 4; a < argc; ++a) {
       const int P = atoi(argv[a]);
       static tr_world world;
       job *jobs = calloc((size_t)P, sizeof(job));
@@ -108,13 +119,13 @@ int main(int argc, char **argv)
       for (int r = 0; r < P; ++r)
         tr_set_rank(&world, r, jobs[r].v.n_owned, jobs[r].v.n_local, jobs[r].v.halo_owner, jobs[r].v.halo_row);
       tr_run(&world, run, jobs);
-      double t = 0.0;
+      double t = 0.0, t1 = 0.0;
       for (int r = 0; r < P; ++r) {
         if (jobs[r].msg[0]) fprintf(stderr, "rank %d: %s\n", r, jobs[r].msg);
-        t = fmax(t, jobs[r].t_step);
+        t = fmax(t, jobs[r].t_step), t1 = fmax(t1, jobs[r].t_first);
       }
-      printf("%-14s %3d %8d %9d %9d %14.2f\n", pattern_names[pattern], P, jobs[0].it_fit, jobs[0].it_pull,
-             jobs[0].it_mass, 1e3 * t);
+      printf("%-14s %3d %8d %9d %9d %14.2f %15.2f\n", pattern_names[pattern], P, jobs[0].it_fit, jobs[0].it_pull,
+             jobs[0].it_mass, 1e3 * t, 1e3 * t1);
       for (int r = 0; r < P; ++r) part_view_free(&jobs[r].v);
       free(jobs);
       free(owner);

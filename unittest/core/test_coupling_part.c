@@ -3,7 +3,7 @@
  * against the paper's dense B in test_coupling_fit.c): the fit (prescribed values and the
  * residual), the ghosts and the pull-back, on every rank's owned and halo rows, for a bar,
  * Q4, T3, H8 and T4 grid, nodes owned in slabs (along x or across) or scattered; one iteration on one
- * rank.  Also the errors. */
+ * rank; both solve methods.  Also the errors. */
 #include "test_ranks.h" /* (first: it selects POSIX) */
 
 #include "demfem_coupling_part.h"
@@ -12,6 +12,8 @@
 #include "test_coupling_part_common.h"
 
 #define TOL 1e-12
+
+static int method; /* of the solves (demfem_dsolve.h): every case runs with both */
 
 typedef struct rank_view {
   part_view pv;
@@ -84,7 +86,7 @@ static void run_rank(tr_rank *me, void *arg)
   demfem_csr_view F = {v->pv.nfit, v->pv.fptr, v->pv.fcol, v->pv.fval}, Gh = {v->pv.nghost, v->pv.gptr, v->pv.gcol, v->pv.gval};
   demfem_coupling_part *cp = NULL;
   demfem_error err;
-  v->rc = demfem_coupling_part_create(v->pv.n_owned, v->pv.n_local, p->ndof, p->ntrans, v->pv.role, &F, &Gh, &comm, &cp, &err);
+  v->rc = demfem_coupling_part_create(v->pv.n_owned, v->pv.n_local, p->ndof, p->ntrans, method, v->pv.role, &F, &Gh, &comm, &cp, &err);
   if (!v->rc) v->rc = demfem_coupling_part_fit(cp, v->q, v->u, v->res, &err);
   if (!v->rc) v->iters = demfem_coupling_part_iterations(cp);
   if (!v->rc) v->rc = demfem_coupling_part_ghosts(cp, v->u, v->gq, &err);
@@ -149,7 +151,7 @@ static void check_case(int which, int pattern, int nranks)
     CHECK(v[r].rc == DEMFEM_OK);
     if (v[r].rc) fprintf(stderr, "%s rank %d: %s\n", tc_case_name(which), r, v[r].msg);
     CHECK(v[r].iters == v[0].iters);
-    if (nranks == 1) CHECK(v[r].iters == 1);
+    if (nranks == 1 || method == DEMFEM_DSOLVE_SCHUR) CHECK(v[r].iters == 1);
     char *coupled = calloc((size_t)v[r].pv.n_local + 1, 1);
     for (int32_t j = 0; j < v[r].nco; ++j) coupled[v[r].cnode[j]] = 1;
     for (int32_t l = 0; l < v[r].pv.n_local; ++l)
@@ -217,7 +219,7 @@ static void mass_rank(tr_rank *me, void *arg)
   demfem_csr_view F = {v->pv.nfit, v->pv.fptr, v->pv.fcol, v->pv.fval}, Gh = {v->pv.nghost, v->pv.gptr, v->pv.gcol, v->pv.gval};
   demfem_coupling_part *cp = NULL;
   demfem_error err;
-  w->rc = demfem_coupling_part_create(v->pv.n_owned, v->pv.n_local, p->ndof, p->ntrans, v->pv.role, &F, &Gh, &comm, &cp, &err);
+  w->rc = demfem_coupling_part_create(v->pv.n_owned, v->pv.n_local, p->ndof, p->ntrans, method, v->pv.role, &F, &Gh, &comm, &cp, &err);
   if (!w->rc)
     w->rc = demfem_coupling_part_set_mass(cp, (demfem_mass_option)w->mc->option, w->fm, w->fi, w->fw, w->gm, w->gi,
                                           w->gw, w->nm, w->ni, w->held, &err);
@@ -323,7 +325,8 @@ static void check_mass(int which, int pattern, int nranks, int option, int step)
     }
     CHECK(w[r].diagonal == ref_diagonal);
     CHECK(w[r].iters == w[0].iters);
-    if (nranks == 1 && option == DEMFEM_MASS_CONSISTENT && !ref_diagonal) CHECK(w[r].iters == 1);
+    if ((nranks == 1 || method == DEMFEM_DSOLVE_SCHUR) && option == DEMFEM_MASS_CONSISTENT && !ref_diagonal)
+      CHECK(w[r].iters == 1);
     for (int32_t i = 0; i < v[r].pv.nfit; ++i)
       for (int k = 0; k < nd; ++k) ef = fmax(ef, fabs(w[r].fa[i * nd + k] - fa[v[r].pv.fit_row[i] * nd + k]));
     char *coupled = calloc((size_t)v[r].pv.n_local + 1, 1);
@@ -380,14 +383,14 @@ static void check_errors(void)
   int *role = malloc(sizeof(int) * (size_t)p.nn);
   memcpy(role, p.role, sizeof(int) * (size_t)p.nn);
   role[p.nn - 1] = DEMFEM_NODE_PRESCRIBED;
-  CHECK(demfem_coupling_part_create(p.nn, p.nn, p.ndof, p.ntrans, role, &p.Cfit, &p.Cgh, &comm, &cp, &err) ==
+  CHECK(demfem_coupling_part_create(p.nn, p.nn, p.ndof, p.ntrans, method, role, &p.Cfit, &p.Cgh, &comm, &cp, &err) ==
         DEMFEM_ERR_SINGULAR && !cp);
   CHECK(strstr(err.message, "no fit particle touches prescribed local node") != NULL);
   printf("%s\n", err.message);
   role[p.nn - 1] = 7;
-  CHECK(demfem_coupling_part_create(p.nn, p.nn, p.ndof, p.ntrans, role, &p.Cfit, &p.Cgh, &comm, &cp, &err) ==
+  CHECK(demfem_coupling_part_create(p.nn, p.nn, p.ndof, p.ntrans, method, role, &p.Cfit, &p.Cgh, &comm, &cp, &err) ==
         DEMFEM_ERR_ARG);
-  CHECK(demfem_coupling_part_create(3, 3, p.ndof, p.ntrans, p.role, &p.Cfit, &p.Cgh, &comm, &cp, &err) ==
+  CHECK(demfem_coupling_part_create(3, 3, p.ndof, p.ntrans, method, p.role, &p.Cfit, &p.Cgh, &comm, &cp, &err) ==
         DEMFEM_ERR_ARG); /* columns beyond n_local */
   CHECK(strstr(err.message, "outside [0, 3)") != NULL);
   free(role);
@@ -396,14 +399,17 @@ static void check_errors(void)
 
 int main(void)
 {
-  for (int which = 0; which < 5; ++which)
-    for (int pattern = ALONG; pattern <= SCATTERED; ++pattern)
-      for (int nranks = 1; nranks <= 5; ++nranks) check_case(which, pattern, nranks);
-  for (int which = 0; which < 5; ++which)
-    for (int pattern = ALONG; pattern <= SCATTERED; ++pattern)
-      for (int nranks = 1; nranks <= 4; nranks += (pattern == ALONG ? 3 : 1))
-        for (int option = 0; option < 2; ++option)
-          for (int step = 0; step < 2; ++step) check_mass(which, pattern, nranks, option, step);
-  check_errors();
+  for (method = DEMFEM_DSOLVE_SCHUR; method <= DEMFEM_DSOLVE_GMRES; ++method) {
+    printf("---- %s\n", method == DEMFEM_DSOLVE_SCHUR ? "interface Schur complement" : "block-Jacobi GMRES");
+    for (int which = 0; which < 5; ++which)
+      for (int pattern = ALONG; pattern <= SCATTERED; ++pattern)
+        for (int nranks = 1; nranks <= 5; ++nranks) check_case(which, pattern, nranks);
+    for (int which = 0; which < 5; ++which)
+      for (int pattern = ALONG; pattern <= SCATTERED; ++pattern)
+        for (int nranks = 1; nranks <= 4; nranks += (pattern == ALONG ? 3 : 1))
+          for (int option = 0; option < 2; ++option)
+            for (int step = 0; step < 2; ++step) check_mass(which, pattern, nranks, option, step);
+    check_errors();
+  }
   return demfem_test_summary("test_coupling_part");
 }

@@ -2,14 +2,17 @@
  * threads, against a dense LU solve of the whole matrix: a symmetric positive definite
  * grid operator, a symmetric indefinite saddle-point system (two unknowns per row) and an
  * unsymmetric convection-diffusion operator, and uncoupled 2 x 2 blocks (no rank's rows reach
- * its halo: one block solve); owners in slabs and scattered.  The solution
+ * its halo: one block solve); owners in slabs and scattered; both methods (the interface
+ * Schur complement and block-Jacobi GMRES).  The solution
  * on every rank's owned and halo rows, several right-hand sides at once (one zero, one of
- * size 1e-300), one iteration on one rank; the errors. */
+ * size 1e-300), one iteration on one rank (Schur: always); the errors. */
 #include "test_ranks.h" /* (first: it selects POSIX) */
 
 #include "demfem_dsolve.h"
 #include "demfem_test.h"
 #include "test_coupling_common.h"
+
+static int method; /* DEMFEM_DSOLVE_SCHUR or DEMFEM_DSOLVE_GMRES: every case runs with both */
 
 #define NX 11
 #define NY 8
@@ -169,7 +172,7 @@ static void solve_rank(tr_rank *me, void *arg)
   demfem_comm comm = tr_comm(me);
   demfem_dsolve *s = NULL;
   demfem_error err;
-  v->create_rc = demfem_dsolve_create(v->n_owned, v->n_local, v->p->width, v->ptr, v->col, v->val, &comm, &s, &err);
+  v->create_rc = demfem_dsolve_create(v->n_owned, v->n_local, v->p->width, method, v->ptr, v->col, v->val, &comm, &s, &err);
   if (v->create_rc) {
     snprintf(v->msg, sizeof v->msg, "%s", err.message);
     return;
@@ -186,7 +189,7 @@ static void setup_world(tr_world *w, view *v, int nranks)
   for (int r = 0; r < nranks; ++r) tr_set_rank(w, r, v[r].n_owned, v[r].n_local, v[r].halo_owner, v[r].halo_row);
 }
 
-static int max_iters[4][2][6];
+static int max_iters[2][4][2][6];
 
 static void check_solve(int kind, int scattered, int nranks)
 {
@@ -208,7 +211,8 @@ static void check_solve(int kind, int scattered, int nranks)
     CHECK(v[r].create_rc == DEMFEM_OK && v[r].solve_rc == DEMFEM_OK);
     if (v[r].create_rc || v[r].solve_rc) fprintf(stderr, "rank %d: %s\n", r, v[r].msg);
     CHECK(v[r].iters == v[0].iters);
-    if (nranks == 1 || kind == BLOCKS) CHECK(v[r].iters == 1); /* (uncoupled blocks: one block solve) */
+    if (nranks == 1 || kind == BLOCKS || method == DEMFEM_DSOLVE_SCHUR)
+      CHECK(v[r].iters == 1); /* (uncoupled blocks: one block solve; SCHUR: direct) */
     double e[NCOL] = {0};
     for (int32_t l = 0; l < v[r].n_local; ++l) /* owned and halo rows */
       for (int ku = 0; ku < p.width; ++ku)
@@ -224,7 +228,7 @@ static void check_solve(int kind, int scattered, int nranks)
               scattered ? "scattered" : "slabs", nranks, r, e[0] / xmax[0], e[2] / xmax[2]);
     free_view(&v[r]);
   }
-  max_iters[kind][scattered][nranks] = v[0].iters;
+  max_iters[method][kind][scattered][nranks] = v[0].iters;
   free_problem(&p);
 }
 
@@ -246,7 +250,7 @@ static void singular_rank(tr_rank *me, void *arg)
   demfem_dsolve *s = NULL;
   demfem_error err;
   double x[2];
-  demfem_code rc = demfem_dsolve_create(1, 2, 1, two_ptr[me->rank], two_col[me->rank], two_val[me->rank], &comm, &s, &err);
+  demfem_code rc = demfem_dsolve_create(1, 2, 1, method, two_ptr[me->rank], two_col[me->rank], two_val[me->rank], &comm, &s, &err);
   if (rc == DEMFEM_OK) rc = demfem_dsolve_solve(s, 1, &two_b[me->rank], x, &err);
   two_rc[me->rank] = rc;
   snprintf(two_msg[me->rank], sizeof two_msg[0], "%s", err.message);
@@ -261,13 +265,13 @@ static void check_errors(void)
   demfem_error err;
   int32_t ptr[3] = {0, 2, 3}, col[3] = {0, 5, 1}, colz[3] = {0, 1, 1};
   double val[3] = {1.0, 2.0, 0.0};
-  CHECK(demfem_dsolve_create(2, 2, 1, ptr, col, val, &comm, &s, &err) == DEMFEM_ERR_ARG && !s);
+  CHECK(demfem_dsolve_create(2, 2, 1, method, ptr, col, val, &comm, &s, &err) == DEMFEM_ERR_ARG && !s);
   CHECK(strstr(err.message, "column 5") != NULL);
   /* row 1's only entry is 0: the diagonal block is singular */
-  CHECK(demfem_dsolve_create(2, 2, 1, ptr, colz, val, &comm, &s, &err) == DEMFEM_ERR_SINGULAR && !s);
+  CHECK(demfem_dsolve_create(2, 2, 1, method, ptr, colz, val, &comm, &s, &err) == DEMFEM_ERR_SINGULAR && !s);
   CHECK(strstr(err.message, "singular") != NULL);
   comm.max = NULL;
-  CHECK(demfem_dsolve_create(2, 2, 1, ptr, colz, val, &comm, &s, &err) == DEMFEM_ERR_ARG);
+  CHECK(demfem_dsolve_create(2, 2, 1, method, ptr, colz, val, &comm, &s, &err) == DEMFEM_ERR_ARG);
 
   tr_world_init(&world, 2);
   for (int r = 0; r < 2; ++r) tr_set_rank(&world, r, 1, 2, r ? two_owner1 : two_owner, two_row);
@@ -275,22 +279,33 @@ static void check_errors(void)
   tr_run(&world, singular_rank, NULL);
   for (int r = 0; r < 2; ++r) {
     CHECK(two_rc[r] == DEMFEM_ERR_SINGULAR);
-    CHECK(strstr(two_msg[r], "did not converge") != NULL);
+    CHECK(strstr(two_msg[r], method == DEMFEM_DSOLVE_GMRES ? "did not converge" : "interface system") != NULL);
   }
   printf("singular A on 2 ranks: %s\n", two_msg[0]);
+  if (method != DEMFEM_DSOLVE_SCHUR) return;
+  /* an unsymmetric structure: rank 0's row references rank 1's unknown, not the reverse */
+  two_val[1][1] = 0.0, two_ptr[1][1] = 1; /* rank 1: its own unknown alone */
+  tr_run(&world, singular_rank, NULL);
+  CHECK(two_rc[0] == DEMFEM_ERR_ARG && strstr(two_msg[0], "not symmetric") != NULL);
+  CHECK(two_rc[1] != DEMFEM_OK && strstr(two_msg[1], "another rank") != NULL);
+  printf("unsymmetric structure on 2 ranks: %s / %s\n", two_msg[0], two_msg[1]);
+  two_val[1][1] = 1.0, two_ptr[1][1] = 2;
 }
 
 int main(void)
 {
   const char *names[4] = {"SPD", "saddle point", "unsymmetric", "uncoupled blocks"};
-  for (int kind = 0; kind < 4; ++kind)
-    for (int scattered = 0; scattered < 2; ++scattered)
-      for (int nranks = 1; nranks <= 5; ++nranks) check_solve(kind, scattered, nranks);
-  for (int kind = 0; kind < 4; ++kind)
-    for (int scattered = 0; scattered < 2; ++scattered)
-      printf("%s, %s: iterations on 1-5 ranks: %d %d %d %d %d\n", names[kind], scattered ? "scattered" : "slabs",
-             max_iters[kind][scattered][1], max_iters[kind][scattered][2], max_iters[kind][scattered][3],
-             max_iters[kind][scattered][4], max_iters[kind][scattered][5]);
-  check_errors();
+  for (method = DEMFEM_DSOLVE_SCHUR; method <= DEMFEM_DSOLVE_GMRES; ++method) {
+    int (*it)[2][6] = max_iters[method];
+    for (int kind = 0; kind < 4; ++kind)
+      for (int scattered = 0; scattered < 2; ++scattered)
+        for (int nranks = 1; nranks <= 5; ++nranks) check_solve(kind, scattered, nranks);
+    for (int kind = 0; kind < 4; ++kind)
+      for (int scattered = 0; scattered < 2; ++scattered)
+        printf("%s, %s, %s: iterations on 1-5 ranks: %d %d %d %d %d\n", method ? "GMRES" : "Schur", names[kind],
+               scattered ? "scattered" : "slabs", it[kind][scattered][1], it[kind][scattered][2],
+               it[kind][scattered][3], it[kind][scattered][4], it[kind][scattered][5]);
+    check_errors();
+  }
   return demfem_test_summary("test_dsolve");
 }

@@ -18,7 +18,6 @@
 #include "demfem_dsolve.h"
 
 #define TR_MAX_RANKS 8
-#define TR_MAX_VALUES 4096 /* the longest reduction */
 
 typedef struct tr_world tr_world;
 
@@ -37,13 +36,15 @@ struct tr_world {
   pthread_barrier_t bar;
   tr_rank ranks[TR_MAX_RANKS];
   double *published[TR_MAX_RANKS];
-  double buf[TR_MAX_RANKS][TR_MAX_VALUES];
+  double *buf[TR_MAX_RANKS]; /* each rank's contribution to a reduction, grown by its rank */
+  int cap[TR_MAX_RANKS];
 };
 
 static inline void tr_world_init(tr_world *w, int nranks)
 {
   memset(w, 0, sizeof *w);
   w->nranks = nranks;
+  for (int r = 0; r < TR_MAX_RANKS; ++r) w->ranks[r].world = w, w->ranks[r].rank = r;
 }
 
 /* rank r's rows: n_owned, n_local, and its halo rows' owners and rows there */
@@ -75,7 +76,11 @@ static inline int tr_halo(void *ctx, double *x, int nval)
 static inline int tr_reduce(tr_rank *me, double *v, int n, int is_max)
 {
   tr_world *w = me->world;
-  if (n > TR_MAX_VALUES) return 0;
+  if (n > w->cap[me->rank]) {
+    double *b = realloc(w->buf[me->rank], sizeof(double) * (size_t)n);
+    if (!b) return 0;
+    w->buf[me->rank] = b, w->cap[me->rank] = n;
+  }
   memcpy(w->buf[me->rank], v, (size_t)n * sizeof(double));
   pthread_barrier_wait(&w->bar);
   for (int i = 0; i < n; ++i) {
@@ -94,7 +99,7 @@ static inline int tr_max(void *ctx, double *v, int n) { return tr_reduce(ctx, v,
 
 static inline demfem_comm tr_comm(tr_rank *me)
 {
-  demfem_comm c = {me, tr_halo, tr_sum, tr_max};
+  demfem_comm c = {me, tr_halo, tr_sum, tr_max, me->rank, me->world ? me->world->nranks : 1};
   return c;
 }
 
@@ -127,6 +132,7 @@ static inline void tr_run(tr_world *w, void (*fn)(tr_rank *, void *), void *arg)
   }
   for (int r = 0; r < w->nranks; ++r) pthread_join(th[r], NULL);
   pthread_barrier_destroy(&w->bar);
+  for (int r = 0; r < w->nranks; ++r) free(w->buf[r]), w->buf[r] = NULL, w->cap[r] = 0;
 }
 
 #endif

@@ -26,7 +26,7 @@ typedef struct mass_group {
 
 struct demfem_coupling_part {
   int32_t no, nl, n_fit, n_ghost, np, npo;
-  int ndof, ntrans;
+  int ndof, ntrans, method; /* (of the solves: demfem_dsolve.h) */
   int32_t *pos;   /* [nl] compact index of a prescribed node, -1 for a free one */
   int32_t *pnode; /* [np] the local node of a compact index */
   int32_t nc, nco; /* coupled local nodes, the owned ones first */
@@ -171,7 +171,7 @@ static demfem_code setup_G(demfem_coupling_part *cp, demfem_error *err)
         val[next[a]++] = A->val[e] * A->val[e2];
       }
     }
-  rc = demfem_dsolve_create(cp->npo, cp->np, 1, ptr, col, val, &cp->compact, &cp->G, err);
+  rc = demfem_dsolve_create(cp->npo, cp->np, 1, cp->method, ptr, col, val, &cp->compact, &cp->G, err);
   if (rc == DEMFEM_ERR_SINGULAR)
     rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR,
                           "coupling part: the least-squares fit (G) of this rank's %d prescribed nodes is singular: "
@@ -185,7 +185,7 @@ done:
   return rc;
 }
 
-demfem_code demfem_coupling_part_create(int32_t n_owned, int32_t n_local, int ndof, int ntrans,
+demfem_code demfem_coupling_part_create(int32_t n_owned, int32_t n_local, int ndof, int ntrans, int method,
                                         const int *node_role, const demfem_csr_view *N_fit,
                                         const demfem_csr_view *N_ghost, const demfem_comm *comm,
                                         demfem_coupling_part **out, demfem_error *err)
@@ -195,7 +195,7 @@ demfem_code demfem_coupling_part_create(int32_t n_owned, int32_t n_local, int nd
   *out = NULL;
   if (n_owned < 0 || n_local < n_owned || ndof < 1 || ndof > DEMFEM_DSOLVE_NCOL_MAX || ntrans < 1 ||
       ntrans > ndof || ntrans > 3 || ndof - ntrans > 3 || (n_local > 0 && !node_role) || !comm || !comm->halo ||
-      !comm->sum || !comm->max)
+      !comm->sum || !comm->max || (method != DEMFEM_DSOLVE_SCHUR && method != DEMFEM_DSOLVE_GMRES))
     return demfem_error_set(err, DEMFEM_ERR_ARG,
                             "coupling part: bad sizes (n_owned %d, n_local %d, ndof %d, ntrans %d) or arguments",
                             n_owned, n_local, ndof, ntrans);
@@ -211,11 +211,12 @@ demfem_code demfem_coupling_part_create(int32_t n_owned, int32_t n_local, int nd
   cp->nl = n_local;
   cp->ndof = ndof;
   cp->ntrans = ntrans;
+  cp->method = method;
   cp->n_fit = N_fit ? N_fit->n_rows : 0;
   cp->n_ghost = N_ghost ? N_ghost->n_rows : 0;
   cp->user = *comm;
-  cp->compact = (demfem_comm){cp, compact_halo, compact_sum, compact_max};
-  cp->coupled = (demfem_comm){cp, coupled_halo, compact_sum, compact_max};
+  cp->compact = (demfem_comm){cp, compact_halo, compact_sum, compact_max, comm->rank, comm->nranks};
+  cp->coupled = (demfem_comm){cp, coupled_halo, compact_sum, compact_max, comm->rank, comm->nranks};
   cp->pos = xcalloc((size_t)n_local, sizeof(int32_t));
   cp->pnode = xcalloc((size_t)n_local, sizeof(int32_t));
   cp->cpos = xcalloc((size_t)n_local, sizeof(int32_t));
@@ -504,7 +505,7 @@ static demfem_code group_setup(demfem_coupling_part *cp, mass_group *grp, demfem
     for (int32_t e = 0; e < m.n; ++e) col[next[m.row[e]]] = m.col[e], val[next[m.row[e]]++] = m.val[e];
     free(next);
   }
-  rc = demfem_dsolve_create(cp->nco, cp->nc, 2, ptr, col, val, &cp->coupled, &grp->K, err);
+  rc = demfem_dsolve_create(cp->nco, cp->nc, 2, cp->method, ptr, col, val, &cp->coupled, &grp->K, err);
   if (rc == DEMFEM_ERR_SINGULAR)
     rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR,
                           "coupling part: consistent M_eff: the saddle-point system of this rank's %d coupled nodes is "

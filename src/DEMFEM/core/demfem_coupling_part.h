@@ -13,15 +13,15 @@
  * So every row that touches an owned node is here, and each rank computes the
  * results of its owned nodes from its rows alone ("owner computes"): nothing
  * partial is sent back.  G = N_QD^^T N_QD^ is never whole anywhere: each rank
- * forms the rows of its owned prescribed nodes, and G^-1 is applied by the
- * distributed GMRES of demfem_dsolve.h, preconditioned by each rank's own
- * block (the inverse on one rank: one iteration).  The results agree with
- * demfem_coupling's to the solve's tolerance (DEMFEM_DSOLVE_TOL), whatever
- * the rank count.
+ * forms the rows of its owned prescribed nodes, and G^-1 is applied by
+ * demfem_dsolve.h (the interface Schur complement, direct; or GMRES
+ * preconditioned by each rank's own block).  The results agree with
+ * demfem_coupling's to round-off (SCHUR) or to the solve's tolerance
+ * (GMRES, DEMFEM_DSOLVE_TOL), whatever the rank count.
  *
  * Communication: comm's halo callback exchanges node arrays [n_local][nval]
  * (the owners' rows to their halo copies); sums and maxima of a few values
- * per solve iteration.  Every function below is collective over the ranks of
+ * per solve (SCHUR: one sum of the interfaces' values per solve).  Every function below is collective over the ranks of
  * comm (a rank may hold no row and no node: it takes part with nothing).
  *
  * Array layouts: node arrays [n_local][ndof]; fit arrays [n_fit][ndof] and
@@ -45,11 +45,12 @@ typedef struct demfem_coupling_part demfem_coupling_part;
 /* node_role[n_local] (DEMFEM_NODE_FREE or DEMFEM_NODE_PRESCRIBED), the same for a node on
  * every rank that has it; N_fit, N_ghost: this rank's rows (either may have 0 rows or be
  * NULL), columns in [0, n_local).  ndof, ntrans as in demfem_coupling_create (ndof <=
- * DEMFEM_DSOLVE_NCOL_MAX).  Local (no communication): the caller must agree on the verdict
+ * DEMFEM_DSOLVE_NCOL_MAX).  method: that of the G and mass solves, DEMFEM_DSOLVE_SCHUR
+ * (direct; comm's rank and nranks set) or DEMFEM_DSOLVE_GMRES (demfem_dsolve.h).  Local (no communication): the caller must agree on the verdict
  * over the ranks.  DEMFEM_ERR_SINGULAR, naming the local node, when the rows of this rank's
  * prescribed nodes in G are singular (a prescribed node that no fit particle touches, or too
  * few fit particles); DEMFEM_ERR_ARG for bad sizes or indices. */
-demfem_code demfem_coupling_part_create(int32_t n_owned, int32_t n_local, int ndof, int ntrans,
+demfem_code demfem_coupling_part_create(int32_t n_owned, int32_t n_local, int ndof, int ntrans, int method,
                                         const int *node_role, const demfem_csr_view *N_fit,
                                         const demfem_csr_view *N_ghost, const demfem_comm *comm,
                                         demfem_coupling_part **cp, demfem_error *err);

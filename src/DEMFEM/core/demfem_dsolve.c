@@ -30,6 +30,8 @@ struct demfem_dsolve {
   demfem_comm comm;
   int32_t last_iter;
   int halo_refs; /* some rank's rows reference its halo (max over the ranks; -1: not known yet) */
+  int method;
+  struct schur_t *sc; /* DEMFEM_DSOLVE_SCHUR: set up at the first solve */
   /* work, sized for NC columns: V [MR + 1][no][NC], Z = M^-1 V [MR][no][NC]; z [nl][NC]; w, r
    * [no][NC]; kb [NC][no] */
   double *V, *Z, *z, *w, *r, *kb;
@@ -37,9 +39,45 @@ struct demfem_dsolve {
 
 static void *xcalloc(size_t n, size_t size) { return calloc(n ? n : 1, size); }
 
+/* ---- the interface Schur complement (DEMFEM_DSOLVE_SCHUR) ----
+ * The unknowns of the owned rows (width each) any of whose matrix rows references the halo
+ * are this rank's interface B, the others its interior I (their matrix rows reference owned
+ * unknowns only).  With the interiors eliminated,
+ *   S x_B = b_B - sum_r A_BI^r (A_II^r)^-1 b_I^r,  S = A_BB - sum_r A_BI^r (A_II^r)^-1 A_IB^r,
+ * S over the union of the interfaces, assembled once and LU-factored on every rank (it is
+ * small when the ranks' parts meet along lines or thin sheets); then x_I = A_II^-1 (b_I -
+ * A_IB x_B).  Exact: no iteration.  Needs the matrix's structure symmetric (an unknown
+ * referenced by another rank's rows references that rank's unknowns). */
+typedef struct schur_t {
+  int32_t ni, nb, ntot, off; /* interior and interface unknowns; the interfaces' total, our offset */
+  int32_t *pos;              /* [no]: index among the interior (>= 0) or -1 - index among the interface */
+  int32_t *inode, *bnode;    /* [ni], [nb]: the owned unknown */
+  int32_t *iptr, *icol;      /* A_II, CSR */
+  double *ival;
+  klu_symbolic *ks;
+  klu_numeric *kn;
+  klu_symbolic *Ss;
+  klu_numeric *Sn;
+  double *kb, *g; /* [NC][ni] work; [ntot][NC] */
+} schur_t;
+
+static void schur_free(demfem_dsolve *s)
+{
+  schur_t *c = s->sc;
+  if (!c) return;
+  if (c->kn) klu_free_numeric(&c->kn, &s->kc);
+  if (c->ks) klu_free_symbolic(&c->ks, &s->kc);
+  if (c->Sn) klu_free_numeric(&c->Sn, &s->kc);
+  if (c->Ss) klu_free_symbolic(&c->Ss, &s->kc);
+  free(c->pos), free(c->inode), free(c->bnode), free(c->iptr), free(c->icol), free(c->ival), free(c->kb), free(c->g);
+  free(c);
+  s->sc = NULL;
+}
+
 void demfem_dsolve_destroy(demfem_dsolve *s)
 {
   if (!s) return;
+  schur_free(s);
   if (s->kn) klu_free_numeric(&s->kn, &s->kc);
   if (s->ks) klu_free_symbolic(&s->ks, &s->kc);
   free(s->ptr);
@@ -129,7 +167,7 @@ done:
   return rc;
 }
 
-demfem_code demfem_dsolve_create(int32_t n_owned, int32_t n_local, int width, const int32_t *row_ptr,
+demfem_code demfem_dsolve_create(int32_t n_owned, int32_t n_local, int width, int method, const int32_t *row_ptr,
                                  const int32_t *cols, const double *vals, const demfem_comm *comm,
                                  demfem_dsolve **out, demfem_error *err)
 {
@@ -138,7 +176,7 @@ demfem_code demfem_dsolve_create(int32_t n_owned, int32_t n_local, int width, co
   int32_t nnz;
   *out = NULL;
   if (n_owned < 0 || n_local < n_owned || width < 1 || !row_ptr || !comm || !comm->halo || !comm->sum ||
-      !comm->max)
+      !comm->max || (method != DEMFEM_DSOLVE_GMRES && method != DEMFEM_DSOLVE_SCHUR))
     return demfem_error_set(err, DEMFEM_ERR_ARG, "dsolve: bad sizes (n_owned %d, n_local %d, width %d) or arguments",
                             n_owned, n_local, width);
   if (row_ptr[0] != 0) return demfem_error_set(err, DEMFEM_ERR_ARG, "dsolve: row_ptr[0] = %d", row_ptr[0]);
@@ -157,6 +195,7 @@ demfem_code demfem_dsolve_create(int32_t n_owned, int32_t n_local, int width, co
   s->width = width;
   s->comm = *comm;
   s->halo_refs = -1;
+  s->method = method;
   klu_defaults(&s->kc);
   s->V = xcalloc((size_t)(MR + 1) * (size_t)s->no * NC, sizeof(double));
   s->Z = xcalloc((size_t)MR * (size_t)s->no * NC, sizeof(double));
@@ -230,6 +269,269 @@ static int residual(demfem_dsolve *s, int ncol, const double *b, const double *x
   return 1;
 }
 
+/* y[ni][ncol] = A_II^-1 y in place (KLU reads A_II's CSR as the CSC of its transpose) */
+static int interior_solve(demfem_dsolve *s, int ncol, double *y)
+{
+  schur_t *c = s->sc;
+  if (c->ni == 0) return 1;
+  for (int32_t i = 0; i < c->ni; ++i)
+    for (int k = 0; k < ncol; ++k) c->kb[(size_t)k * c->ni + i] = y[(size_t)i * ncol + k];
+  if (!klu_tsolve(c->ks, c->kn, c->ni, ncol, c->kb, &s->kc)) return 0;
+  for (int32_t i = 0; i < c->ni; ++i)
+    for (int k = 0; k < ncol; ++k) y[(size_t)i * ncol + k] = c->kb[(size_t)k * c->ni + i];
+  return 1;
+}
+
+/* A CSR matrix (duplicates allowed) LU-factored as the CSC of its transpose: sorted and merged */
+static int factor_csr(demfem_dsolve *s, int32_t n, int32_t nnz, const int32_t *row, const int32_t *col,
+                      const double *val, klu_symbolic **ks, klu_numeric **kn)
+{
+  int32_t *ptr = xcalloc((size_t)n + 1, sizeof(int32_t)), *next = xcalloc((size_t)n + 1, sizeof(int32_t));
+  int32_t *ci = xcalloc((size_t)nnz, sizeof(int32_t));
+  double *cv = xcalloc((size_t)nnz, sizeof(double));
+  entry *tmp = xcalloc((size_t)nnz, sizeof(entry));
+  int ok = ptr && next && ci && cv && tmp;
+  if (ok) {
+    for (int32_t e = 0; e < nnz; ++e) ptr[row[e] + 1]++;
+    for (int32_t i = 0; i < n; ++i) ptr[i + 1] += ptr[i];
+    memcpy(next, ptr, sizeof(int32_t) * (size_t)n);
+    for (int32_t e = 0; e < nnz; ++e) tmp[next[row[e]]].col = col[e], tmp[next[row[e]]++].val = val[e];
+    int32_t m = 0;
+    for (int32_t i = 0; i < n; ++i) {
+      const int32_t start = m;
+      qsort(tmp + ptr[i], (size_t)(ptr[i + 1] - ptr[i]), sizeof(entry), by_col);
+      for (int32_t e = ptr[i]; e < ptr[i + 1]; ++e) {
+        if (m > start && ci[m - 1] == tmp[e].col)
+          cv[m - 1] += tmp[e].val;
+        else
+          ci[m] = tmp[e].col, cv[m++] = tmp[e].val;
+      }
+      ptr[i] = start;
+    }
+    ptr[n] = m;
+    *ks = klu_analyze(n, ptr, ci, &s->kc);
+    if (*ks) *kn = klu_factor(ptr, ci, cv, *ks, &s->kc);
+    ok = *kn != NULL;
+  }
+  free(ptr), free(next), free(ci), free(cv), free(tmp);
+  return ok;
+}
+
+/* Triplets (row, column, value) of S, grown */
+typedef struct triplets {
+  int32_t n, cap;
+  double *t; /* [cap][3] */
+} triplets;
+
+static int trip_add(triplets *T, int32_t i, int32_t j, double v)
+{
+  if (T->n == T->cap) {
+    const int32_t cap = T->cap ? 2 * T->cap : 4096;
+    double *t = realloc(T->t, sizeof(double) * 3 * (size_t)cap);
+    if (!t) return 0;
+    T->t = t, T->cap = cap;
+  }
+  T->t[3 * T->n] = i, T->t[3 * T->n + 1] = j, T->t[3 * T->n++ + 2] = v;
+  return 1;
+}
+
+/* This rank's part of the interface set-up, local: the interior block factored and our rows
+ * of S as triplets (A_BB, minus A_BI A_II^-1 A_IB, 16 columns of A_IB at a time).  gid: the
+ * interface numbers of the local unknowns (-1: interior). */
+static demfem_code schur_local(demfem_dsolve *s, const double *gid, triplets *T, demfem_error *err)
+{
+  schur_t *c = s->sc;
+  const int32_t no = s->no;
+  int32_t *r = xcalloc((size_t)s->ptr[no], sizeof(int32_t)), *cc = xcalloc((size_t)s->ptr[no], sizeof(int32_t)), n = 0;
+  double *v = xcalloc((size_t)s->ptr[no], sizeof(double)), *X = xcalloc((size_t)c->ni * 16, sizeof(double));
+  demfem_code rc = DEMFEM_OK;
+  c->kb = xcalloc((size_t)c->ni * NC, sizeof(double));
+  if (!r || !cc || !v || !X || !c->kb) {
+    rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory (interface)");
+    goto done;
+  }
+  for (int32_t i = 0; i < c->ni; ++i)
+    for (int32_t e = s->ptr[c->inode[i]]; e < s->ptr[c->inode[i] + 1]; ++e)
+      if (c->pos[s->col[e]] >= 0) r[n] = i, cc[n] = c->pos[s->col[e]], v[n++] = s->val[e];
+  if (c->ni > 0 && !factor_csr(s, c->ni, n, r, cc, v, &c->ks, &c->kn)) {
+    rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR, "dsolve: the interior block of this rank's %d unknowns is singular",
+                          c->ni);
+    goto done;
+  }
+  for (int32_t k = 0; k < c->nb; ++k)
+    for (int32_t e = s->ptr[c->bnode[k]]; e < s->ptr[c->bnode[k] + 1]; ++e) {
+      const int32_t j = s->col[e];
+      if (j < no && c->pos[j] >= 0) continue; /* (A_BI) */
+      if (gid[j] < 0) {
+        rc = demfem_error_set(err, DEMFEM_ERR_ARG,
+                              "dsolve: the matrix's structure is not symmetric (an unknown that this rank's rows "
+                              "reference does not reference this rank's)");
+        goto done;
+      }
+      if (!trip_add(T, c->off + k, (int32_t)gid[j], s->val[e])) goto nomem;
+    }
+  for (int32_t k0 = 0; k0 < c->nb && c->ni > 0; k0 += 16) {
+    const int nc = c->nb - k0 < 16 ? c->nb - k0 : 16;
+    memset(X, 0, sizeof(double) * (size_t)c->ni * 16);
+    for (int32_t i = 0; i < c->ni; ++i) /* X = A_IB, columns k0 .. k0 + nc - 1 */
+      for (int32_t e = s->ptr[c->inode[i]]; e < s->ptr[c->inode[i] + 1]; ++e) {
+        const int32_t q = c->pos[s->col[e]];
+        if (q < 0 && -1 - q >= k0 && -1 - q < k0 + nc) X[(size_t)(-1 - q - k0) * c->ni + i] += s->val[e];
+      }
+    if (!klu_tsolve(c->ks, c->kn, c->ni, nc, X, &s->kc)) {
+      rc = demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: KLU solve failed (status %d)", s->kc.status);
+      goto done;
+    }
+    for (int32_t k = 0; k < c->nb; ++k) /* - A_BI X */
+      for (int32_t e = s->ptr[c->bnode[k]]; e < s->ptr[c->bnode[k] + 1]; ++e) {
+        const int32_t j = s->col[e];
+        if (j >= no || c->pos[j] < 0) continue;
+        for (int l = 0; l < nc; ++l) {
+          const double x = s->val[e] * X[(size_t)l * c->ni + c->pos[j]];
+          if (x != 0.0 && !trip_add(T, c->off + k, c->off + k0 + l, -x)) goto nomem;
+        }
+      }
+  }
+  goto done;
+nomem:
+  rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory (interface)");
+done:
+  free(r), free(cc), free(v), free(X);
+  return rc;
+}
+
+/* Collective: the interface, its numbering, S assembled on every rank and factored.  Every
+ * rank takes the same path: a failure of one rank's local part reaches all of them. */
+static demfem_code schur_setup(demfem_dsolve *s, demfem_error *err)
+{
+  const int32_t no = s->no, P = s->comm.nranks, me = s->comm.rank;
+  schur_t *c = calloc(1, sizeof(schur_t));
+  double *cnt = xcalloc((size_t)(P > 0 ? P : 1) + 1, sizeof(double)), *gid = xcalloc((size_t)s->nl, sizeof(double));
+  double *all = NULL;
+  int32_t *trow = NULL, *tcol = NULL;
+  double *tval = NULL;
+  triplets T = {0, 0, NULL};
+  demfem_code rc = DEMFEM_OK;
+  s->sc = c;
+  if (!c || !cnt || !gid) {
+    free(cnt), free(gid);
+    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory (interface)");
+  }
+  if (P < 1 || me < 0 || me >= P) {
+    free(cnt), free(gid);
+    return demfem_error_set(err, DEMFEM_ERR_ARG, "dsolve: the interface method needs the rank (%d of %d)", me, P);
+  }
+  c->pos = xcalloc((size_t)no, sizeof(int32_t));
+  c->inode = xcalloc((size_t)no, sizeof(int32_t));
+  c->bnode = xcalloc((size_t)no, sizeof(int32_t));
+  if (!c->pos || !c->inode || !c->bnode) {
+    free(cnt), free(gid);
+    return demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory (interface)");
+  }
+  for (int32_t u = 0; u < no; ++u) { /* (a row's unknowns together: a saddle point's stay whole) */
+    const int32_t u0 = u - u % s->width;
+    int b = 0;
+    for (int32_t e = s->ptr[u0]; e < s->ptr[u0 + s->width] && !b; ++e) b = s->col[e] >= no;
+    if (b)
+      c->pos[u] = -1 - c->nb, c->bnode[c->nb++] = u;
+    else
+      c->pos[u] = c->ni, c->inode[c->ni++] = u;
+  }
+  /* the interfaces' numbering: ours after the ranks before us */
+  cnt[me] = c->nb;
+  if (!s->comm.sum(s->comm.ctx, cnt, P)) goto comm;
+  for (int32_t r = 0; r < P; ++r) c->ntot += (int32_t)cnt[r], c->off += r < me ? (int32_t)cnt[r] : 0;
+  for (int32_t u = 0; u < s->nl; ++u) gid[u] = -1.0;
+  for (int32_t k = 0; k < c->nb; ++k) gid[c->bnode[k]] = c->off + k;
+  if (!s->comm.halo(s->comm.ctx, gid, s->width)) goto comm;
+  rc = schur_local(s, gid, &T, err);
+  /* every rank's triplets on every rank, by sums: the counts (and the failures), then them */
+  for (int32_t r = 0; r < P; ++r) cnt[r] = r == me ? T.n : 0.0;
+  cnt[P] = rc != DEMFEM_OK;
+  if (!s->comm.sum(s->comm.ctx, cnt, P + 1)) goto comm;
+  if (cnt[P] > 0.0) {
+    if (rc == DEMFEM_OK)
+      rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR, "dsolve: the interface set-up failed on another rank");
+    goto done;
+  }
+  {
+    int32_t total = 0, mine = 0;
+    for (int32_t r = 0; r < P; ++r) mine += r < me ? (int32_t)cnt[r] : 0, total += (int32_t)cnt[r];
+    all = xcalloc((size_t)3 * total, sizeof(double));
+    trow = xcalloc((size_t)total, sizeof(int32_t)), tcol = xcalloc((size_t)total, sizeof(int32_t));
+    tval = xcalloc((size_t)total, sizeof(double));
+    c->g = xcalloc((size_t)c->ntot * NC, sizeof(double));
+    double lack = !all || !trow || !tcol || !tval || !c->g; /* (every rank must join the sum below) */
+    if (!s->comm.sum(s->comm.ctx, &lack, 1)) goto comm;
+    if (lack > 0.0) {
+      rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory (interface system)");
+      goto done;
+    }
+    if (T.n) memcpy(all + (size_t)3 * mine, T.t, sizeof(double) * 3 * (size_t)T.n);
+    if (!s->comm.sum(s->comm.ctx, all, 3 * total)) goto comm;
+    for (int32_t e = 0; e < total; ++e)
+      trow[e] = (int32_t)all[3 * e], tcol[e] = (int32_t)all[3 * e + 1], tval[e] = all[3 * e + 2];
+    if (!factor_csr(s, c->ntot, total, trow, tcol, tval, &c->Ss, &c->Sn))
+      rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR, "dsolve: the interface system (%d unknowns) is singular",
+                            c->ntot);
+  }
+  goto done;
+comm:
+  rc = comm_failed(err);
+done:
+  free(cnt), free(gid), free(all), free(trow), free(tcol), free(tval), free(T.t);
+  if (rc != DEMFEM_OK) schur_free(s); /* (the next solve sets up again, and fails again) */
+  return rc;
+}
+
+static demfem_code schur_solve(demfem_dsolve *s, int ncol, const double *b, double *x, demfem_error *err)
+{
+  demfem_code rc;
+  if (!s->sc && (rc = schur_setup(s, err))) return rc;
+  schur_t *c = s->sc;
+  double *y = s->w; /* [ni][ncol] interior values (w has room for [no][NC]) */
+  for (int32_t i = 0; i < c->ni; ++i) memcpy(y + (size_t)i * ncol, b + (size_t)c->inode[i] * ncol, sizeof(double) * ncol);
+  if (!interior_solve(s, ncol, y)) return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: KLU solve failed (status %d)", s->kc.status);
+  memset(c->g, 0, sizeof(double) * (size_t)c->ntot * ncol);
+  for (int32_t k = 0; k < c->nb; ++k) { /* g = b_B - A_BI y */
+    double *gk = c->g + (size_t)(c->off + k) * ncol;
+    memcpy(gk, b + (size_t)c->bnode[k] * ncol, sizeof(double) * ncol);
+    for (int32_t e = s->ptr[c->bnode[k]]; e < s->ptr[c->bnode[k] + 1]; ++e) {
+      const int32_t j = s->col[e];
+      if (j >= s->no || c->pos[j] < 0) continue;
+      for (int l = 0; l < ncol; ++l) gk[l] -= s->val[e] * y[(size_t)c->pos[j] * ncol + l];
+    }
+  }
+  if (!s->comm.sum(s->comm.ctx, c->g, c->ntot * ncol)) return comm_failed(err);
+  { /* S x_B = g, on every rank (S's CSR read as the CSC of its transpose) */
+    double *t = malloc(sizeof(double) * ((size_t)c->ntot * ncol + 1));
+    if (!t) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory");
+    for (int32_t i = 0; i < c->ntot; ++i)
+      for (int l = 0; l < ncol; ++l) t[(size_t)l * c->ntot + i] = c->g[(size_t)i * ncol + l];
+    const int ok = klu_tsolve(c->Ss, c->Sn, c->ntot, ncol, t, &s->kc);
+    for (int32_t i = 0; i < c->ntot; ++i)
+      for (int l = 0; l < ncol; ++l) c->g[(size_t)i * ncol + l] = t[(size_t)l * c->ntot + i];
+    free(t);
+    if (!ok) return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: KLU solve failed (status %d)", s->kc.status);
+  }
+  /* x_B, then x_I = A_II^-1 (b_I - A_IB x_B) */
+  for (int32_t k = 0; k < c->nb; ++k)
+    memcpy(x + (size_t)c->bnode[k] * ncol, c->g + (size_t)(c->off + k) * ncol, sizeof(double) * ncol);
+  for (int32_t i = 0; i < c->ni; ++i) {
+    double *yi = y + (size_t)i * ncol;
+    memcpy(yi, b + (size_t)c->inode[i] * ncol, sizeof(double) * ncol);
+    for (int32_t e = s->ptr[c->inode[i]]; e < s->ptr[c->inode[i] + 1]; ++e) {
+      const int32_t q = c->pos[s->col[e]];
+      if (q >= 0) continue;
+      for (int l = 0; l < ncol; ++l) yi[l] -= s->val[e] * x[(size_t)c->bnode[-1 - q] * ncol + l];
+    }
+  }
+  if (!interior_solve(s, ncol, y)) return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: KLU solve failed (status %d)", s->kc.status);
+  for (int32_t i = 0; i < c->ni; ++i) memcpy(x + (size_t)c->inode[i] * ncol, y + (size_t)i * ncol, sizeof(double) * ncol);
+  s->last_iter = 1;
+  return s->comm.halo(s->comm.ctx, x, s->width * ncol) ? DEMFEM_OK : comm_failed(err);
+}
+
 demfem_code demfem_dsolve_solve(demfem_dsolve *s, int ncol, const double *b, double *x, demfem_error *err)
 {
   const int32_t no = s->no;
@@ -254,8 +556,9 @@ demfem_code demfem_dsolve_solve(demfem_dsolve *s, int ncol, const double *b, dou
   for (int32_t e = 0; s->halo_refs < 0 && e < s->ptr[no]; ++e) bnorm[ncol] = fmax(bnorm[ncol], s->col[e] >= no);
   if (!s->comm.max(s->comm.ctx, bnorm, ncol + (s->halo_refs < 0))) return comm_failed(err);
   if (s->halo_refs < 0) s->halo_refs = bnorm[ncol] > 0.0;
+  if (s->halo_refs && s->method == DEMFEM_DSOLVE_SCHUR) return schur_solve(s, ncol, b, x, err);
   if (!s->halo_refs) { /* the blocks are uncoupled: the preconditioner is the inverse */
-    if (!precondition(s, ncol, b, x)) return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: KLU solve failed");
+    if (!precondition(s, ncol, b, x)) return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: KLU solve failed (status %d)", s->kc.status);
     s->last_iter = 1;
     return s->comm.halo(s->comm.ctx, x, s->width * ncol) ? DEMFEM_OK : comm_failed(err);
   }
