@@ -1,8 +1,9 @@
 /* libdemfem: distributed sparse solve (see demfem_dsolve.h).
  *
- * Right-preconditioned restarted GMRES (Saad and Schultz, SIAM J. Sci. Stat.
- * Comput. 7 (1986) 856; Saad, Iterative Methods for Sparse Linear Systems,
- * 2nd ed., SIAM 2003, sections 6.5 and 9.3.2): A M^-1 t = b, x = M^-1 t, M the
+ * SCHUR: the interface Schur complement (below, schur_setup and schur_solve; Saad,
+ * Iterative Methods for Sparse Linear Systems, 2nd ed., SIAM 2003, section 14.2).
+ * GMRES: right-preconditioned restarted GMRES (Saad and Schultz, SIAM J. Sci. Stat.
+ * Comput. 7 (1986) 856; Saad, op. cit., sections 6.5 and 9.3.2): A M^-1 t = b, x = M^-1 t, M the
  * block diagonal of A over the ranks.  Arnoldi by classical Gram-Schmidt
  * applied twice (one reduction per pass instead of one per vector), Givens
  * rotations for the least-squares problem.  The columns advance in lockstep;
@@ -52,12 +53,8 @@ typedef struct schur_t {
   int32_t ni, nb, ntot, off; /* interior and interface unknowns; the interfaces' total, our offset */
   int32_t *pos;              /* [no]: index among the interior (>= 0) or -1 - index among the interface */
   int32_t *inode, *bnode;    /* [ni], [nb]: the owned unknown */
-  int32_t *iptr, *icol;      /* A_II, CSR */
-  double *ival;
-  klu_symbolic *ks;
-  klu_numeric *kn;
-  klu_symbolic *Ss;
-  klu_numeric *Sn;
+  klu_symbolic *ks, *Ss; /* the interior block A_II, and S */
+  klu_numeric *kn, *Sn;
   double *kb, *g; /* [NC][ni] work; [ntot][NC] */
 } schur_t;
 
@@ -69,7 +66,7 @@ static void schur_free(demfem_dsolve *s)
   if (c->ks) klu_free_symbolic(&c->ks, &s->kc);
   if (c->Sn) klu_free_numeric(&c->Sn, &s->kc);
   if (c->Ss) klu_free_symbolic(&c->Ss, &s->kc);
-  free(c->pos), free(c->inode), free(c->bnode), free(c->iptr), free(c->icol), free(c->ival), free(c->kb), free(c->g);
+  free(c->pos), free(c->inode), free(c->bnode), free(c->kb), free(c->g);
   free(c);
   s->sc = NULL;
 }

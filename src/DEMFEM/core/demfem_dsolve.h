@@ -96,7 +96,8 @@ void demfem_dsolve_apply(const demfem_dsolve *s, int ncol, const double *x, doub
 demfem_code demfem_dsolve_solve(demfem_dsolve *s, int ncol, const double *b, double *x,
                                 demfem_error *err);
 
-/* Iterations of the last solve (SCHUR: 1; 0 for zero right-hand sides). */
+/* Iterations of the last solve: GMRES's (0 for zero right-hand sides); 1 for SCHUR and for
+ * uncoupled blocks (one direct solve). */
 int32_t demfem_dsolve_iterations(const demfem_dsolve *s);
 
 #ifdef __cplusplus
