@@ -867,9 +867,7 @@ void FixDEMFEM::zone_step_error(const char *what, const char *msg)
 
 int FixDEMFEM::zone_member() const
 {
-  if (comm->me == 0) return 1;
-  for (int l = 0; l < nowned; l++)
-    if (zslot[l] >= 0) return 1;
+  if (comm->me == 0 || nown_out < nowned) return 1;    // (some owned node is Z's)
   for (int i = 0; i < atom->nlocal; i++) {
     if (role[i] == ROLE_FIT || role[i] == ROLE_GHOST) return 1;
     if (absorb_gamma > 0.0 && role[i] == ROLE_FREE) {
