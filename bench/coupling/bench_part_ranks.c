@@ -8,7 +8,9 @@
  * step: the first carries what a method sets up at its first solve, shown apart) of the
  * busiest rank: its own work, without its waits (the threads sleep in the barriers), so
  * meaningful also with more ranks than cores.
- * Usage: bench_part_ranks [2d|3d] [schur|gmres] n P1 P2 ... */
+ * With "band" (2dband, 3dband) the particles cover only a coupling band, as in bench/coupled
+ * and fix demfem's usual zone: 4 prescribed layers (x < 4.5) and 6 of ghosts (to 10.5).
+ * Usage: bench_part_ranks [2d|3d|2dband|3dband] [schur|gmres] n P1 P2 ... */
 #include "test_ranks.h" /* (first: it selects POSIX) */
 
 #include <time.h>
@@ -90,21 +92,24 @@ static void run(tr_rank *me, void *arg)
 int main(int argc, char **argv)
 {
   if (argc < 5) {
-    fprintf(stderr, "usage: bench_part_ranks [2d|3d] [schur|gmres] n P1 P2 ...\n");
+    fprintf(stderr, "usage: bench_part_ranks [2d|3d|2dband|3dband] [schur|gmres] n P1 P2 ...\n");
     return 2;
   }
-  const int three = strcmp(argv[1], "3d") == 0, n = atoi(argv[3]);
+  const int three = strncmp(argv[1], "3d", 2) == 0, band = strstr(argv[1], "band") != NULL, n = atoi(argv[3]);
   method = strcmp(argv[2], "gmres") == 0 ? DEMFEM_DSOLVE_GMRES : DEMFEM_DSOLVE_SCHUR;
   tc_grid g;
   memset(&g, 0, sizeof g);
   g.dim = three ? 3 : 2;
   for (int d = 0; d < g.dim; ++d) g.n[d] = d ? (three ? n / 2 : n) : n, g.h[d] = 1.0;
-  const double s0 = 0.25 * n + 0.5, s1 = 0.75 * n;
+  /* the particle region over the mesh: all of x < 0.75 n, or (band) only the coupling band,
+   * 4 prescribed layers and 6 of ghosts, as in bench/coupled (the mesh starts under it) */
+  const double s0 = band ? 4.5 : 0.25 * n + 0.5, s1 = band ? 10.5 : 0.75 * n;
   double plo[3] = {-0.5, 0.0, 0.0}, phi[3] = {s1, g.n[1], g.n[2]};
   tc_problem p;
   tc_build_dense = 0;
   tc_problem_build(&p, &g, three ? 6 : 3, g.dim, plo, phi, three ? 0.5 : 0.33, 0.3, s0, s1);
-  printf("%s, n = %d: %d nodes, %d fit, %d ghosts; %s\n", three ? "H8" : "Q4", n, p.nn, p.nfit, p.nghost,
+  printf("%s%s, n = %d: %d nodes, %d fit, %d ghosts; %s\n", three ? "H8" : "Q4", band ? " band" : "", n, p.nn,
+         p.nfit, p.nghost,
          method == DEMFEM_DSOLVE_SCHUR ? "interface Schur complement" : "block-Jacobi GMRES");
   printf("%-14s %3s %8s %9s %9s %14s %15s\n", "owners", "P", "fit it", "pull it", "mass it", "step CPU ms",
          "first step ms");

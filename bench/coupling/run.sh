@@ -1,7 +1,7 @@
 #!/bin/sh
 # Build the coupling benchmarks against a built libdemfem, and run one of them.
 # Usage: bench/coupling/run.sh [consistent|lumped] [n ...]        bench_coupling (the default)
-#        bench/coupling/run.sh ranks [2d|3d] [schur|gmres] n P1 P2 ...   bench_part_ranks
+#        bench/coupling/run.sh ranks [2d|3d|2dband|3dband] [schur|gmres] n P1 P2 ...   bench_part_ranks
 # (the library: build/coupling, see README.md, or DEMFEM_LIB)
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
