@@ -4,9 +4,10 @@
  * first (in local order), then the halo ones; G's rows and the solves live
  * there.  Its halo exchange goes through the caller's node exchange on a
  * scratch node array (only the prescribed rows are meaningful there).
- * Each rank's rows are split as in demfem_coupling.c: fit rows into A
- * (prescribed columns, compact index) and C (free columns, local node), ghost
- * rows into gP and gF.
+ * Each rank's rows are split by demfem_rows, as in demfem_coupling.c: fit rows
+ * into A (prescribed columns, compact index) and C (free columns, local node),
+ * ghost rows into gP and gF.  The coupled nodes (prescribed, or under a row)
+ * have a numbering of their own too, for the mass system.
  */
 #include "demfem_coupling_part.h"
 #include "demfem_rows.h"
@@ -14,7 +15,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-
 
 /* The consistent mass solve of a group of components (one mass class, the same held DOFs):
  * the saddle-point system on the coupled nodes, two unknowns per node (slot 0: a_d of a free
