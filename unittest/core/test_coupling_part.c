@@ -196,6 +196,8 @@ typedef struct mass_case {
   const int *held; /* [nn][ndof] */
   int option;
   const double *fr, *nr; /* right-hand sides: [nfit][ndof], [nn][ndof] */
+  int bad_rank;          /* >= 0: that rank's first fit row gets the mass bad_mass (the errors) */
+  double bad_mass;
 } mass_case;
 
 typedef struct mass_view {
@@ -221,6 +223,8 @@ static void mass_rank(tr_rank *me, void *arg)
   demfem_error err;
   w->rc = demfem_coupling_part_create(v->pv.n_owned, v->pv.n_local, p->ndof, p->ntrans, method, v->pv.role, &F, &Gh, &comm, &cp, &err);
   if (!w->rc)
+    if (me->rank == w->mc->bad_rank && w->v->pv.nfit > 0) w->fm[0] = w->mc->bad_mass;
+  if (!w->rc)
     w->rc = demfem_coupling_part_set_mass(cp, (demfem_mass_option)w->mc->option, w->fm, w->fi, w->fw, w->gm, w->gi,
                                           w->gw, w->nm, w->ni, w->held, &err);
   if (!w->rc) w->rc = demfem_coupling_part_mass_solve(cp, w->fr, w->nr, w->fa, w->na, &err);
@@ -238,7 +242,7 @@ static void mass_rank(tr_rank *me, void *arg)
   demfem_coupling_part_destroy(cp);
 }
 
-static void check_mass(int which, int pattern, int nranks, int option, int step)
+static void check_mass(int which, int pattern, int nranks, int option, int step, int bad_rank, double bad_mass)
 {
   tc_problem p;
   global G;
@@ -280,7 +284,7 @@ static void check_mass(int which, int pattern, int nranks, int option, int step)
   /* the inputs the object does not get are still set for make_view */
   G.q = calloc((size_t)p.nfit * nd + 1, 8), G.ff = calloc((size_t)p.nfit * nd + 1, 8);
   G.gf = calloc((size_t)p.nghost * nd + 1, 8), G.u = calloc((size_t)nn * nd, 8), G.nf = calloc((size_t)nn * nd, 8);
-  mass_case mc = {&M, held, option, fr, nr};
+  mass_case mc = {&M, held, option, fr, nr, bad_rank, bad_mass};
   for (int r = 0; r < nranks; ++r) {
     make_view(&G, r, &v[r]);
     mass_view *x = &w[r];
@@ -313,6 +317,14 @@ static void check_mass(int which, int pattern, int nranks, int option, int step)
   }
   setup_world(&world, v, nranks);
   tr_run(&world, mass_rank, w);
+  if (bad_rank >= 0) { /* a bad mass on one rank: set_mass fails on every rank, none waits */
+    for (int r = 0; r < nranks; ++r) {
+      CHECK(w[r].rc == (r == bad_rank ? (bad_mass < 0.0 ? DEMFEM_ERR_ARG : DEMFEM_ERR_SINGULAR) : DEMFEM_ERR_SINGULAR));
+      CHECK(strstr(w[r].msg, r == bad_rank ? "fit" : "another rank") != NULL);
+      printf("  bad mass %g on rank %d: rank %d: %s\n", bad_mass, bad_rank, r, w[r].msg);
+    }
+    goto done;
+  }
 
   const double sf = max_abs(fa, (size_t)p.nfit * nd), sn = max_abs(na, (size_t)nn * nd);
   double ef = 0.0, en = 0.0, eid = 0.0;
@@ -356,6 +368,7 @@ static void check_mass(int which, int pattern, int nranks, int option, int step)
          tc_case_name(which), step ? "step" : "linear", option == DEMFEM_MASS_LUMPED ? "lumped" : "consistent",
          pattern_names[pattern], nranks, ref_diagonal ? "diagonal" : "non-diagonal", w[0].iters, w[0].coupled_held,
          ref_coupled, ef / sf, en / sn);
+done:
   for (int r = 0; r < nranks; ++r) {
     mass_view *x = &w[r];
     void *ptrs[] = {x->fm, x->fi, x->fw, x->gm, x->gi, x->gw, x->nm, x->ni, x->fr, x->fa, x->nr, x->na, x->held,
@@ -408,7 +421,9 @@ int main(void)
       for (int pattern = ALONG; pattern <= SCATTERED; ++pattern)
         for (int nranks = 1; nranks <= 4; nranks += (pattern == ALONG ? 3 : 1))
           for (int option = 0; option < 2; ++option)
-            for (int step = 0; step < 2; ++step) check_mass(which, pattern, nranks, option, step);
+            for (int step = 0; step < 2; ++step) check_mass(which, pattern, nranks, option, step, -1, 0.0);
+    check_mass(1, SCATTERED, 2, DEMFEM_MASS_CONSISTENT, 0, 1, -1.0); /* (an argument error) */
+    check_mass(1, SCATTERED, 3, DEMFEM_MASS_CONSISTENT, 0, 0, 0.0);  /* (a fit row without mass) */
     check_errors();
   }
   return demfem_test_summary("test_coupling_part");

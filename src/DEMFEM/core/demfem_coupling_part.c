@@ -595,90 +595,91 @@ demfem_code demfem_coupling_part_set_mass(demfem_coupling_part *cp, demfem_mass_
                                           const int *node_held, demfem_error *err)
 {
   const int nd = cp->ndof, rot = cp->ndof > cp->ntrans;
-  double flags[1 + DEMFEM_DSOLVE_NCOL_MAX * DEMFEM_DSOLVE_NCOL_MAX] = {0};
+  /* [0] a slaved DOF carries mass, [1] a rank failed, then the components' held mismatches */
+  double flags[2 + DEMFEM_DSOLVE_NCOL_MAX * DEMFEM_DSOLVE_NCOL_MAX] = {0};
+  double counts[2] = {0.0, 0.0}; /* the coupled held DOFs, and the ranks that failed */
   double *ghost_sq = NULL;
-  demfem_code rc;
+  demfem_code rc = DEMFEM_OK;
+  /* local checks first; a failure is this rank's, but every rank still joins the reductions
+   * below, where all of them learn of it */
   if (option != DEMFEM_MASS_CONSISTENT && option != DEMFEM_MASS_LUMPED)
-    return demfem_error_set(err, DEMFEM_ERR_ARG, "coupling part: unknown mass option %d", (int)option);
-  if ((rc = check_masses("fit_mass", fit_mass, cp->n_fit, 0, err)) ||
-      (fit_weight && (rc = check_masses("fit_weight", fit_weight, cp->n_fit, 1, err))) ||
-      (rc = check_masses("ghost_mass", ghost_mass, cp->n_ghost, 0, err)) ||
-      (ghost_weight && (rc = check_masses("ghost_weight", ghost_weight, cp->n_ghost, 1, err))) ||
-      (rc = check_masses("node_mass", node_mass, cp->no, 0, err)))
-    return rc;
-  if (rot && ((rc = check_masses("fit_inertia", fit_inertia, cp->n_fit, 0, err)) ||
-              (rc = check_masses("ghost_inertia", ghost_inertia, cp->n_ghost, 0, err)) ||
-              (rc = check_masses("node_inertia", node_inertia, cp->no, 0, err))))
-    return rc;
+    rc = demfem_error_set(err, DEMFEM_ERR_ARG, "coupling part: unknown mass option %d", (int)option);
+  if (!rc) rc = check_masses("fit_mass", fit_mass, cp->n_fit, 0, err);
+  if (!rc && fit_weight) rc = check_masses("fit_weight", fit_weight, cp->n_fit, 1, err);
+  if (!rc) rc = check_masses("ghost_mass", ghost_mass, cp->n_ghost, 0, err);
+  if (!rc && ghost_weight) rc = check_masses("ghost_weight", ghost_weight, cp->n_ghost, 1, err);
+  if (!rc) rc = check_masses("node_mass", node_mass, cp->no, 0, err);
+  if (!rc && rot) rc = check_masses("fit_inertia", fit_inertia, cp->n_fit, 0, err);
+  if (!rc && rot) rc = check_masses("ghost_inertia", ghost_inertia, cp->n_ghost, 0, err);
+  if (!rc && rot) rc = check_masses("node_inertia", node_inertia, cp->no, 0, err);
   mass_free(cp);
   cp->option = option;
   cp->ncls = rot ? 2 : 1;
   cp->held = xcalloc((size_t)cp->nl * nd, 1);
   ghost_sq = xcalloc((size_t)2 * cp->nl, sizeof(double));
-  if (!cp->held || !ghost_sq) goto nomem;
-  if (node_held)
-    for (size_t i = 0; i < (size_t)cp->nl * nd; ++i) cp->held[i] = node_held[i] != 0;
   for (int k = 0; k < cp->ncls; ++k) {
-    const double *fm = k ? fit_inertia : fit_mass, *gm = k ? ghost_inertia : ghost_mass;
-    const double *nm = k ? node_inertia : node_mass;
     cp->mq[k] = xcalloc((size_t)cp->n_fit, sizeof(double));
     cp->mg[k] = xcalloc((size_t)cp->n_ghost, sizeof(double));
     cp->md[k] = xcalloc((size_t)cp->nl, sizeof(double));
-    if (!cp->mq[k] || !cp->mg[k] || !cp->md[k]) goto nomem;
-    for (int32_t r = 0; r < cp->n_fit; ++r) cp->mq[k][r] = (fit_weight ? fit_weight[r] : 1.0) * fm[r];
-    for (int32_t g = 0; g < cp->n_ghost; ++g) cp->mg[k][g] = (ghost_weight ? ghost_weight[g] : 1.0) * gm[g];
-    for (int32_t a = 0; a < cp->no; ++a) cp->md[k][a] = nm[a];
-    for (int32_t g = 0; g < cp->n_ghost; ++g)
-      for (int32_t e = cp->gF.ptr[g]; e < cp->gF.ptr[g + 1]; ++e)
-        ghost_sq[(size_t)k * cp->nl + cp->gF.col[e]] += cp->mg[k][g] * cp->gF.val[e] * cp->gF.val[e];
+    if (!rc && (!cp->mq[k] || !cp->mg[k] || !cp->md[k]))
+      rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling part: out of memory (mass)");
   }
-  /* in one reduction: does a slaved DOF carry mass (M_eff not diagonal), and which components
-   * of a class differ in their held DOFs */
-  for (int k = 0; k < cp->ncls; ++k) {
-    for (int32_t j = 0; j < cp->npo; ++j) flags[0] = fmax(flags[0], cp->md[k][cp->pnode[j]] != 0.0);
-    for (int32_t g = 0; g < cp->n_ghost; ++g) flags[0] = fmax(flags[0], cp->mg[k][g] != 0.0);
+  if (!rc && (!cp->held || !ghost_sq)) rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling part: out of memory (mass)");
+  if (!rc) {
+    if (node_held)
+      for (size_t i = 0; i < (size_t)cp->nl * nd; ++i) cp->held[i] = node_held[i] != 0;
+    for (int k = 0; k < cp->ncls; ++k) {
+      const double *fm = k ? fit_inertia : fit_mass, *gm = k ? ghost_inertia : ghost_mass;
+      const double *nm = k ? node_inertia : node_mass;
+      for (int32_t r = 0; r < cp->n_fit; ++r) cp->mq[k][r] = (fit_weight ? fit_weight[r] : 1.0) * fm[r];
+      for (int32_t g = 0; g < cp->n_ghost; ++g) cp->mg[k][g] = (ghost_weight ? ghost_weight[g] : 1.0) * gm[g];
+      for (int32_t a = 0; a < cp->no; ++a) cp->md[k][a] = nm[a];
+      for (int32_t g = 0; g < cp->n_ghost; ++g)
+        for (int32_t e = cp->gF.ptr[g]; e < cp->gF.ptr[g + 1]; ++e)
+          ghost_sq[(size_t)k * cp->nl + cp->gF.col[e]] += cp->mg[k][g] * cp->gF.val[e] * cp->gF.val[e];
+    }
+    /* in one reduction: does a slaved DOF carry mass (M_eff not diagonal), and which
+     * components of a class differ in their held DOFs */
+    for (int k = 0; k < cp->ncls; ++k) {
+      for (int32_t j = 0; j < cp->npo; ++j) flags[0] = fmax(flags[0], cp->md[k][cp->pnode[j]] != 0.0);
+      for (int32_t g = 0; g < cp->n_ghost; ++g) flags[0] = fmax(flags[0], cp->mg[k][g] != 0.0);
+    }
+    for (int c1 = 0; c1 < nd; ++c1)
+      for (int c2 = 0; c2 < c1; ++c2)
+        for (int32_t a = 0; a < cp->no; ++a)
+          if (is_held(cp, a, c1) != is_held(cp, a, c2)) flags[2 + c1 * nd + c2] = 1.0;
   }
-  for (int c1 = 0; c1 < nd; ++c1)
-    for (int c2 = 0; c2 < c1; ++c2)
-      for (int32_t a = 0; a < cp->no; ++a)
-        if (is_held(cp, a, c1) != is_held(cp, a, c2)) flags[1 + c1 * nd + c2] = 1.0;
-  if (!cp->user.max(cp->user.ctx, flags, 1 + nd * nd)) goto comm_fail;
+  flags[1] = rc != DEMFEM_OK;
+  if (!cp->user.max(cp->user.ctx, flags, 2 + nd * nd)) goto comm_fail;
+  if (flags[1] > 0.0) goto failed;
   cp->diagonal = flags[0] == 0.0;
   /* the owned free nodes' own effective masses, and the coupled held DOFs */
-  {
-    double nheld = 0.0;
-    for (int32_t j = 0; j < cp->nco; ++j) {
-      const int32_t a = cp->cnode[j];
-      if (cp->pos[a] >= 0) continue;
-      for (int c = 0; c < nd; ++c) {
-        const int k = class_of(cp, c);
-        if (is_held(cp, a, c)) {
-          nheld += option == DEMFEM_MASS_CONSISTENT && !cp->diagonal;
-          continue;
-        }
-        if (option == DEMFEM_MASS_CONSISTENT && !(mss_diag(cp, k, a, ghost_sq) > 0.0)) {
-          free(ghost_sq);
-          mass_free(cp);
-          return demfem_error_set(err, DEMFEM_ERR_SINGULAR,
-                                  "coupling part: consistent M_eff: local node %d has no %s of its own (its weighted "
-                                  "%s is %g and no ghost with %s depends on it)",
-                                  a, k ? "rotational inertia" : "mass", k ? "rotational inertia" : "mass",
-                                  cp->md[k][a], k ? "rotational inertia" : "mass");
-        }
+  for (int32_t j = 0; j < cp->nco && !rc; ++j) {
+    const int32_t a = cp->cnode[j];
+    if (cp->pos[a] >= 0) continue;
+    for (int c = 0; c < nd && !rc; ++c) {
+      const int k = class_of(cp, c);
+      const char *what = k ? "rotational inertia" : "mass";
+      if (is_held(cp, a, c)) {
+        counts[0] += option == DEMFEM_MASS_CONSISTENT && !cp->diagonal;
+        continue;
       }
+      if (option == DEMFEM_MASS_CONSISTENT && !(mss_diag(cp, k, a, ghost_sq) > 0.0))
+        rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR,
+                              "coupling part: consistent M_eff: local node %d has no %s of its own (its weighted %s "
+                              "is %g and no ghost with %s depends on it)",
+                              a, what, what, cp->md[k][a], what);
     }
-    for (int32_t r = 0; r < cp->n_fit && option == DEMFEM_MASS_CONSISTENT; ++r)
-      for (int k = 0; k < cp->ncls; ++k)
-        if (!(cp->mq[k][r] > 0.0)) {
-          free(ghost_sq);
-          mass_free(cp);
-          return demfem_error_set(err, DEMFEM_ERR_SINGULAR,
-                                  "coupling part: consistent M_eff: fit row %d has no %s of its own (%g)", r,
-                                  k ? "rotational inertia" : "mass", cp->mq[k][r]);
-        }
-    if (!cp->user.sum(cp->user.ctx, &nheld, 1)) goto comm_fail;
-    cp->coupled_held = (int32_t)nheld;
   }
+  for (int32_t r = 0; r < cp->n_fit && option == DEMFEM_MASS_CONSISTENT && !rc; ++r)
+    for (int k = 0; k < cp->ncls && !rc; ++k)
+      if (!(cp->mq[k][r] > 0.0))
+        rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR, "coupling part: consistent M_eff: fit row %d has no %s of its own (%g)",
+                              r, k ? "rotational inertia" : "mass", cp->mq[k][r]);
+  counts[1] = rc != DEMFEM_OK;
+  if (!cp->user.sum(cp->user.ctx, counts, 2)) goto comm_fail;
+  if (counts[1] > 0.0) goto failed;
+  cp->coupled_held = (int32_t)counts[0];
   if (option == DEMFEM_MASS_LUMPED) {
     rc = lumped_setup(cp, ghost_sq, err);
   } else if (!cp->diagonal) {
@@ -686,7 +687,7 @@ demfem_code demfem_coupling_part_set_mass(demfem_coupling_part *cp, demfem_mass_
     for (int c = 0; c < nd; ++c) { /* groups: a class's components with the same held DOFs */
       int g = 0;
       while (g < cp->ngroups && !(cp->groups[g].cls == class_of(cp, c) &&
-                                  flags[1 + c * nd + cp->groups[g].comp[0]] == 0.0))
+                                  flags[2 + c * nd + cp->groups[g].comp[0]] == 0.0))
         ++g;
       if (g == cp->ngroups) cp->groups[cp->ngroups++] = (mass_group){class_of(cp, c), 0, {0, 0, 0}, NULL};
       cp->groups[g].comp[cp->groups[g].ncomp++] = c;
@@ -713,6 +714,11 @@ comm_fail:
   free(ghost_sq);
   mass_free(cp);
   return comm_failed(err);
+failed: /* (a check failed here or on another rank) */
+  free(ghost_sq);
+  mass_free(cp);
+  return rc ? rc
+            : demfem_error_set(err, DEMFEM_ERR_SINGULAR, "coupling part: the masses' checks failed on another rank");
 }
 
 demfem_code demfem_coupling_part_mass_solve(demfem_coupling_part *cp, const double *fit_r, const double *node_r,

@@ -105,10 +105,11 @@ demfem_code demfem_coupling_part_pullback(demfem_coupling_part *cp, const double
  *     and the same held DOFs.  Diagonal (a division) when no slaved DOF carries mass.
  *   DEMFEM_MASS_LUMPED: the row sums, and for the rotations max(row sum, (M_ss)_ii), as
  *     demfem_coupling's; held entries 0.
- * Collective.  DEMFEM_ERR_SINGULAR naming the fit row or local node whose effective mass
- * (own weighted mass plus ghosts) is not positive, or a lumped row sum <= 0; DEMFEM_ERR_ARG
- * for a negative or non-finite mass or a weight outside [0, 1].  The verdict of a check
- * is this rank's: the caller must agree on it over the ranks. */
+ * Collective.  DEMFEM_ERR_ARG for a negative or non-finite mass or a weight outside [0, 1],
+ * DEMFEM_ERR_SINGULAR naming the fit row or local node whose effective mass (own weighted
+ * mass plus ghosts) is not positive: these checks fail on every rank when they fail on one
+ * (the others' message says so).  A lumped row sum <= 0 or a singular block is this rank's
+ * verdict: the caller must agree on it over the ranks. */
 demfem_code demfem_coupling_part_set_mass(demfem_coupling_part *cp, demfem_mass_option option,
                                           const double *fit_mass, const double *fit_inertia,
                                           const double *fit_weight, const double *ghost_mass,
