@@ -55,7 +55,7 @@ typedef struct schur_t {
   int32_t *inode, *bnode;    /* [ni], [nb]: the owned unknown */
   klu_symbolic *ks, *Ss; /* the interior block A_II, and S */
   klu_numeric *kn, *Sn;
-  double *kb, *g; /* [NC][ni] work; [ntot][NC] */
+  double *kb, *g, *gt; /* [NC][ni] work; [ntot][NC] the interfaces' values, and work */
 } schur_t;
 
 static void schur_free(demfem_dsolve *s)
@@ -66,7 +66,7 @@ static void schur_free(demfem_dsolve *s)
   if (c->ks) klu_free_symbolic(&c->ks, &s->kc);
   if (c->Sn) klu_free_numeric(&c->Sn, &s->kc);
   if (c->Ss) klu_free_symbolic(&c->Ss, &s->kc);
-  free(c->pos), free(c->inode), free(c->bnode), free(c->kb), free(c->g);
+  free(c->pos), free(c->inode), free(c->bnode), free(c->kb), free(c->g), free(c->gt);
   free(c);
   s->sc = NULL;
 }
@@ -100,37 +100,70 @@ static int by_col(const void *a, const void *b)
   return (x > y) - (x < y);
 }
 
+/* The rows of a CSR matrix (columns in any order, duplicates allowed) sorted by column with
+ * the duplicates summed, into new arrays *ptr[n + 1], *col, *val.  0 if out of memory. */
+static int merge_rows(int32_t n, const int32_t *ptr_in, const int32_t *col_in, const double *val_in, int32_t **ptr,
+                      int32_t **col, double **val)
+{
+  const int32_t nnz = ptr_in[n];
+  entry *row = xcalloc((size_t)nnz, sizeof(entry));
+  *ptr = xcalloc((size_t)n + 1, sizeof(int32_t));
+  *col = xcalloc((size_t)nnz, sizeof(int32_t));
+  *val = xcalloc((size_t)nnz, sizeof(double));
+  if (!row || !*ptr || !*col || !*val) {
+    free(row);
+    return 0;
+  }
+  for (int32_t i = 0, m = 0; i < n; ++i) {
+    const int32_t len = ptr_in[i + 1] - ptr_in[i];
+    for (int32_t k = 0; k < len; ++k) row[k].col = col_in[ptr_in[i] + k], row[k].val = val_in[ptr_in[i] + k];
+    qsort(row, (size_t)len, sizeof(entry), by_col);
+    for (int32_t k = 0; k < len; ++k) {
+      if (m > (*ptr)[i] && (*col)[m - 1] == row[k].col)
+        (*val)[m - 1] += row[k].val;
+      else
+        (*col)[m] = row[k].col, (*val)[m++] = row[k].val;
+    }
+    (*ptr)[i + 1] = m;
+  }
+  free(row);
+  return 1;
+}
+
+/* KLU's factors of a CSR matrix with sorted rows, read as the CSC of its transpose: so it is
+ * solved by klu_tsolve (lu_solve).  0 on failure (s->kc.status says why). */
+static int lu_factor(demfem_dsolve *s, int32_t n, const int32_t *ptr, const int32_t *col, const double *val,
+                     klu_symbolic **ks, klu_numeric **kn)
+{
+  *ks = klu_analyze(n, (int32_t *)ptr, (int32_t *)col, &s->kc);
+  if (*ks) *kn = klu_factor((int32_t *)ptr, (int32_t *)col, (double *)val, *ks, &s->kc);
+  return *kn != NULL;
+}
+
+/* out[n][ncol] = A^-1 in (A factored by lu_factor; in and out may alias), by way of
+ * work[ncol][n] (KLU's column-major right-hand sides) */
+static int lu_solve(demfem_dsolve *s, klu_symbolic *ks, klu_numeric *kn, int32_t n, int ncol, const double *in,
+                    double *out, double *work)
+{
+  if (n == 0) return 1;
+  for (int32_t i = 0; i < n; ++i)
+    for (int k = 0; k < ncol; ++k) work[(size_t)k * n + i] = in[(size_t)i * ncol + k];
+  if (!klu_tsolve(ks, kn, n, ncol, work, &s->kc)) return 0;
+  for (int32_t i = 0; i < n; ++i)
+    for (int k = 0; k < ncol; ++k) out[(size_t)i * ncol + k] = work[(size_t)k * n + i];
+  return 1;
+}
+
 /* The matrix's rows sorted by column, duplicates summed. */
 static demfem_code store_rows(demfem_dsolve *s, const int32_t *row_ptr, const int32_t *cols, const double *vals,
                               demfem_error *err)
 {
-  const int32_t nnz = row_ptr[s->no];
-  entry *row = xcalloc((size_t)nnz, sizeof(entry));
-  s->ptr = xcalloc((size_t)s->no + 1, sizeof(int32_t));
-  s->col = xcalloc((size_t)nnz, sizeof(int32_t));
-  s->val = xcalloc((size_t)nnz, sizeof(double));
-  if (!row || !s->ptr || !s->col || !s->val) {
-    free(row);
+  if (!merge_rows(s->no, row_ptr, cols, vals, &s->ptr, &s->col, &s->val))
     return demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory");
-  }
-  for (int32_t i = 0, n = 0; i < s->no; ++i) {
-    const int32_t m = row_ptr[i + 1] - row_ptr[i];
-    for (int32_t k = 0; k < m; ++k) row[k].col = cols[row_ptr[i] + k], row[k].val = vals[row_ptr[i] + k];
-    qsort(row, (size_t)m, sizeof(entry), by_col);
-    for (int32_t k = 0; k < m; ++k) {
-      if (n > s->ptr[i] && s->col[n - 1] == row[k].col)
-        s->val[n - 1] += row[k].val;
-      else
-        s->col[n] = row[k].col, s->val[n++] = row[k].val;
-    }
-    s->ptr[i + 1] = n;
-  }
-  free(row);
   return DEMFEM_OK;
 }
 
-/* The diagonal block (owned rows and columns) as CSR, which KLU reads as the CSC of its
- * transpose: so the block is solved by klu_tsolve. */
+/* The diagonal block (owned rows and columns), factored for the preconditioner. */
 static demfem_code factor_block(demfem_dsolve *s, demfem_error *err)
 {
   const int32_t no = s->no, nnz = s->ptr[no];
@@ -147,9 +180,7 @@ static demfem_code factor_block(demfem_dsolve *s, demfem_error *err)
     bp[i + 1] = n;
   }
   if (no == 0) goto done;
-  s->ks = klu_analyze(no, bp, bi, &s->kc);
-  if (s->ks) s->kn = klu_factor(bp, bi, bx, s->ks, &s->kc);
-  if (!s->kn) {
+  if (!lu_factor(s, no, bp, bi, bx, &s->ks, &s->kn)) {
     if (s->kc.status == KLU_SINGULAR)
       rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR,
                             "dsolve: the diagonal block of this rank's %d unknowns is singular (unknown %d)", no,
@@ -231,14 +262,7 @@ void demfem_dsolve_apply(const demfem_dsolve *s, int ncol, const double *x, doub
 /* z[no][ncol] = M^-1 v (owned unknowns); z and v may alias */
 static int precondition(demfem_dsolve *s, int ncol, const double *v, double *z)
 {
-  const int32_t no = s->no;
-  if (no == 0) return 1;
-  for (int32_t i = 0; i < no; ++i)
-    for (int k = 0; k < ncol; ++k) s->kb[(size_t)k * no + i] = v[(size_t)i * ncol + k];
-  if (!klu_tsolve(s->ks, s->kn, no, ncol, s->kb, &s->kc)) return 0;
-  for (int32_t i = 0; i < no; ++i)
-    for (int k = 0; k < ncol; ++k) z[(size_t)i * ncol + k] = s->kb[(size_t)k * no + i];
-  return 1;
+  return lu_solve(s, s->ks, s->kn, s->no, ncol, v, z, s->kb);
 }
 
 /* out[k] = this rank's part of u_k . v_k (interleaved [no][ncol]) */
@@ -266,51 +290,28 @@ static int residual(demfem_dsolve *s, int ncol, const double *b, const double *x
   return 1;
 }
 
-/* y[ni][ncol] = A_II^-1 y in place (KLU reads A_II's CSR as the CSC of its transpose) */
+/* y[ni][ncol] = A_II^-1 y in place */
 static int interior_solve(demfem_dsolve *s, int ncol, double *y)
 {
-  schur_t *c = s->sc;
-  if (c->ni == 0) return 1;
-  for (int32_t i = 0; i < c->ni; ++i)
-    for (int k = 0; k < ncol; ++k) c->kb[(size_t)k * c->ni + i] = y[(size_t)i * ncol + k];
-  if (!klu_tsolve(c->ks, c->kn, c->ni, ncol, c->kb, &s->kc)) return 0;
-  for (int32_t i = 0; i < c->ni; ++i)
-    for (int k = 0; k < ncol; ++k) y[(size_t)i * ncol + k] = c->kb[(size_t)k * c->ni + i];
-  return 1;
+  return lu_solve(s, s->sc->ks, s->sc->kn, s->sc->ni, ncol, y, y, s->sc->kb);
 }
 
-/* A CSR matrix (duplicates allowed) LU-factored as the CSC of its transpose: sorted and merged */
-static int factor_csr(demfem_dsolve *s, int32_t n, int32_t nnz, const int32_t *row, const int32_t *col,
-                      const double *val, klu_symbolic **ks, klu_numeric **kn)
+/* A matrix given by its entries (row[e], col[e], val[e]; duplicates summed) LU-factored */
+static int factor_entries(demfem_dsolve *s, int32_t n, int32_t nnz, const int32_t *row, const int32_t *col,
+                          const double *val, klu_symbolic **ks, klu_numeric **kn)
 {
   int32_t *ptr = xcalloc((size_t)n + 1, sizeof(int32_t)), *next = xcalloc((size_t)n + 1, sizeof(int32_t));
-  int32_t *ci = xcalloc((size_t)nnz, sizeof(int32_t));
-  double *cv = xcalloc((size_t)nnz, sizeof(double));
-  entry *tmp = xcalloc((size_t)nnz, sizeof(entry));
-  int ok = ptr && next && ci && cv && tmp;
-  if (ok) {
+  int32_t *ci = xcalloc((size_t)nnz, sizeof(int32_t)), *mp = NULL, *mc = NULL;
+  double *cv = xcalloc((size_t)nnz, sizeof(double)), *mv = NULL;
+  int ok = ptr && next && ci && cv;
+  if (ok) { /* by rows (a counting sort), then sorted and merged */
     for (int32_t e = 0; e < nnz; ++e) ptr[row[e] + 1]++;
     for (int32_t i = 0; i < n; ++i) ptr[i + 1] += ptr[i];
     memcpy(next, ptr, sizeof(int32_t) * (size_t)n);
-    for (int32_t e = 0; e < nnz; ++e) tmp[next[row[e]]].col = col[e], tmp[next[row[e]]++].val = val[e];
-    int32_t m = 0;
-    for (int32_t i = 0; i < n; ++i) {
-      const int32_t start = m;
-      qsort(tmp + ptr[i], (size_t)(ptr[i + 1] - ptr[i]), sizeof(entry), by_col);
-      for (int32_t e = ptr[i]; e < ptr[i + 1]; ++e) {
-        if (m > start && ci[m - 1] == tmp[e].col)
-          cv[m - 1] += tmp[e].val;
-        else
-          ci[m] = tmp[e].col, cv[m++] = tmp[e].val;
-      }
-      ptr[i] = start;
-    }
-    ptr[n] = m;
-    *ks = klu_analyze(n, ptr, ci, &s->kc);
-    if (*ks) *kn = klu_factor(ptr, ci, cv, *ks, &s->kc);
-    ok = *kn != NULL;
+    for (int32_t e = 0; e < nnz; ++e) ci[next[row[e]]] = col[e], cv[next[row[e]]++] = val[e];
+    ok = merge_rows(n, ptr, ci, cv, &mp, &mc, &mv) && lu_factor(s, n, mp, mc, mv, ks, kn);
   }
-  free(ptr), free(next), free(ci), free(cv), free(tmp);
+  free(ptr), free(next), free(ci), free(cv), free(mp), free(mc), free(mv);
   return ok;
 }
 
@@ -350,7 +351,7 @@ static demfem_code schur_local(demfem_dsolve *s, const double *gid, triplets *T,
   for (int32_t i = 0; i < c->ni; ++i)
     for (int32_t e = s->ptr[c->inode[i]]; e < s->ptr[c->inode[i] + 1]; ++e)
       if (c->pos[s->col[e]] >= 0) r[n] = i, cc[n] = c->pos[s->col[e]], v[n++] = s->val[e];
-  if (c->ni > 0 && !factor_csr(s, c->ni, n, r, cc, v, &c->ks, &c->kn)) {
+  if (c->ni > 0 && !factor_entries(s, c->ni, n, r, cc, v, &c->ks, &c->kn)) {
     rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR, "dsolve: the interior block of this rank's %d unknowns is singular",
                           c->ni);
     goto done;
@@ -458,7 +459,8 @@ static demfem_code schur_setup(demfem_dsolve *s, demfem_error *err)
     trow = xcalloc((size_t)total, sizeof(int32_t)), tcol = xcalloc((size_t)total, sizeof(int32_t));
     tval = xcalloc((size_t)total, sizeof(double));
     c->g = xcalloc((size_t)c->ntot * NC, sizeof(double));
-    double lack = !all || !trow || !tcol || !tval || !c->g; /* (every rank must join the sum below) */
+    c->gt = xcalloc((size_t)c->ntot * NC, sizeof(double));
+    double lack = !all || !trow || !tcol || !tval || !c->g || !c->gt; /* (every rank must join the sum below) */
     if (!s->comm.sum(s->comm.ctx, &lack, 1)) goto comm;
     if (lack > 0.0) {
       rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory (interface system)");
@@ -468,7 +470,7 @@ static demfem_code schur_setup(demfem_dsolve *s, demfem_error *err)
     if (!s->comm.sum(s->comm.ctx, all, 3 * total)) goto comm;
     for (int32_t e = 0; e < total; ++e)
       trow[e] = (int32_t)all[3 * e], tcol[e] = (int32_t)all[3 * e + 1], tval[e] = all[3 * e + 2];
-    if (!factor_csr(s, c->ntot, total, trow, tcol, tval, &c->Ss, &c->Sn))
+    if (!factor_entries(s, c->ntot, total, trow, tcol, tval, &c->Ss, &c->Sn))
       rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR, "dsolve: the interface system (%d unknowns) is singular",
                             c->ntot);
   }
@@ -500,17 +502,8 @@ static demfem_code schur_solve(demfem_dsolve *s, int ncol, const double *b, doub
     }
   }
   if (!s->comm.sum(s->comm.ctx, c->g, c->ntot * ncol)) return comm_failed(err);
-  { /* S x_B = g, on every rank (S's CSR read as the CSC of its transpose) */
-    double *t = malloc(sizeof(double) * ((size_t)c->ntot * ncol + 1));
-    if (!t) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "dsolve: out of memory");
-    for (int32_t i = 0; i < c->ntot; ++i)
-      for (int l = 0; l < ncol; ++l) t[(size_t)l * c->ntot + i] = c->g[(size_t)i * ncol + l];
-    const int ok = klu_tsolve(c->Ss, c->Sn, c->ntot, ncol, t, &s->kc);
-    for (int32_t i = 0; i < c->ntot; ++i)
-      for (int l = 0; l < ncol; ++l) c->g[(size_t)i * ncol + l] = t[(size_t)l * c->ntot + i];
-    free(t);
-    if (!ok) return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: KLU solve failed (status %d)", s->kc.status);
-  }
+  if (!lu_solve(s, c->Ss, c->Sn, c->ntot, ncol, c->g, c->g, c->gt)) /* S x_B = g, on every rank */
+    return demfem_error_set(err, DEMFEM_ERR_INTERNAL, "dsolve: KLU solve failed (status %d)", s->kc.status);
   /* x_B, then x_I = A_II^-1 (b_I - A_IB x_B) */
   for (int32_t k = 0; k < c->nb; ++k)
     memcpy(x + (size_t)c->bnode[k] * ncol, c->g + (size_t)(c->off + k) * ncol, sizeof(double) * ncol);
