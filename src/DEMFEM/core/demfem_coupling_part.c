@@ -37,6 +37,7 @@ struct demfem_coupling_part {
   demfem_comm user, compact, coupled; /* the caller's exchange; its use on the two numberings */
   double *full;                       /* [nl][2 DEMFEM_DSOLVE_NCOL_MAX] scratch of those */
   double *b, *x;                      /* [npo][ndof], [np][ndof] */
+  double *misfit;                     /* [n_fit][ndof] q - C d of the fit, for its residual */
   /* the mass: per class (translations, rotations) the weighted masses */
   int mass_set, option, ncls, diagonal, ngroups;
   int32_t coupled_held, mass_iter;
@@ -85,6 +86,7 @@ void demfem_coupling_part_destroy(demfem_coupling_part *cp)
   free(cp->full);
   free(cp->b);
   free(cp->x);
+  free(cp->misfit);
   free(cp);
 }
 
@@ -132,56 +134,89 @@ static int compact_max(void *ctx, double *v, int n)
   return cp->user.max(cp->user.ctx, v, n);
 }
 
-/* The rows of G = A^T A of the owned prescribed nodes (duplicates summed by demfem_dsolve),
- * and its solver.  A prescribed node that no fit particle touches is named here. */
+/* Matrix entries (row, column, value) of a solver's rows, grown */
+typedef struct coo_t {
+  int32_t n, cap, *row, *col;
+  double *val;
+} coo_t;
+
+static int coo_add(coo_t *m, int32_t r, int32_t c, double v)
+{
+  if (m->n == m->cap) {
+    int32_t cap = m->cap ? 2 * m->cap : 1024;
+    int32_t *row = realloc(m->row, sizeof(int32_t) * (size_t)cap), *col;
+    double *val;
+    if (!row) return 0;
+    m->row = row;
+    col = realloc(m->col, sizeof(int32_t) * (size_t)cap);
+    if (!col) return 0;
+    m->col = col;
+    val = realloc(m->val, sizeof(double) * (size_t)cap);
+    if (!val) return 0;
+    m->val = val;
+    m->cap = cap;
+  }
+  m->row[m->n] = r, m->col[m->n] = c, m->val[m->n++] = v;
+  return 1;
+}
+
+/* The solver of the rows m (owned unknowns: n_owned rows of width unknowns, columns among
+ * n_local rows'): the entries sorted into CSR by row (demfem_dsolve sums the duplicates) */
+static demfem_code create_solver(const demfem_coupling_part *cp, int32_t n_owned, int32_t n_local, int width,
+                                 const coo_t *m, const demfem_comm *comm, demfem_dsolve **out, demfem_error *err)
+{
+  const int32_t nr = n_owned * width;
+  int32_t *ptr = xcalloc((size_t)nr + 2, sizeof(int32_t)), *col = xcalloc((size_t)m->n, sizeof(int32_t));
+  double *val = xcalloc((size_t)m->n, sizeof(double));
+  demfem_code rc;
+  if (!ptr || !col || !val) {
+    rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling part: out of memory");
+  } else {
+    for (int32_t e = 0; e < m->n; ++e) ptr[m->row[e] + 2]++; /* (ptr + 1 is each row's next slot) */
+    for (int32_t r = 0; r < nr; ++r) ptr[r + 2] += ptr[r + 1];
+    for (int32_t e = 0; e < m->n; ++e) col[ptr[m->row[e] + 1]] = m->col[e], val[ptr[m->row[e] + 1]++] = m->val[e];
+    rc = demfem_dsolve_create(n_owned, n_local, width, cp->method, ptr, col, val, comm, out, err);
+  }
+  free(ptr), free(col), free(val);
+  return rc;
+}
+
+/* The rows of G = A^T A of the owned prescribed nodes, and its solver.  A prescribed node
+ * that no fit particle touches is named here. */
 static demfem_code setup_G(demfem_coupling_part *cp, demfem_error *err)
 {
   const demfem_rows *A = &cp->A;
-  int32_t *ptr = xcalloc((size_t)cp->npo + 1, sizeof(int32_t)), *next = NULL, *col = NULL;
-  double *val = NULL;
+  coo_t m = {0, 0, NULL, NULL, NULL};
+  char *touched = xcalloc((size_t)cp->npo, 1);
   demfem_code rc = DEMFEM_OK;
-  if (!ptr) return demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling part: out of memory");
-  for (int32_t r = 0; r < cp->n_fit; ++r)
-    for (int32_t e = A->ptr[r]; e < A->ptr[r + 1]; ++e)
-      if (A->col[e] < cp->npo) ptr[A->col[e] + 1] += A->ptr[r + 1] - A->ptr[r];
-  for (int32_t a = 0; a < cp->npo; ++a) {
-    if (ptr[a + 1] == 0) {
-      free(ptr);
-      return demfem_error_set(err, DEMFEM_ERR_SINGULAR,
-                              "coupling part: no fit particle touches prescribed local node %d: its least-squares "
-                              "fit (G) is singular",
-                              cp->pnode[a]);
+  int ok = touched != NULL;
+  for (int32_t r = 0; r < cp->n_fit && ok; ++r)
+    for (int32_t e = A->ptr[r]; e < A->ptr[r + 1] && ok; ++e) {
+      const int32_t a = A->col[e];
+      if (a >= cp->npo) continue;
+      touched[a] = 1;
+      for (int32_t e2 = A->ptr[r]; e2 < A->ptr[r + 1] && ok; ++e2) ok = coo_add(&m, a, A->col[e2], A->val[e] * A->val[e2]);
     }
-    ptr[a + 1] += ptr[a];
-  }
-  next = xcalloc((size_t)cp->npo + 1, sizeof(int32_t));
-  col = xcalloc((size_t)ptr[cp->npo], sizeof(int32_t));
-  val = xcalloc((size_t)ptr[cp->npo], sizeof(double));
-  if (!next || !col || !val) {
+  if (!ok) {
     rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling part: out of memory");
     goto done;
   }
-  memcpy(next, ptr, (size_t)cp->npo * sizeof(int32_t));
-  for (int32_t r = 0; r < cp->n_fit; ++r)
-    for (int32_t e = A->ptr[r]; e < A->ptr[r + 1]; ++e) {
-      const int32_t a = A->col[e];
-      if (a >= cp->npo) continue;
-      for (int32_t e2 = A->ptr[r]; e2 < A->ptr[r + 1]; ++e2) {
-        col[next[a]] = A->col[e2];
-        val[next[a]++] = A->val[e] * A->val[e2];
-      }
+  for (int32_t a = 0; a < cp->npo; ++a)
+    if (!touched[a]) {
+      rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR,
+                            "coupling part: no fit particle touches prescribed local node %d: its least-squares "
+                            "fit (G) is singular",
+                            cp->pnode[a]);
+      goto done;
     }
-  rc = demfem_dsolve_create(cp->npo, cp->np, 1, cp->method, ptr, col, val, &cp->compact, &cp->G, err);
+  rc = create_solver(cp, cp->npo, cp->np, 1, &m, &cp->compact, &cp->G, err);
   if (rc == DEMFEM_ERR_SINGULAR)
     rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR,
                           "coupling part: the least-squares fit (G) of this rank's %d prescribed nodes is singular: "
                           "too few fit particles, or fit particles on a line",
                           cp->npo);
 done:
-  free(ptr);
-  free(next);
-  free(col);
-  free(val);
+  free(touched), free(m.row), free(m.col), free(m.val);
   return rc;
 }
 
@@ -231,7 +266,8 @@ demfem_code demfem_coupling_part_create(int32_t n_owned, int32_t n_local, int nd
     }
   cp->b = xcalloc((size_t)cp->npo * ndof, sizeof(double));
   cp->x = xcalloc((size_t)cp->np * ndof, sizeof(double));
-  if (!cp->b || !cp->x || !demfem_rows_split(N_fit, cp->pos, NULL, &cp->A, &cp->C) ||
+  cp->misfit = xcalloc((size_t)cp->n_fit * ndof, sizeof(double));
+  if (!cp->b || !cp->x || !cp->misfit || !demfem_rows_split(N_fit, cp->pos, NULL, &cp->A, &cp->C) ||
       !demfem_rows_split(N_ghost, cp->pos, NULL, &cp->gP, &cp->gF))
     goto nomem;
   /* the coupled nodes: prescribed, or free with an entry in a row (owned ones first) */
@@ -270,7 +306,7 @@ demfem_code demfem_coupling_part_fit(demfem_coupling_part *cp, const double *fit
   /* b = A^T (q - C d) on the owned prescribed nodes */
   memset(cp->b, 0, (size_t)cp->npo * nd * sizeof(double));
   for (int32_t r = 0; r < cp->n_fit; ++r) {
-    double v[DEMFEM_DSOLVE_NCOL_MAX];
+    double *v = cp->misfit + (size_t)r * nd;
     for (int k = 0; k < nd; ++k) v[k] = fit_q[(size_t)r * nd + k];
     for (int32_t e = cp->C.ptr[r]; e < cp->C.ptr[r + 1]; ++e)
       for (int k = 0; k < nd; ++k) v[k] -= cp->C.val[e] * node_u[(size_t)cp->C.col[e] * nd + k];
@@ -283,11 +319,8 @@ demfem_code demfem_coupling_part_fit(demfem_coupling_part *cp, const double *fit
   for (int32_t k = 0; k < cp->np; ++k) memcpy(node_u + (size_t)cp->pnode[k] * nd, cp->x + (size_t)k * nd, nd * sizeof(double));
   if (residual_max) {
     for (int k = 0; k < nd; ++k) residual_max[k] = 0.0;
-    for (int32_t r = 0; r < cp->n_fit; ++r) {
-      double v[DEMFEM_DSOLVE_NCOL_MAX];
-      for (int k = 0; k < nd; ++k) v[k] = fit_q[(size_t)r * nd + k];
-      for (int32_t e = cp->C.ptr[r]; e < cp->C.ptr[r + 1]; ++e)
-        for (int k = 0; k < nd; ++k) v[k] -= cp->C.val[e] * node_u[(size_t)cp->C.col[e] * nd + k];
+    for (int32_t r = 0; r < cp->n_fit; ++r) { /* |q - C d - A x| */
+      double *v = cp->misfit + (size_t)r * nd;
       for (int32_t e = cp->A.ptr[r]; e < cp->A.ptr[r + 1]; ++e)
         for (int k = 0; k < nd; ++k) v[k] -= cp->A.val[e] * cp->x[(size_t)cp->A.col[e] * nd + k];
       for (int k = 0; k < nd; ++k) residual_max[k] = fmax(residual_max[k], fabs(v[k]));
@@ -389,32 +422,6 @@ static double mss_diag(const demfem_coupling_part *cp, int k, int32_t a, const d
   return cp->md[k][a] + ghost_sq[(size_t)k * cp->nl + a];
 }
 
-/* COO entries of one group's saddle-point rows, then CSR */
-typedef struct coo_t {
-  int32_t n, cap, *row, *col;
-  double *val;
-} coo_t;
-
-static int coo_add(coo_t *m, int32_t r, int32_t c, double v)
-{
-  if (m->n == m->cap) {
-    int32_t cap = m->cap ? 2 * m->cap : 1024;
-    int32_t *row = realloc(m->row, sizeof(int32_t) * (size_t)cap), *col;
-    double *val;
-    if (!row) return 0;
-    m->row = row;
-    col = realloc(m->col, sizeof(int32_t) * (size_t)cap);
-    if (!col) return 0;
-    m->col = col;
-    val = realloc(m->val, sizeof(double) * (size_t)cap);
-    if (!val) return 0;
-    m->val = val;
-    m->cap = cap;
-  }
-  m->row[m->n] = r, m->col[m->n] = c, m->val[m->n++] = v;
-  return 1;
-}
-
 /* The rows of the owned coupled nodes' unknowns (doc/src/demfem_formulation.rst, section 9,
  * with a_q = m_q^-1 (r_q + A l) eliminated):
  *   [ M_dd     M_dp   C^T A          ] [a_d]   [r_d              ]
@@ -427,8 +434,6 @@ static demfem_code group_setup(demfem_coupling_part *cp, mass_group *grp, demfem
   const int k = grp->cls, c0 = grp->comp[0];
   const double *mq = cp->mq[k], *mg = cp->mg[k], *md = cp->md[k];
   coo_t m = {0, 0, NULL, NULL, NULL};
-  int32_t *ptr = NULL, *col = NULL;
-  double *val = NULL;
   demfem_code rc = DEMFEM_OK;
   int ok = 1;
 #define U(n, s) (2 * cp->cpos[n] + (s))
@@ -483,41 +488,14 @@ static demfem_code group_setup(demfem_coupling_part *cp, mass_group *grp, demfem
 #undef U
 #undef OWNED
 #undef FREE_UNHELD
-  if (ok) {
-    ptr = xcalloc((size_t)2 * cp->nco + 1, sizeof(int32_t));
-    col = xcalloc((size_t)m.n, sizeof(int32_t));
-    val = xcalloc((size_t)m.n, sizeof(double));
-    ok = ptr && col && val;
-  }
-  if (!ok) {
-    rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling part: out of memory (the mass system)");
-    goto done;
-  }
-  for (int32_t e = 0; e < m.n; ++e) ptr[m.row[e] + 1]++;
-  for (int32_t u = 0; u < 2 * cp->nco; ++u) ptr[u + 1] += ptr[u];
-  {
-    int32_t *next = xcalloc((size_t)2 * cp->nco + 1, sizeof(int32_t));
-    if (!next) {
-      rc = demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling part: out of memory (the mass system)");
-      goto done;
-    }
-    memcpy(next, ptr, sizeof(int32_t) * (size_t)2 * cp->nco);
-    for (int32_t e = 0; e < m.n; ++e) col[next[m.row[e]]] = m.col[e], val[next[m.row[e]]++] = m.val[e];
-    free(next);
-  }
-  rc = demfem_dsolve_create(cp->nco, cp->nc, 2, cp->method, ptr, col, val, &cp->coupled, &grp->K, err);
+  rc = ok ? create_solver(cp, cp->nco, cp->nc, 2, &m, &cp->coupled, &grp->K, err)
+          : demfem_error_set(err, DEMFEM_ERR_ALLOC, "coupling part: out of memory (the mass system)");
   if (rc == DEMFEM_ERR_SINGULAR)
     rc = demfem_error_set(err, DEMFEM_ERR_SINGULAR,
                           "coupling part: consistent M_eff: the saddle-point system of this rank's %d coupled nodes is "
                           "singular",
                           cp->nco);
-done:
-  free(m.row);
-  free(m.col);
-  free(m.val);
-  free(ptr);
-  free(col);
-  free(val);
+  free(m.row), free(m.col), free(m.val);
   return rc;
 }
 
